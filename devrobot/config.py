@@ -1,0 +1,393 @@
+"""Configs are data: frozen dataclasses, validated in `__post_init__`, loaded from TOML.
+
+A config is exactly constructor arguments. `load_config(path)` reads a TOML file whose tables
+mirror the dataclass fields (e.g. `[skin] mode = "icubsim"`); unknown keys and wrong types are
+errors that name the file and the key. `to_dict` gives the JSON saved beside every output.
+No pybullet here: the offline pipeline reads the same configs.
+
+Units: seconds, metres, newtons, degrees at the motor/port boundary.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import tomllib
+
+from devrobot.icub import ARM_MOTORS, RANDOM_STEP_SIZES, THESIS_BABBLING_RANGES, TORSO_MOTORS
+
+
+class ConfigError(ValueError):
+    """A config file or value is invalid; the message names the file and the key."""
+
+
+# --- simulation ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Physics settings. `physics_dt` in seconds (240 Hz default); gravity in m/s^2 along -z."""
+
+    physics_dt: float = 1.0 / 240.0
+    solver_iterations: int = 20
+    gravity: float = 9.81
+    contact_breaking_threshold: float = 0.002  # metres: contacts reported within this distance
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.physics_dt <= 1.0 / 240.0 + 1e-12):
+            raise ConfigError(f"physics.physics_dt must be in (0, 1/240] s, got {self.physics_dt}")
+        if self.solver_iterations < 1:
+            raise ConfigError(
+                f"physics.solver_iterations must be >= 1, got {self.solver_iterations}"
+            )
+
+
+DEFAULT_REST_POSE: tuple[tuple[str, float], ...] = (
+    ("hand_finger", 50.0),
+    ("thumb_oppose", 20.0),
+    ("thumb_proximal", 10.0),
+    ("thumb_distal", 20.0),
+    ("index_proximal", 10.0),
+    ("index_distal", 20.0),
+    ("middle_proximal", 10.0),
+    ("middle_distal", 20.0),
+    ("pinky", 30.0),
+)
+
+
+@dataclass(frozen=True)
+class TorsoConfig:
+    """Which motors are articulated in the physics, and the pose of the others.
+
+    `hand_joints`: "all" (all 9 hand motors drive their finger links), "spread" (only
+    hand_finger, the fingers' adduction, is articulated; flexion and opposition are frozen at
+    `rest_pose`) or "none" (the whole hand is rigid). `torso_locked`: freeze the 3 torso joints.
+    Frozen joints become fixed joints merged into their parent link, which makes the physics
+    several times faster (the babbling of seed 001 moves neither the torso nor the finger
+    flexion); their motors still appear on the ports, reading the frozen angle, and commands to
+    them are ignored. `rest_pose`: (motor, degrees) pairs; unnamed motors rest at 0 (clipped).
+    """
+
+    hand_joints: str = "spread"
+    torso_locked: bool = True
+    rest_pose: tuple[tuple[str, float], ...] = DEFAULT_REST_POSE
+
+    def __post_init__(self) -> None:
+        if self.hand_joints not in ("all", "spread", "none"):
+            raise ConfigError(
+                f"torso.hand_joints must be 'all', 'spread' or 'none', got {self.hand_joints!r}"
+            )
+        unknown = [m for m, _ in self.rest_pose if m not in ARM_MOTORS + TORSO_MOTORS]
+        if unknown:
+            raise ConfigError(f"torso.rest_pose names unknown motors {unknown}")
+
+
+@dataclass(frozen=True)
+class SkinConfig:
+    """Skin sensor model (see `devrobot.sim.skin`). Metres, newtons, port units 0..255."""
+
+    mode: str = "pressure"
+    spread_sigma: float = 0.006
+    saturation_force: float = 1.0
+    stiffness: float = 500.0  # N/m, compliance used when there is no solver force
+    thickness: float = 0.002  # a contact this deep or deeper is always felt
+    noise_std: float = 1.0
+    touch_threshold: float = 1.0
+    cos_max_angle: float = 0.0  # taxels facing more than 90 degrees away feel nothing
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("pressure", "icubsim"):
+            raise ConfigError(f"skin.mode must be 'pressure' or 'icubsim', got {self.mode!r}")
+        for name in ("spread_sigma", "saturation_force", "stiffness", "thickness"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"skin.{name} must be > 0, got {getattr(self, name)}")
+        if self.noise_std < 0:
+            raise ConfigError(f"skin.noise_std must be >= 0, got {self.noise_std}")
+
+
+@dataclass(frozen=True)
+class StreamTiming:
+    """One sensor stream: period drawn uniformly in [period_min, period_max] s per sample,
+    transport latency latency_mean +- latency_jitter s (uniform), never reordering a stream."""
+
+    period_min: float
+    period_max: float
+    latency_mean: float = 0.002
+    latency_jitter: float = 0.001
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.period_min <= self.period_max):
+            raise ConfigError(
+                f"stream periods need 0 < period_min <= period_max, got "
+                f"{self.period_min}, {self.period_max}"
+            )
+        if (
+            self.latency_mean < 0
+            or self.latency_jitter < 0
+            or self.latency_jitter > self.latency_mean
+        ):
+            raise ConfigError(
+                f"stream latency needs 0 <= latency_jitter <= latency_mean, got "
+                f"{self.latency_mean} +- {self.latency_jitter}"
+            )
+
+
+@dataclass(frozen=True)
+class PortsConfig:
+    """The YARP ports a session publishes and how their dumps are stamped."""
+
+    joints: StreamTiming = StreamTiming(0.010, 0.030)
+    skin: StreamTiming = StreamTiming(0.030, 0.070)
+    epoch_offset: float = 1_700_000_000.0  # added to sim time so stamps look like UNIX time
+    prefix: str = "/icubSim"
+    stamp: str = "tx"  # data.log stamps: "tx", "rx" or "tx+rx" (yarpdatadumper --txTime --rxTime)
+    float_style: str = "repr"
+
+    def __post_init__(self) -> None:
+        if self.stamp not in ("tx", "rx", "tx+rx"):
+            raise ConfigError(f"ports.stamp must be 'tx', 'rx' or 'tx+rx', got {self.stamp!r}")
+        if self.float_style not in ("repr", "g15", "yarp2"):
+            raise ConfigError(
+                f"ports.float_style must be repr, g15 or yarp2, got {self.float_style!r}"
+            )
+        if not self.prefix.startswith("/"):
+            raise ConfigError(f"ports.prefix must start with '/', got {self.prefix!r}")
+
+
+# --- babbling -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RandomStepConfig:
+    """Seed 001 §3.5 random-step babbling.
+
+    `ranges`: babbled motor -> (min, max) degrees (Table 3.2 mapped onto motors, see
+    `devrobot.icub.THESIS_BABBLING_RANGES`); `hold_pose`: (motor, degrees) for the arm motors
+    that are not babbled (chosen so that the babbling really produces self-touch);
+    `arms`: "alternate" (one arm babbles while the other holds still, switching every
+    `switch_every` moves), "left", "right" or "both". The held arm's pose is redrawn from the
+    ranges every `restart_every` moves (the start pose changes during the session).
+    """
+
+    step_sizes: tuple[int, ...] = RANDOM_STEP_SIZES
+    ranges: tuple[tuple[str, float, float], ...] = tuple(
+        (m, lo, hi) for m, (lo, hi) in THESIS_BABBLING_RANGES.items()
+    )
+    hold_pose: tuple[tuple[str, float], ...] = (("shoulder_yaw", 45.0),)
+    arms: str = "alternate"
+    switch_every: int = 20
+    restart_every: int = 40
+    settle_velocity: float = 2.0  # deg/s: joints count as settled below this speed
+    settle_hold: float = 0.05  # s the joints must stay below settle_velocity
+    settle_timeout: float = 2.0  # s: give up waiting (a blocked arm) and count the sample anyway
+    dwell: float = 0.2  # s spent at the settled pose (skin samples there count)
+
+    def __post_init__(self) -> None:
+        if not self.step_sizes or any(k <= 0 for k in self.step_sizes):
+            raise ConfigError(f"babbling.step_sizes must be positive, got {self.step_sizes}")
+        for m, lo, hi in self.ranges:
+            if m not in ARM_MOTORS:
+                raise ConfigError(f"babbling.ranges: unknown motor {m!r}; expected {ARM_MOTORS}")
+            if lo > hi:
+                raise ConfigError(f"babbling.ranges[{m}]: min {lo} > max {hi}")
+        if self.arms not in ("alternate", "left", "right", "both"):
+            raise ConfigError(f"babbling.arms must be alternate/left/right/both, got {self.arms!r}")
+        if self.switch_every < 1 or self.restart_every < 1:
+            raise ConfigError("babbling.switch_every and restart_every must be >= 1")
+
+
+@dataclass(frozen=True)
+class SinusoidalConfig:
+    """icub-hri `babbling` module: ref = start + A sin(2 pi f t), v = 10 (ref - enc), |v| <= 20.
+
+    Defaults are the module's code defaults (A = 5 deg, f = 0.2 Hz, 20 s per babble); its
+    config file uses A = 20, f = 0.1, 10 s. `part`: "arm" (joints 0-6) or "hand" (7-15);
+    `start_pose`: 16 degrees; the start pose is jittered by +-`start_jitter` deg on arm joints
+    for each new babble (the thesis varied it to widen coverage).
+    """
+
+    amplitude: float = 5.0
+    frequency: float = 0.2
+    babble_duration: float = 20.0
+    part: str = "arm"
+    arm: str = "left"
+    gain: float = 10.0
+    max_velocity: float = 20.0
+    start_pose: tuple[float, ...] = (-55, 35, 0, 50, -45, 0, 0, 0, 10, 0, 0, 0, 0, 0, 0, 0)
+    start_jitter: float = 0.0
+    move_to_start_time: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.part not in ("arm", "hand"):
+            raise ConfigError(f"sinusoidal.part must be 'arm' or 'hand', got {self.part!r}")
+        if self.arm not in ("left", "right"):
+            raise ConfigError(f"sinusoidal.arm must be 'left' or 'right', got {self.arm!r}")
+        if len(self.start_pose) != 16:
+            raise ConfigError(f"sinusoidal.start_pose needs 16 values, got {len(self.start_pose)}")
+        if self.frequency <= 0 or self.babble_duration <= 0 or self.max_velocity <= 0:
+            raise ConfigError("sinusoidal frequency, babble_duration, max_velocity must be > 0")
+
+
+@dataclass(frozen=True)
+class KinematicConfig:
+    """Kinematic sampling: no dynamics; each move is swept from the last configuration toward the
+    new target and stops at first contact (see `devrobot.control.kinematic`)."""
+
+    max_depth: float = 0.003  # m: deepest interpenetration ever recorded (skin compliance)
+    sweep_step: float = 0.01  # m: largest Cartesian travel of any point between sweep checks
+    bisection_tolerance: float = 0.0005  # m: stop refining once depth is within this
+    max_bisections: int = 12
+
+    def __post_init__(self) -> None:
+        if not (0 < self.bisection_tolerance < self.max_depth):
+            raise ConfigError("kinematic: need 0 < bisection_tolerance < max_depth")
+        if self.sweep_step <= 0 or self.max_bisections < 1:
+            raise ConfigError("kinematic: sweep_step must be > 0 and max_bisections >= 1")
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """A whole babbling session: scene, ports, controller, length, seed."""
+
+    mode: str = "random"  # "random", "sinusoidal" or "kinematic"
+    seed: int = 0
+    duration: float = 600.0  # simulated seconds (random, sinusoidal)
+    samples: int = 10_000  # configurations (kinematic)
+    control_dt: float = 0.0125  # s (80 Hz); a whole multiple of physics_dt
+    flush_interval: float = 5.0  # simulated seconds between flushes + checkpoints
+    snapshot_interval: float = 0.25  # s between in-memory good states (blow-up recovery)
+    max_joint_velocity: float = 2000.0  # deg/s above which the physics has blown up
+    limit_tolerance: float = 10.0  # deg a joint may be outside its limits before it is a blow-up
+    physics: PhysicsConfig = PhysicsConfig()
+    torso: TorsoConfig = TorsoConfig()
+    skin: SkinConfig = SkinConfig()
+    ports: PortsConfig = PortsConfig()
+    babbling: RandomStepConfig = RandomStepConfig()
+    sinusoidal: SinusoidalConfig = SinusoidalConfig()
+    kinematic: KinematicConfig = KinematicConfig()
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("random", "sinusoidal", "kinematic"):
+            raise ConfigError(f"mode must be random, sinusoidal or kinematic, got {self.mode!r}")
+        if self.duration <= 0 or self.samples <= 0:
+            raise ConfigError("duration and samples must be > 0")
+        ratio = self.control_dt / self.physics.physics_dt
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6:
+            raise ConfigError(
+                f"control_dt ({self.control_dt} s) must be a whole multiple of physics_dt "
+                f"({self.physics.physics_dt} s); got {ratio:.6f} steps"
+            )
+        if self.flush_interval <= 0 or self.snapshot_interval <= 0:
+            raise ConfigError("flush_interval and snapshot_interval must be > 0")
+
+
+# --- loading and saving -------------------------------------------------------------------------
+def to_dict(config: Any) -> dict:
+    """A JSON-ready dict of a (nested) config dataclass."""
+    return dataclasses.asdict(config)
+
+
+def _coerce(tp: Any, value: Any, where: str) -> Any:
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where}: expected a table, got {type(value).__name__}")
+        return from_dict(tp, value, where)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where}: expected a list, got {type(value).__name__}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+        if len(args) != len(value):
+            raise ConfigError(f"{where}: expected {len(args)} values, got {len(value)}")
+        return tuple(_coerce(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if origin in (typing.Union, types.UnionType):
+        errors = []
+        for arg in typing.get_args(tp):
+            if arg is type(None):
+                if value is None:
+                    return None
+                continue
+            try:
+                return _coerce(arg, value, where)
+            except ConfigError as exc:
+                errors.append(str(exc))
+        raise ConfigError("; ".join(errors) or f"{where}: invalid value {value!r}")
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        return value
+    return value
+
+
+def from_dict(cls: type, data: dict, where: str = "config") -> Any:
+    """Build dataclass `cls` from a dict, checking keys and types; errors name `where.key`."""
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; expected some of {sorted(names)}")
+    kwargs = {k: _coerce(hints[k], v, f"{where}.{k}") for k, v in data.items()}
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def load_config(path: str | Path, cls: type = SessionConfig) -> Any:
+    """Load a TOML file into `cls`; errors name the file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    return from_dict(cls, data, str(path))
+
+
+def replace(config: Any, **changes: Any) -> Any:
+    """`dataclasses.replace` that also accepts dotted keys for nested configs: 'skin.mode'."""
+    nested: dict[str, dict[str, Any]] = {}
+    direct = {}
+    for key, value in changes.items():
+        head, _, rest = key.partition(".")
+        if rest:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            direct[key] = value
+    for head, sub in nested.items():
+        direct[head] = replace(getattr(config, head), **sub)
+    return dataclasses.replace(config, **direct)
+
+
+__all__ = [
+    "ConfigError",
+    "KinematicConfig",
+    "PhysicsConfig",
+    "PortsConfig",
+    "RandomStepConfig",
+    "SessionConfig",
+    "SinusoidalConfig",
+    "SkinConfig",
+    "StreamTiming",
+    "TorsoConfig",
+    "from_dict",
+    "load_config",
+    "replace",
+    "to_dict",
+]

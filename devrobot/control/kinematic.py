@@ -1,0 +1,191 @@
+"""Fast kinematic sampling of labeled configurations: no dynamics, swept moves that stop at
+first contact, the way a real arm is stopped by its own body.
+
+Each move of the random-step walk (`RandomStepBabbler.next_targets`) goes from the last recorded
+configuration q0 toward the new target q1 along the joint-space segment q(s) = q0 + s (q1 - q0).
+
+Stopping rule (documented and tested):
+1. Conservative advancement. At q(s), one collision query reports every unfiltered link pair
+   closer than the query threshold with its distance d. A point of link L moves at most
+   D_L = sum_j r[L, j] |q1_j - q0_j| per unit s (`Torso.motion_radii`), so pair (A, B) cannot
+   meet before s + d / (D_A + D_B); pairs not reported are at least `threshold` apart. The sweep
+   jumps to the smallest such s (but at least `sweep_step / max D` ahead, so it always
+   progresses, and no point ever travels more than `sweep_step` between checks when nothing is
+   near).
+2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
+   (penetration > 0): the arm touched something.
+3. If at that s any penetration exceeds `max_depth` (the skin's compliance), bisect between the
+   last contact-free s and it until 0 < depth <= max_depth (or `max_bisections` are spent; then
+   the contact-free end is taken). A recorded configuration is never deeper than `max_depth`.
+4. Pairs already touching at q0 may stay in contact (sliding along the surface) as long as they
+   stay within `max_depth`; rule 3 applies to them too.
+5. Without any contact the move reaches q1.
+
+A restart pose (a jump, not a sweep) that penetrates deeper than `max_depth` is redrawn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devrobot.config import KinematicConfig, RandomStepConfig
+from devrobot.control.babbling import RandomStepBabbler
+
+DEG = np.pi / 180.0
+
+
+@dataclass
+class SweepResult:
+    """Where a move stopped: fraction s of the segment, configuration, why, and cost."""
+
+    s: float
+    motors_deg: np.ndarray
+    reason: str  # "target", "contact" or "depth"
+    checks: int
+    depth: float
+
+
+class KinematicSampler:
+    """Random-step walk in the kinematic scene with swept, contact-stopped moves."""
+
+    def __init__(
+        self,
+        scene,
+        config: KinematicConfig,
+        babbling: RandomStepConfig,
+        rng: np.random.Generator,
+        query_threshold: float,
+    ) -> None:
+        self.scene = scene
+        self.config = config
+        self.walk = RandomStepBabbler(babbling, rng)
+        self.threshold = query_threshold
+        torso = scene.torso
+        self.radii = torso.motion_radii()  # (links + 1, joints)
+        self.coupling = torso.coupling
+        # Rows of links on each arm, and each link's own joint (for sibling fingers).
+        side_of = {link + 1: part.split("_", 1)[0] for link, part in torso.link_part.items()}
+        self.arm_rows = {
+            side: np.array([r for r, sd in side_of.items() if sd == side], dtype=np.int64)
+            for side in ("left", "right")
+        }
+        own = np.zeros_like(self.radii)
+        col = {int(j): k for k, j in enumerate(torso.joint_ids)}
+        for link in range(len(torso.link_names)):
+            if link in col:
+                own[link + 1, col[link]] = self.radii[link + 1, col[link]]
+        self.own_radii = own
+        self.current: np.ndarray | None = None
+        self.redrawn = 0
+        self._last_query = None  # (configuration, result): the sweep starts where the last ended
+
+    def reset(self) -> np.ndarray:
+        torso = self.scene.torso
+        targets = self.walk.initial_targets(torso.rest_motors_deg, torso.clip_motors)
+        self.current = self._place_restart(targets)
+        return self.current
+
+    def _place_restart(self, targets: np.ndarray) -> np.ndarray:
+        """Jump to a restart pose; redraw while it penetrates deeper than max_depth."""
+        for _ in range(100):
+            self.scene.set_configuration(targets)
+            if self.scene.max_penetration() <= self.config.max_depth:
+                return targets.copy()
+            self.redrawn += 1
+            for side in ("left", "right"):
+                self.walk._random_pose(side)
+            targets = self.scene.torso.clip_motors(self.walk.targets)
+            self.walk.targets = targets
+        raise RuntimeError("kinematic sampler: no restart pose within max_depth after 100 draws")
+
+    def next_sample(self) -> SweepResult:
+        """Babble one move, sweep it, leave the scene at the stopping configuration."""
+        q0 = self.current
+        restart = (self.walk.moves + 1) % self.walk.config.restart_every == 0
+        q1 = self.walk.next_targets(self.scene.torso.clip_motors).copy()
+        if restart:
+            self.current = self._place_restart(q1)
+            return SweepResult(1.0, self.current, "target", 1, self.scene.max_penetration())
+        result = self.sweep(q0, q1)
+        self.current = result.motors_deg
+        # The walk continues from where the arm stopped.
+        self.walk.targets = result.motors_deg.copy()
+        return result
+
+    # -- the sweep ------------------------------------------------------------------------------
+    def _query(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Contacts at configuration q: link_a, link_b, pair keys, signed distances (m)."""
+        if self._last_query is not None and np.array_equal(self._last_query[0], q):
+            return self._last_query[1]
+        self.scene.set_configuration(q)
+        ids, distance = self.scene.contact_distances()
+        body = self.scene.torso.body
+        link_b = np.where(ids[:, 1] == body, ids[:, 3], -2)  # -2: another body
+        result = (ids[:, 2], link_b, link_b * 1000 + ids[:, 2], distance)
+        self._last_query = (q.copy(), result)
+        return result
+
+    def sweep(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
+        cfg = self.config
+        dq_joint = np.abs(self.coupling @ ((q1 - q0) * DEG))  # rad per unit s, per joint
+        travel = self.radii @ dq_joint  # (links + 1,) max displacement per unit s (m)
+        max_travel = float(travel.max())
+        if max_travel <= 0:
+            self.scene.set_configuration(q1)
+            return SweepResult(1.0, q1, "target", 1, self.scene.max_penetration())
+        min_step = cfg.sweep_step / max_travel
+        # Unreported pairs are >= threshold apart; their relative speed is at most the fastest
+        # point of each arm plus a finger's own joint (siblings on one hand).
+        far_rel = sum(float(travel[rows].max(initial=0.0)) for rows in self.arm_rows.values())
+        far_rel += float((self.own_radii @ dq_joint).max())
+        far_step = self.threshold / max(far_rel, 1e-12)
+
+        def q_at(s: float) -> np.ndarray:
+            return q0 + s * (q1 - q0)
+
+        link_a, link_b, keys, distance = self._query(q0)
+        touching0 = set(keys[distance < 0].tolist())
+        s = 0.0
+        checks = 1
+        while True:
+            # Conservative advancement from the current check's separated pairs.
+            apart = distance >= 0
+            step = min(far_step, 1.0)
+            if apart.any():
+                rel = travel[link_a[apart] + 1] + travel[np.maximum(link_b[apart], -1) + 1]
+                with np.errstate(divide="ignore"):
+                    safe = np.where(rel > 0, distance[apart] / rel, np.inf)
+                step = min(step, float(safe.min()))
+            s_next = min(1.0, s + max(step, min_step))
+            link_a, link_b, keys, distance = self._query(q_at(s_next))
+            checks += 1
+            depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
+            if depth > cfg.max_depth:
+                return self._bisect(q_at, s, s_next, checks)
+            if depth > 0 and any(k not in touching0 for k in keys[distance < 0].tolist()):
+                return SweepResult(s_next, q_at(s_next), "contact", checks, depth)
+            if s_next >= 1.0:
+                return SweepResult(1.0, q1.copy(), "target", checks, depth)
+            s = s_next
+
+    def _bisect(self, q_at, s_lo: float, s_hi: float, checks: int) -> SweepResult:
+        """Find s in (s_lo, s_hi] with 0 < depth <= max_depth; s_lo is within max_depth."""
+        cfg = self.config
+        for _ in range(cfg.max_bisections):
+            mid = 0.5 * (s_lo + s_hi)
+            self.scene.set_configuration(q_at(mid))
+            checks += 1
+            depth = self.scene.max_penetration()
+            if depth > cfg.max_depth:
+                s_hi = mid
+            elif depth > 0.0:
+                return SweepResult(mid, q_at(mid), "depth", checks, depth)
+            else:
+                s_lo = mid
+            if (s_hi - s_lo) <= 1e-6:
+                break
+        self.scene.set_configuration(q_at(s_lo))
+        checks += 1
+        return SweepResult(s_lo, q_at(s_lo), "depth", checks, self.scene.max_penetration())

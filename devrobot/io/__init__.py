@@ -1,0 +1,1 @@
+"""File formats: yarpdatadumper dumps, skinGui position files and atomic file helpers."""

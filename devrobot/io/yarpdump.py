@@ -1,0 +1,1208 @@
+"""yarpdatadumper-format dumps: one folder per port holding ``info.log`` and ``data.log``.
+
+Layout (as written by YARP's ``yarpdatadumper``)::
+
+    <root>/icubSim_skin_left_hand_comp/info.log   Type: Bottle;  Stamp: tx;  [t] /port [connected]
+    <root>/icubSim_skin_left_hand_comp/data.log   <seq> <tx> [<rx>] <bottle payload>
+
+Times are seconds (``%.6f``); ``seq`` is the envelope count (-1 when a message had no envelope).
+
+Writer side: :func:`dump_folder_name`, :func:`unique_dump_folder`, :func:`format_floats`,
+:class:`PortDumpWriter`, :class:`DumpSet`.
+
+Reader side: :func:`read_info_log`, :func:`parse_data_log`, :func:`read_port_dump`,
+:func:`find_port_dumps`. The reader never crashes on bad input and never drops a line silently:
+every rejected line or anomaly is counted in a :class:`ProblemReport`.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import os
+import re
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from devrobot.io.atomic import atomic_write_text
+
+__all__ = [
+    "DATA_LOG",
+    "FLAG_KINDS",
+    "FLOAT_STYLES",
+    "INFO_LOG",
+    "PROBLEM_KINDS",
+    "REJECT_KINDS",
+    "STAMP_MODES",
+    "STREAM_KINDS",
+    "DumpFormatError",
+    "DumpSet",
+    "DumpWarning",
+    "InfoLog",
+    "ParsedLog",
+    "PortDump",
+    "PortDumpWriter",
+    "ProblemReport",
+    "dump_folder_name",
+    "find_port_dumps",
+    "format_floats",
+    "parse_data_log",
+    "parse_info_log",
+    "read_info_log",
+    "read_port_dump",
+    "unique_dump_folder",
+]
+
+INFO_LOG = "info.log"
+DATA_LOG = "data.log"
+STAMP_MODES = ("tx", "rx", "tx+rx")
+FLOAT_STYLES = ("repr", "g15", "yarp2")
+
+#: Kinds of problem that remove a line from the parsed arrays.
+REJECT_KINDS = ("truncated_line", "wrong_width", "non_numeric", "blank_line")
+#: Kinds of anomaly that are counted but whose rows are kept.
+FLAG_KINDS = ("seq_duplicate", "seq_decreasing", "time_backwards", "string_leaf")
+#: Whole-stream problems.
+STREAM_KINDS = ("empty_stream",)
+PROBLEM_KINDS = REJECT_KINDS + FLAG_KINDS + STREAM_KINDS
+
+
+class DumpFormatError(ValueError):
+    """A dump file does not follow the yarpdatadumper format (message starts ``file:line:``)."""
+
+
+class DumpWarning(UserWarning):
+    """Something odd but recoverable was found while scanning dump folders."""
+
+
+def _check_stamp(stamp: str) -> str:
+    if stamp not in STAMP_MODES:
+        raise ValueError(f"stamp must be one of {STAMP_MODES}, got {stamp!r}")
+    return stamp
+
+
+def _check_style(style: str) -> str:
+    if style not in FLOAT_STYLES:
+        raise ValueError(f"float_style must be one of {FLOAT_STYLES}, got {style!r}")
+    return style
+
+
+# --------------------------------------------------------------------------------------------
+# Folder names
+# --------------------------------------------------------------------------------------------
+
+_FOLDER_BAD_CHARS = re.compile(r'[/\\:*?|<>"]')
+
+
+def dump_folder_name(port_name: str) -> str:
+    """Folder name yarpdatadumper uses for ``port_name``.
+
+    The leading ``/`` is dropped; remaining ``/`` and any of ``\\ : * ? | < > "`` become ``_``:
+    ``/icubSim/skin/left_hand_comp`` -> ``icubSim_skin_left_hand_comp``.
+    """
+    name = port_name[1:] if port_name.startswith("/") else port_name
+    name = _FOLDER_BAD_CHARS.sub("_", name)
+    if not name.strip() or name in (".", ".."):
+        raise ValueError(f"port name {port_name!r} gives no usable folder name")
+    return name
+
+
+def unique_dump_folder(
+    root: str | os.PathLike[str], port_name: str, *, create: bool = True
+) -> Path:
+    """First free folder ``<root>/<name>``, ``<name>_00001``, ``<name>_00002``, ...
+
+    With ``create`` (default) the folder is created here, so two writers can never get the
+    same folder; without it only a currently free path is returned.
+    """
+    root = Path(root)
+    base = dump_folder_name(port_name)
+    if create:
+        root.mkdir(parents=True, exist_ok=True)
+    for i in range(100_000):
+        candidate = root / (base if i == 0 else f"{base}_{i:05d}")
+        if create:
+            try:
+                candidate.mkdir()
+            except FileExistsError:
+                continue
+            return candidate
+        if not candidate.exists():
+            return candidate
+    raise FileExistsError(f"no free dump folder name for {port_name!r} under {root}")
+
+
+# --------------------------------------------------------------------------------------------
+# Float formatting
+# --------------------------------------------------------------------------------------------
+
+_INTLIKE_TOKEN = re.compile(r"(?<!\S)([+-]?\d+)(?!\S)")
+_TRAILING_ZEROS = re.compile(r"(\.\d)(\d*?)0+(?!\S)")
+
+
+def format_floats(values: Any, style: str = "repr") -> str:
+    """Bottle text for a 1-D float array: values separated by single spaces.
+
+    ``style``: ``"repr"`` shortest round-trip repr (bit-exact on reading back), ``"g15"``
+    ``%.15g`` always with a ``.`` or exponent (``59.0``), ``"yarp2"`` ``%f`` with trailing
+    zeros stripped but ``.0`` kept (``59.0``, ``0.7286``, ``-0.0``; lossy below 1e-6).
+    """
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    elif arr.ndim != 1:
+        raise ValueError(f"expected a 1-D array of values, got shape {arr.shape}")
+    items = arr.tolist()
+    if style == "repr":
+        return " ".join(map(float.__repr__, items))
+    if style == "g15":
+        return _INTLIKE_TOKEN.sub(r"\1.0", " ".join(map("%.15g".__mod__, items)))
+    if style == "yarp2":
+        return _TRAILING_ZEROS.sub(r"\1\2", " ".join(map("%f".__mod__, items)))
+    raise ValueError(f"float_style must be one of {FLOAT_STYLES}, got {style!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# Writer
+# --------------------------------------------------------------------------------------------
+
+
+def _append_fsync(path: Path, data: bytes) -> int:
+    """Append ``data`` to ``path`` durably; on failure cut the file back. Returns the new size."""
+    with open(path, "ab") as fh:
+        start = os.fstat(fh.fileno()).st_size
+        try:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        except BaseException:
+            try:
+                fh.truncate(start)
+            except OSError:
+                pass
+            raise
+        return os.fstat(fh.fileno()).st_size
+
+
+def _truncate_at_line_boundary(path: Path, size: int) -> None:
+    """Cut ``path`` to ``size`` bytes, which must be 0 or just after a newline."""
+    if size < 0:
+        raise ValueError(f"{path}: cannot truncate to a negative size ({size})")
+    if not path.exists():
+        if size == 0:
+            path.touch()
+            return
+        raise DumpFormatError(f"{path}: missing, cannot resume at byte {size}")
+    with open(path, "r+b") as fh:
+        actual = os.fstat(fh.fileno()).st_size
+        if size > actual:
+            raise DumpFormatError(
+                f"{path}: checkpoint size {size} bytes exceeds the file size {actual} bytes"
+            )
+        if size > 0:
+            fh.seek(size - 1)
+            if fh.read(1) != b"\n":
+                raise DumpFormatError(f"{path}: byte {size} is not at the end of a line")
+        fh.truncate(size)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+class PortDumpWriter:
+    """Appends one port's messages to ``<root>/<folder>/data.log`` in yarpdatadumper format.
+
+    Lines are buffered in memory by :meth:`write` and reach the disk (fsync'ed) on
+    :meth:`flush`, whose returned byte size is what a checkpoint records for :meth:`reopen`.
+    """
+
+    def __init__(
+        self,
+        root: str | os.PathLike[str],
+        port_name: str,
+        *,
+        stamp: str = "tx",
+        float_style: str = "repr",
+        remote: str | None = None,
+        folder: str | None = None,
+        data_type: str = "Bottle",
+    ) -> None:
+        self.port_name = port_name
+        self.stamp_mode = _check_stamp(stamp)
+        self.float_style = _check_style(float_style)
+        self.remote = remote if remote is not None else port_name
+        root = Path(root)
+        if folder is None:
+            self._path = unique_dump_folder(root, port_name)
+        else:
+            self._path = root / folder
+            self._path.mkdir(parents=True, exist_ok=True)
+        info_path = self._path / INFO_LOG
+        if info_path.exists():
+            existing = read_info_log(info_path).stamp
+            if existing is not None and existing != stamp:
+                raise ValueError(f"{info_path}: existing dump has Stamp {existing}, not {stamp}")
+        else:
+            atomic_write_text(info_path, f"Type: {data_type};\nStamp: {stamp};\n")
+        self._data_path = self._path / DATA_LOG
+        with open(self._data_path, "ab") as fh:
+            self._size = os.fstat(fh.fileno()).st_size
+        self._buffer: list[str] = []
+        self._closed = False
+
+    @property
+    def path(self) -> Path:
+        """The port folder."""
+        return self._path
+
+    @property
+    def data_path(self) -> Path:
+        """``<folder>/data.log``."""
+        return self._data_path
+
+    @property
+    def info_path(self) -> Path:
+        """``<folder>/info.log``."""
+        return self._path / INFO_LOG
+
+    @property
+    def size(self) -> int:
+        """Bytes of ``data.log`` on disk as of the last flush."""
+        return self._size
+
+    @property
+    def pending(self) -> int:
+        """Number of buffered lines not yet flushed."""
+        return len(self._buffer)
+
+    @property
+    def closed(self) -> bool:
+        """True after :meth:`close`."""
+        return self._closed
+
+    def connect_event(self, time_s: float, connected: bool = True) -> None:
+        """Append ``[<time_s>] <remote> [connected|disconnected]`` to ``info.log`` (time in s)."""
+        state = "connected" if connected else "disconnected"
+        line = f"[{float(time_s):.6f}] {self.remote} [{state}]\n"
+        _append_fsync(self.info_path, line.encode("utf-8"))
+
+    def write(self, seq: int, stamp: float, values: Any, rx: float | None = None) -> None:
+        """Buffer one message: envelope count ``seq``, time ``stamp`` (s), 1-D float ``values``.
+
+        ``stamp`` is the tx time (or the rx time for ``stamp="rx"``); ``rx`` (s) is required
+        exactly when the writer stamps ``"tx+rx"``.
+        """
+        if self._closed:
+            raise ValueError(f"write to closed dump writer for {self.port_name}")
+        seq = operator.index(seq)
+        if not math.isfinite(stamp):
+            raise ValueError(f"timestamp must be finite, got {stamp!r}")
+        if self.stamp_mode == "tx+rx":
+            if rx is None or not math.isfinite(rx):
+                raise ValueError(f"stamp='tx+rx' needs a finite rx time, got {rx!r}")
+            head = f"{seq} {stamp:.6f} {rx:.6f}"
+        else:
+            if rx is not None:
+                raise ValueError(f"rx given but the writer stamps {self.stamp_mode!r} only")
+            head = f"{seq} {stamp:.6f}"
+        payload = format_floats(values, self.float_style)
+        self._buffer.append(f"{head} {payload}\n" if payload else f"{head}\n")
+
+    def flush(self) -> int:
+        """Append buffered lines to ``data.log`` with fsync; returns its size in bytes."""
+        if self._buffer:
+            data = "".join(self._buffer).encode("ascii")
+            self._size = _append_fsync(self._data_path, data)
+            self._buffer.clear()
+        return self._size
+
+    def close(self, time_s: float | None = None) -> None:
+        """Flush, then log a ``[disconnected]`` event at ``time_s`` (s) when given."""
+        if self._closed:
+            return
+        self.flush()
+        if time_s is not None:
+            self.connect_event(time_s, connected=False)
+        self._closed = True
+
+    def __enter__(self) -> PortDumpWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"PortDumpWriter({self.port_name!r}, path={str(self._path)!r}, size={self._size})"
+
+    @classmethod
+    def reopen(
+        cls,
+        folder: str | os.PathLike[str],
+        *,
+        truncate_to: int,
+        float_style: str = "repr",
+        port_name: str | None = None,
+        remote: str | None = None,
+    ) -> PortDumpWriter:
+        """Resume an existing dump: cut ``data.log`` back to ``truncate_to`` bytes and append.
+
+        ``truncate_to`` is the size :meth:`flush` returned at the last checkpoint; it must be 0
+        or fall just after a newline. Stamp mode, data type and port come from ``info.log``.
+        """
+        folder = Path(folder)
+        info = read_info_log(folder / INFO_LOG)
+        _truncate_at_line_boundary(folder / DATA_LOG, int(truncate_to))
+        name = port_name or info.port_name or "/" + folder.name
+        return cls(
+            folder.parent,
+            name,
+            stamp=info.stamp or "tx",
+            float_style=float_style,
+            remote=remote if remote is not None else (info.port_name or name),
+            folder=folder.name,
+            data_type=info.type or "Bottle",
+        )
+
+
+class DumpSet:
+    """Several :class:`PortDumpWriter` under one root, keyed by port name."""
+
+    def __init__(
+        self, root: str | os.PathLike[str], *, stamp: str = "tx", float_style: str = "repr"
+    ) -> None:
+        self.root = Path(root)
+        self.stamp = _check_stamp(stamp)
+        self.float_style = _check_style(float_style)
+        self._writers: dict[str, PortDumpWriter] = {}
+
+    def add(
+        self,
+        port_name: str,
+        *,
+        remote: str | None = None,
+        folder: str | None = None,
+        stamp: str | None = None,
+        float_style: str | None = None,
+    ) -> PortDumpWriter:
+        """Create the writer for ``port_name`` (a new unique folder unless ``folder`` is given)."""
+        if port_name in self._writers:
+            raise KeyError(f"port {port_name!r} already has a writer")
+        writer = PortDumpWriter(
+            self.root,
+            port_name,
+            stamp=stamp or self.stamp,
+            float_style=float_style or self.float_style,
+            remote=remote,
+            folder=folder,
+        )
+        self._writers[port_name] = writer
+        return writer
+
+    def __getitem__(self, port_name: str) -> PortDumpWriter:
+        return self._writers[port_name]
+
+    def __contains__(self, port_name: object) -> bool:
+        return port_name in self._writers
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._writers)
+
+    def __len__(self) -> int:
+        return len(self._writers)
+
+    def write(
+        self, port_name: str, seq: int, stamp: float, values: Any, rx: float | None = None
+    ) -> None:
+        """Buffer one message on ``port_name`` (see :meth:`PortDumpWriter.write`)."""
+        self._writers[port_name].write(seq, stamp, values, rx)
+
+    def connect_all(self, time_s: float, connected: bool = True) -> None:
+        """Log a connection event at ``time_s`` (s) on every port."""
+        for writer in self._writers.values():
+            writer.connect_event(time_s, connected)
+
+    def flush_all(self) -> dict[str, int]:
+        """Flush every writer; returns ``{port: data.log size in bytes}``."""
+        return {port: writer.flush() for port, writer in self._writers.items()}
+
+    def checkpoint(self) -> dict[str, dict[str, Any]]:
+        """Flush all and return JSON-able ``{port: {"folder": name, "size": bytes}}`` for resume."""
+        sizes = self.flush_all()
+        return {
+            port: {"folder": self._writers[port].path.name, "size": size}
+            for port, size in sizes.items()
+        }
+
+    def close_all(self, time_s: float | None = None) -> None:
+        """Close every writer (``[disconnected]`` events at ``time_s`` s when given)."""
+        for writer in self._writers.values():
+            writer.close(time_s)
+
+    def __enter__(self) -> DumpSet:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close_all()
+
+    @classmethod
+    def resume(
+        cls,
+        root: str | os.PathLike[str],
+        state: Mapping[str, Mapping[str, Any]],
+        *,
+        float_style: str = "repr",
+    ) -> DumpSet:
+        """Reopen every writer recorded by :meth:`checkpoint`, truncating to the recorded sizes."""
+        dumps = cls(root, float_style=float_style)
+        for port, entry in state.items():
+            writer = PortDumpWriter.reopen(
+                dumps.root / str(entry["folder"]),
+                truncate_to=int(entry["size"]),
+                float_style=float_style,
+                port_name=port,
+            )
+            dumps._writers[port] = writer
+        return dumps
+
+
+# --------------------------------------------------------------------------------------------
+# info.log
+# --------------------------------------------------------------------------------------------
+
+_INFO_TYPE = re.compile(r"^\s*Type:\s*(.*?)\s*;?\s*$")
+_INFO_STAMP = re.compile(r"^\s*Stamp:\s*(.*?)\s*;?\s*$")
+_INFO_EVENT = re.compile(r"^\s*\[\s*([^\]\s]+)\s*\]\s+(\S+)\s+\[(connected|disconnected)\]\s*$")
+_STAMP_ALIASES = {"tx": "tx", "rx": "rx", "tx+rx": "tx+rx", "rx+tx": "tx+rx"}
+
+
+@dataclass
+class InfoLog:
+    """Contents of an ``info.log``.
+
+    ``events`` holds ``(time_s, remote_port, connected)``; ``unparsed`` holds
+    ``(line_number, text)`` for lines that matched nothing.
+    """
+
+    type: str | None = None
+    stamp: str | None = None
+    port_name: str | None = None
+    events: list[tuple[float, str, bool]] = field(default_factory=list)
+    unparsed: list[tuple[int, str]] = field(default_factory=list)
+    path: Path | None = None
+
+
+def parse_info_log(text: str, *, path: Path | None = None) -> InfoLog:
+    """Parse ``info.log`` text (see :func:`read_info_log`)."""
+    info = InfoLog(path=path)
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        m = _INFO_EVENT.match(line)
+        if m:
+            try:
+                time_s = float(m.group(1))
+            except ValueError:
+                info.unparsed.append((number, raw))
+                continue
+            info.events.append((time_s, m.group(2), m.group(3) == "connected"))
+            if info.port_name is None:
+                info.port_name = m.group(2)
+            continue
+        m = _INFO_TYPE.match(line)
+        if m and info.type is None:
+            info.type = m.group(1)
+            continue
+        m = _INFO_STAMP.match(line)
+        if m and info.stamp is None and m.group(1).replace(" ", "") in _STAMP_ALIASES:
+            info.stamp = _STAMP_ALIASES[m.group(1).replace(" ", "")]
+            continue
+        info.unparsed.append((number, raw))
+    return info
+
+
+def read_info_log(path: str | os.PathLike[str]) -> InfoLog:
+    """Read ``info.log``: data type, stamp mode (None if the line is missing), connection events.
+
+    ``port_name`` is the remote port of the first connection event (None when there is none).
+    """
+    p = Path(path)
+    text = p.read_bytes().decode("utf-8", errors="replace")
+    return parse_info_log(text, path=p)
+
+
+# --------------------------------------------------------------------------------------------
+# Problem report
+# --------------------------------------------------------------------------------------------
+
+
+def _zero_counts() -> dict[str, int]:
+    return dict.fromkeys(PROBLEM_KINDS, 0)
+
+
+@dataclass
+class ProblemReport:
+    """Counts of rejected lines and anomalies found while parsing one ``data.log``.
+
+    ``first_line`` / ``first_message`` give, per kind, the 1-based line number and a
+    ``"expected ..., got ..."`` description of its first occurrence.
+    """
+
+    source: str = "<data.log>"
+    counts: dict[str, int] = field(default_factory=_zero_counts)
+    first_line: dict[str, int] = field(default_factory=dict)
+    first_message: dict[str, str] = field(default_factory=dict)
+    n_lines: int = 0
+    n_accepted: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, kind: str, line: int, message: str, count: int = 1) -> None:
+        """Record ``count`` occurrences of ``kind``, the earliest of which is at ``line``."""
+        if kind not in self.counts:
+            raise KeyError(f"unknown problem kind {kind!r}; known: {PROBLEM_KINDS}")
+        if count <= 0:
+            return
+        self.counts[kind] += int(count)
+        if kind not in self.first_line or line < self.first_line[kind]:
+            self.first_line[kind] = int(line)
+            self.first_message[kind] = message
+
+    def __getitem__(self, kind: str) -> int:
+        return self.counts[kind]
+
+    @property
+    def total_rejected(self) -> int:
+        """Lines removed from the parsed arrays."""
+        return sum(self.counts[k] for k in REJECT_KINDS)
+
+    @property
+    def total_flagged(self) -> int:
+        """Anomalies counted on rows that were kept."""
+        return sum(self.counts[k] for k in FLAG_KINDS)
+
+    @property
+    def ok(self) -> bool:
+        """True when nothing at all was found."""
+        return not any(self.counts.values())
+
+    def first_problem(self) -> tuple[str, int, str] | None:
+        """``(kind, line, message)`` of the earliest problem, or None."""
+        seen = [k for k in PROBLEM_KINDS if self.counts[k]]
+        if not seen:
+            return None
+        kind = min(seen, key=lambda k: (self.first_line[k], PROBLEM_KINDS.index(k)))
+        return kind, self.first_line[kind], self.first_message[kind]
+
+    def raise_first(self) -> None:
+        """Raise :class:`DumpFormatError` ``"<source>:<line>: <message>"`` if anything was found."""
+        first = self.first_problem()
+        if first is not None:
+            _, line, message = first
+            raise DumpFormatError(f"{self.source}:{line}: {message}")
+
+    def _describe(self, kinds: Sequence[str]) -> str:
+        present = sorted((k for k in kinds if self.counts[k]), key=lambda k: self.first_line[k])
+        return ", ".join(
+            f"{k} x{self.counts[k]} (first at line {self.first_line[k]})" for k in present
+        )
+
+    def summary(self) -> str:
+        """One line, e.g. ``data.log: 3 lines rejected: wrong_width x2 (first at line 17), ...``."""
+        if self.counts["empty_stream"]:
+            text = f"{self.source}: empty stream (no messages)"
+        else:
+            n = self.total_rejected
+            text = f"{self.source}: {n} line{'' if n == 1 else 's'} rejected"
+            if n:
+                text += ": " + self._describe(REJECT_KINDS)
+        m = self.total_flagged
+        if m:
+            text += f"; {m} anomal{'y' if m == 1 else 'ies'} kept: " + self._describe(FLAG_KINDS)
+        return text
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able view (all counts, first lines/messages of the kinds seen)."""
+        return {
+            "source": self.source,
+            "counts": dict(self.counts),
+            "first_line": dict(self.first_line),
+            "first_message": dict(self.first_message),
+            "total_rejected": self.total_rejected,
+            "total_flagged": self.total_flagged,
+            "n_lines": self.n_lines,
+            "n_accepted": self.n_accepted,
+            "notes": list(self.notes),
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# data.log parsing
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class ParsedLog:
+    """Arrays parsed from one ``data.log``; row ``i`` came from line ``line_numbers[i]``.
+
+    ``stamp`` is ``tx`` when present, else ``rx``, else the single stamp of unknown kind
+    (``stamp_mode`` None). Times are seconds; ``values`` has shape ``(n, width)``.
+    """
+
+    seq: np.ndarray
+    tx: np.ndarray | None
+    rx: np.ndarray | None
+    stamp: np.ndarray
+    values: np.ndarray
+    problems: ProblemReport
+    line_numbers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    stamp_mode: str | None = None
+    source: str = "<data.log>"
+
+    def __len__(self) -> int:
+        return int(self.seq.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Payload values per message."""
+        return int(self.values.shape[1])
+
+
+_IRREGULAR_WS = "\t\r\x0b\x0c\x1c\x1d\x1e\x1f"
+_FIXED6 = re.compile(r"[+-]?\d+\.\d{6}\Z")
+_BOTTLE_TOKEN = re.compile(r'\s*(?:(\()|(\))|"((?:[^"\\]|\\.)*)"|(")|([^\s()"]+))')
+_CHUNK_LINES = 256
+_MIN_BULK_LINES = 8
+_STAMP_SAMPLE = 64
+_STAMP_MAX_GAP_S = 1.0
+
+
+def _to_float(token: str) -> float:
+    """``float(token)`` restricted to what the bulk parser accepts (ASCII, no underscores)."""
+    if not token.isascii() or "_" in token:
+        raise ValueError(token)
+    return float(token)
+
+
+def _first_bad_token(tokens: Sequence[str]) -> str | None:
+    for tok in tokens:
+        try:
+            _to_float(tok)
+        except ValueError:
+            return tok
+    return None
+
+
+def _convert_line(line: str, width: int) -> tuple[list[float] | None, int, str]:
+    """Per-line fallback: ``(values, width, "")`` or ``(None, true_token_count, message)``."""
+    tokens = line.split()
+    if len(tokens) != width:
+        return None, len(tokens), f"expected {width} fields, got {len(tokens)}"
+    try:
+        return [_to_float(t) for t in tokens], width, ""
+    except ValueError:
+        return None, width, f"expected a number, got {_first_bad_token(tokens)!r}"
+
+
+def _convert_rows(
+    lines: list[str], width: int
+) -> tuple[np.ndarray, np.ndarray, dict[int, int], dict[int, str]]:
+    """Convert lines expected to hold ``width`` tokens, in bulk with ``np.loadtxt``.
+
+    Blocks that fail are bisected down to a few lines, which are converted one by one.
+    Returns ``(out, ok, widths, messages)``: ``out`` has a row per line (garbage where not
+    ``ok``); ``widths`` maps lines whose true token count is not ``width`` to that count;
+    ``messages`` maps non-numeric lines to an ``expected ..., got ...`` description.
+    """
+    n = len(lines)
+    ok = np.ones(n, dtype=bool)
+    widths: dict[int, int] = {}
+    messages: dict[int, str] = {}
+
+    def load(lo: int, hi: int) -> np.ndarray | None:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                block = np.loadtxt(lines[lo:hi], dtype=np.float64, comments=None, ndmin=2)
+        except ValueError:
+            return None
+        return block if block.shape == (hi - lo, width) else None
+
+    whole = load(0, n) if n else np.zeros((0, width), dtype=np.float64)
+    if whole is not None:
+        return whole, ok, widths, messages
+    out = np.empty((n, width), dtype=np.float64)
+
+    def bulk(lo: int, hi: int) -> bool:
+        block = load(lo, hi)
+        if block is None:
+            return False
+        out[lo:hi] = block
+        return True
+
+    def one_by_one(lo: int, hi: int) -> None:
+        for i in range(lo, hi):
+            vals, true_width, msg = _convert_line(lines[i], width)
+            if vals is not None:
+                out[i] = vals
+                continue
+            ok[i] = False
+            if true_width != width:
+                widths[i] = true_width
+            else:
+                messages[i] = msg
+
+    def bisect(lo: int, hi: int) -> None:
+        if hi - lo <= _MIN_BULK_LINES:
+            one_by_one(lo, hi)
+        elif not bulk(lo, hi):
+            mid = (lo + hi) // 2
+            bisect(lo, mid)
+            bisect(mid, hi)
+
+    for lo in range(0, n, _CHUNK_LINES):
+        bisect(lo, min(n, lo + _CHUNK_LINES))
+    return out, ok, widths, messages
+
+
+def _flatten_bottle(line: str) -> tuple[list[float] | None, int, str]:
+    """Slow fallback for lines with nested lists ``( )`` or quoted strings.
+
+    Numeric leaves are flattened in order; quoted strings are dropped and counted. Returns
+    ``(numbers, n_strings, "")`` or ``(None, 0, message)`` for a malformed line or a bare
+    non-numeric word. Vocabs ``[..]`` and blobs ``{..}`` are not understood yet.
+    """
+    numbers: list[float] = []
+    n_strings = 0
+    depth = 0
+    pos = 0
+    end = len(line.rstrip())
+    while pos < end:
+        m = _BOTTLE_TOKEN.match(line, pos)
+        if m is None:  # pragma: no cover - the pattern matches any non-space character
+            return None, 0, f"expected a bottle token, got {line[pos : pos + 20]!r}"
+        pos = m.end()
+        if m.group(1):
+            depth += 1
+        elif m.group(2):
+            depth -= 1
+            if depth < 0:
+                return None, 0, "expected balanced parentheses, got an unmatched ')'"
+        elif m.group(3) is not None:
+            n_strings += 1
+        elif m.group(4):
+            return None, 0, "expected a closing '\"', got an unterminated string"
+        else:
+            tok = m.group(5)
+            try:
+                numbers.append(_to_float(tok))
+            except ValueError:
+                return None, 0, f"expected a number, got {tok!r}"
+    if depth:
+        return None, 0, f"expected balanced parentheses, got {depth} unclosed '('"
+    return numbers, n_strings, ""
+
+
+def _guess_n_stamps(lines: Sequence[str]) -> int:
+    """2 when tokens 1 and 2 of every sampled line are ``%.6f`` times within 1 s, rising; else 1."""
+    second: list[float] = []
+    for line in lines:
+        tokens = line.split(None, 3)
+        if len(tokens) < 3 or not (_FIXED6.match(tokens[1]) and _FIXED6.match(tokens[2])):
+            return 1
+        t1, t2 = float(tokens[1]), float(tokens[2])
+        if not abs(t2 - t1) <= _STAMP_MAX_GAP_S:
+            return 1
+        second.append(t2)
+    if not second or any(b < a for a, b in zip(second[:-1], second[1:], strict=True)):
+        return 1
+    return 2
+
+
+def _majority(widths: np.ndarray) -> int:
+    """Most common width; ties go to the width that appears first."""
+    uniq, first, counts = np.unique(widths, return_index=True, return_counts=True)
+    order = np.lexsort((first, -counts))
+    return int(uniq[order[0]])
+
+
+def _empty_parsed(
+    report: ProblemReport, n_stamps: int, stamp_mode: str | None, width: int, source: str
+) -> ParsedLog:
+    rows = np.zeros((0, 1 + n_stamps + width), dtype=np.float64)
+    return _assemble(rows, np.zeros(0, dtype=np.int64), n_stamps, stamp_mode, report, source)
+
+
+def _assemble(
+    rows: np.ndarray,
+    line_numbers: np.ndarray,
+    n_stamps: int,
+    stamp_mode: str | None,
+    report: ProblemReport,
+    source: str,
+) -> ParsedLog:
+    seq = rows[:, 0].astype(np.int64)
+    stamps = [np.ascontiguousarray(rows[:, 1 + k]) for k in range(n_stamps)]
+    values = np.ascontiguousarray(rows[:, 1 + n_stamps :])
+    tx = rx = None
+    if stamp_mode == "tx+rx":
+        tx, rx = stamps
+    elif stamp_mode == "tx":
+        tx = stamps[0]
+    elif stamp_mode == "rx":
+        rx = stamps[0]
+    main = tx if tx is not None else rx if rx is not None else stamps[0]
+    report.n_accepted = int(rows.shape[0])
+    return ParsedLog(
+        seq=seq,
+        tx=tx,
+        rx=rx,
+        stamp=main,
+        values=values,
+        problems=report,
+        line_numbers=line_numbers.astype(np.int64),
+        stamp_mode=stamp_mode,
+        source=source,
+    )
+
+
+def parse_data_log(
+    data: str | bytes,
+    *,
+    stamp: str | None = None,
+    source: str = "<data.log>",
+    strict: bool = False,
+) -> ParsedLog:
+    """Parse ``data.log`` text into arrays, counting every bad line in ``problems``.
+
+    ``stamp``: ``"tx"``, ``"rx"`` or ``"tx+rx"`` (two times per line); None guesses 1 or 2
+    stamps from the first lines (:func:`_guess_n_stamps`), reporting ``stamp_mode`` None for a
+    single stamp. The payload width is the majority token count; lines of another width,
+    non-numeric lines and a truncated last line are removed; duplicated/decreasing ``seq``
+    (``-1`` = no envelope, never checked) and backwards times are counted but kept.
+    Flat numeric lines are converted in bulk; lines with ``(`` or ``"`` use a slower
+    tokenizer that flattens numeric leaves (see :func:`_flatten_bottle`).
+    With ``strict`` the first problem raises :class:`DumpFormatError` ``"source:line: ..."``.
+    """
+    if stamp is not None:
+        _check_stamp(stamp)
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        text = bytes(data).decode("utf-8", errors="replace")
+    else:
+        text = data
+    if "\r" in text:
+        text = text.replace("\r\n", "\n")
+    parsed = _parse(text, stamp, source, exact=False)
+    if parsed is None:  # the cheap token counts were misleading: count tokens exactly
+        parsed = _parse(text, stamp, source, exact=True)
+        assert parsed is not None
+    if strict:
+        parsed.problems.raise_first()
+    return parsed
+
+
+def _token_counts(lines: list[str], text: str, exact: bool) -> np.ndarray:
+    """Tokens per line. Cheap path (single spaces assumed) unless ``exact`` or odd whitespace.
+
+    The cheap count overestimates lines with doubled or edge spaces; lines that disagree with
+    the majority are recounted here, and the bulk converter catches the rest.
+    """
+    n = len(lines)
+    if exact or not text.isascii() or any(ch in text for ch in _IRREGULAR_WS):
+        return np.fromiter((len(ln.split()) for ln in lines), dtype=np.int64, count=n)
+    counts = np.fromiter((ln.count(" ") for ln in lines), dtype=np.int64, count=n) + 1
+    counts[np.fromiter(map(len, lines), dtype=np.int64, count=n) == 0] = 0
+    nonzero = counts > 0
+    if nonzero.any():
+        w0 = _majority(counts[nonzero])
+        for i in np.flatnonzero(counts != w0):
+            counts[i] = len(lines[i].split())
+    return counts
+
+
+def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog | None:
+    """Body of :func:`parse_data_log`; None asks for a rerun with ``exact`` token counts."""
+    stamp_mode = stamp
+    report = ProblemReport(source=source)
+    lines = text.split("\n")
+    terminated = lines[-1] == ""
+    if terminated:
+        lines.pop()
+    n = len(lines)
+    report.n_lines = n
+    if not terminated:
+        report.notes.append("last line has no trailing newline")
+    counts = _token_counts(lines, text, exact)
+
+    # Nested bottles / quoted strings: tokenized one by one.
+    special: dict[int, tuple[list[float], int]] = {}
+    bad_special: dict[int, str] = {}
+    if "(" in text or '"' in text:
+        for i, ln in enumerate(lines):
+            if "(" in ln or '"' in ln:
+                numbers, n_strings, msg = _flatten_bottle(ln)
+                if numbers is None:
+                    bad_special[i] = msg
+                else:
+                    special[i] = (numbers, n_strings)
+                    counts[i] = len(numbers)
+    is_special = np.zeros(n, dtype=bool)
+    if special or bad_special:
+        is_special[list(special) + list(bad_special)] = True
+    bad_mask = np.zeros(n, dtype=bool)
+    if bad_special:
+        bad_mask[list(bad_special)] = True
+    # Lines that take part in the width vote: not blank, not malformed.
+    voting = ((counts > 0) | is_special) & ~bad_mask
+
+    n_stamps = 2 if stamp == "tx+rx" else 1
+    if not voting.any():
+        _report_blank(report, counts, is_special)
+        _report_dict(report, "non_numeric", bad_special)
+        if not bad_special:
+            report.add("empty_stream", 1, "expected at least one message, got an empty stream")
+        return _empty_parsed(report, n_stamps, stamp_mode, 0, source)
+
+    width = _majority(counts[voting])
+    fast_idx = np.flatnonzero(voting & (counts == width) & ~is_special)
+    if stamp is None:
+        n_stamps = _guess_n_stamps([lines[i] for i in fast_idx[:_STAMP_SAMPLE]])
+        stamp_mode = "tx+rx" if n_stamps == 2 else None
+    header = 1 + n_stamps
+
+    bad_lines: dict[int, str] = {}
+    rows = np.zeros((0, max(width, header)), dtype=np.float64)
+    idx = np.zeros(0, dtype=np.int64)
+    if width >= header:
+        # Bulk conversion of the flat lines.
+        fast_lines = lines if fast_idx.size == n else [lines[i] for i in fast_idx]
+        fast_rows, fast_ok, true_widths, messages = _convert_rows(fast_lines, width)
+        for j, msg in messages.items():
+            bad_lines[int(fast_idx[j])] = msg
+        if true_widths:
+            for j, w in true_widths.items():
+                counts[fast_idx[j]] = w
+            voting = ((counts > 0) | is_special) & ~bad_mask
+            if not exact and (not voting.any() or _majority(counts[voting]) != width):
+                return None
+        if fast_ok.all():
+            rows, idx = fast_rows, fast_idx
+        else:
+            rows, idx = fast_rows[fast_ok], fast_idx[fast_ok]
+        # Nested lines of the right width.
+        special_idx = np.array(sorted(i for i in special if counts[i] == width), dtype=np.int64)
+        if special_idx.size:
+            special_rows = np.array([special[int(i)][0] for i in special_idx], dtype=np.float64)
+            rows = np.concatenate([rows, special_rows.reshape(-1, width)])
+            idx = np.concatenate([idx, special_idx])
+            order = np.argsort(idx, kind="stable")
+            rows, idx = rows[order], idx[order]
+            with_strings = [int(i) for i in special_idx if special[int(i)][1]]
+            if with_strings:
+                report.add(
+                    "string_leaf",
+                    with_strings[0] + 1,
+                    "expected numeric leaves, got quoted strings (dropped)",
+                    len(with_strings),
+                )
+        # Header fields: integral sequence number and finite timestamps.
+        seq_col = rows[:, 0]
+        bad_seq = ~np.isfinite(seq_col) | (seq_col != np.round(seq_col)) | (np.abs(seq_col) > 2**62)
+        bad_time = ~np.isfinite(rows[:, 1:header]).all(axis=1)
+        bad_head = bad_seq | bad_time
+        if bad_head.any():
+            for j in np.flatnonzero(bad_head):
+                tokens = lines[int(idx[j])].split()
+                if bad_seq[j]:
+                    msg = f"expected an integer sequence number, got {tokens[0]!r}"
+                else:
+                    msg = f"expected finite timestamps, got {' '.join(tokens[1:header])!r}"
+                bad_lines[int(idx[j])] = msg
+            rows, idx = rows[~bad_head], idx[~bad_head]
+    else:
+        report.notes.append(f"majority width {width} is below the {header} header fields")
+
+    # Everything not accepted, by kind. A rejected unterminated last line was cut mid-write.
+    _report_blank(report, counts, is_special)
+    bad_lines.update(bad_special)
+    wrong = voting & (counts != width) if width >= header else voting.copy()
+    if not terminated and wrong[n - 1]:
+        wrong[n - 1] = False
+        report.add(
+            "truncated_line",
+            n,
+            f"expected {width} fields (unterminated last line), got {int(counts[n - 1])}",
+        )
+    elif not terminated and n - 1 in bad_lines:
+        report.add("truncated_line", n, f"{bad_lines.pop(n - 1)} (unterminated last line)")
+    _report_dict(report, "non_numeric", bad_lines)
+    wrong_idx = np.flatnonzero(wrong)
+    if wrong_idx.size:
+        i0 = int(wrong_idx[0])
+        report.add(
+            "wrong_width",
+            i0 + 1,
+            f"expected {width} fields, got {int(counts[i0])}",
+            int(wrong_idx.size),
+        )
+    if width < header:
+        return _empty_parsed(report, n_stamps, stamp_mode, 0, source)
+    parsed = _assemble(rows, idx + 1, n_stamps, stamp_mode, report, source)
+    _check_order(parsed, [rows[:, 1 + k] for k in range(n_stamps)], report)
+    return parsed
+
+
+def _report_blank(report: ProblemReport, counts: np.ndarray, is_special: np.ndarray) -> None:
+    blank_idx = np.flatnonzero((counts == 0) & ~is_special)
+    if blank_idx.size:
+        report.add(
+            "blank_line",
+            int(blank_idx[0]) + 1,
+            "expected a message, got a blank line",
+            int(blank_idx.size),
+        )
+
+
+def _report_dict(report: ProblemReport, kind: str, by_line: Mapping[int, str]) -> None:
+    """Report ``{0-based line: message}`` as one ``kind`` entry (first line, total count)."""
+    if by_line:
+        i0 = min(by_line)
+        report.add(kind, i0 + 1, by_line[i0], len(by_line))
+
+
+def _check_order(parsed: ParsedLog, stamp_cols: list[np.ndarray], report: ProblemReport) -> None:
+    """Count duplicated/decreasing sequence numbers and timestamps that go back."""
+    seq = parsed.seq
+    lines = parsed.line_numbers
+    enveloped = np.flatnonzero(seq >= 0)
+    s = seq[enveloped]
+    if s.size > 1:
+        d = np.diff(s)
+        for kind, hits, cmp in (
+            ("seq_duplicate", np.flatnonzero(d == 0) + 1, ">"),
+            ("seq_decreasing", np.flatnonzero(d < 0) + 1, ">"),
+        ):
+            if hits.size:
+                j = int(hits[0])
+                report.add(
+                    kind,
+                    int(lines[enveloped[j]]),
+                    f"expected sequence number {cmp} {s[j - 1]}, got {s[j]}",
+                    int(hits.size),
+                )
+    if parsed.seq.size > 1 and stamp_cols:
+        back = np.zeros(parsed.seq.size - 1, dtype=bool)
+        for col in stamp_cols:
+            back |= np.diff(col) < 0
+        hits = np.flatnonzero(back) + 1
+        if hits.size:
+            j = int(hits[0])
+            k = next(k for k, col in enumerate(stamp_cols) if col[j] < col[j - 1])
+            col = stamp_cols[k]
+            report.add(
+                "time_backwards",
+                int(lines[j]),
+                f"expected timestamp >= {col[j - 1]:.6f}, got {col[j]:.6f}",
+                int(hits.size),
+            )
+
+
+# --------------------------------------------------------------------------------------------
+# Folders
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class PortDump:
+    """One port folder read back: ``info.log`` contents and the parsed ``data.log``."""
+
+    folder: Path
+    port_name: str
+    info: InfoLog
+    data: ParsedLog
+    warnings: list[str] = field(default_factory=list)
+
+
+def _note(message: str, sink: list[str] | None) -> None:
+    if sink is not None:
+        sink.append(message)
+    else:
+        warnings.warn(message, DumpWarning, stacklevel=3)
+
+
+def read_port_dump(
+    folder: str | os.PathLike[str], *, stamp: str | None = None, strict: bool = False
+) -> PortDump:
+    """Read ``<folder>/info.log`` and ``<folder>/data.log``.
+
+    The stamp mode comes from ``stamp`` or else ``info.log``; problem reports name the real
+    ``data.log`` path. Missing files give warnings in ``PortDump.warnings`` (and an
+    ``empty_stream`` for a missing ``data.log``), not exceptions; ``strict`` raises instead.
+    The whole ``data.log`` is read into memory.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{folder}: no such dump folder")
+    notes: list[str] = []
+    info_path = folder / INFO_LOG
+    if info_path.exists():
+        info = read_info_log(info_path)
+    else:
+        info = InfoLog()
+        notes.append(f"{info_path}: missing; port name taken from the folder name")
+    for number, raw in info.unparsed:
+        notes.append(f"{info_path}:{number}: unrecognised line {raw.strip()!r}")
+    data_path = folder / DATA_LOG
+    if data_path.exists():
+        payload = data_path.read_bytes()
+    else:
+        if strict:
+            raise DumpFormatError(f"{data_path}:1: expected a data.log file, got none")
+        notes.append(f"{data_path}: missing")
+        payload = b""
+    parsed = parse_data_log(
+        payload, stamp=stamp or info.stamp, source=str(data_path), strict=strict
+    )
+    if info.port_name is None and info_path.exists():
+        notes.append(f"{info_path}: no connection event; port name taken from the folder name")
+    port = info.port_name or folder.name
+    return PortDump(folder=folder, port_name=port, info=info, data=parsed, warnings=notes)
+
+
+def find_port_dumps(
+    root: str | os.PathLike[str], *, warnings_out: list[str] | None = None
+) -> dict[str, Path]:
+    """Map the port name in each dump folder's ``info.log`` to the folder, searching ``root``.
+
+    A folder is any directory (``root`` included) holding ``info.log`` or ``data.log``.
+    Folders without ``info.log`` or without a connection event are keyed by folder name; that
+    and duplicate port names (the first folder in sorted order wins) are reported as
+    :class:`DumpWarning` or, when ``warnings_out`` is given, appended to it.
+    """
+    root = Path(root)
+    folders = sorted(
+        {p.parent for p in root.rglob(INFO_LOG)} | {p.parent for p in root.rglob(DATA_LOG)}
+    )
+    found: dict[str, Path] = {}
+    for folder in folders:
+        info_path = folder / INFO_LOG
+        name: str | None = None
+        if info_path.is_file():
+            try:
+                name = read_info_log(info_path).port_name
+            except OSError as exc:
+                _note(f"{info_path}: unreadable ({exc}); using the folder name", warnings_out)
+            else:
+                if name is None:
+                    _note(f"{info_path}: no connection event; using the folder name", warnings_out)
+        else:
+            _note(f"{folder}: no info.log; using the folder name", warnings_out)
+        key = name or folder.name
+        if key in found:
+            _note(f"{folder}: port {key!r} already dumped in {found[key]}; ignored", warnings_out)
+            continue
+        found[key] = folder
+    return found

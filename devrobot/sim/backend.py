@@ -1,0 +1,133 @@
+"""The one physics backend: owns a PyBullet client, the clock, and save/restore of state.
+
+Every other module receives a `Backend` (or an object holding one) and never imports pybullet
+itself, except the other modules of `devrobot.sim`. Each instance owns its own client, so two
+simulations in one process never share state. Simulated time is the only clock: it advances by
+`physics_dt` per `step()` and is kept as an integer step count so it never drifts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from devrobot.config import PhysicsConfig
+
+
+def steps_per_period(period_s: float, physics_dt: float, what: str) -> int:
+    """Whole number of physics steps in `period_s`; raises if it is not a whole multiple."""
+    ratio = period_s / physics_dt
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > 1e-6:
+        raise ValueError(
+            f"{what} ({period_s} s) must be a whole multiple of the physics step "
+            f"({physics_dt} s); got {ratio:.6f} steps"
+        )
+    return steps
+
+
+@contextlib.contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Silence output that PyBullet's C code prints to file descriptor 1 (URDF merge logs)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, ValueError, OSError):  # no real stdout (captured), nothing to do
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(devnull)
+        os.close(saved)
+
+
+class Backend:
+    """A PyBullet world in DIRECT mode (or GUI) with an integer step clock."""
+
+    def __init__(self, config: PhysicsConfig | None = None, gui: bool = False) -> None:
+        self.config = config or PhysicsConfig()
+        self.gui = gui
+        with quiet_stdout():
+            self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.client_id: int = self.client._client  # for the few hot calls made without wrapper
+        c = self.client
+        c.setTimeStep(self.config.physics_dt)
+        c.setGravity(0.0, 0.0, -self.config.gravity)
+        c.setPhysicsEngineParameter(
+            numSolverIterations=self.config.solver_iterations,
+            deterministicOverlappingPairs=1,
+            contactBreakingThreshold=self.config.contact_breaking_threshold,
+        )
+        if gui:
+            c.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+            c.resetDebugVisualizerCamera(0.9, 150, -25, [0.1, 0.0, 0.2])
+        self.step_count = 0
+
+    @property
+    def physics_dt(self) -> float:
+        return self.config.physics_dt
+
+    @property
+    def time(self) -> float:
+        """Simulated time in seconds since the start of the session."""
+        return self.step_count * self.config.physics_dt
+
+    def load_urdf(self, path: Path, **kwargs) -> int:
+        """Load a URDF quietly; returns the body id."""
+        with quiet_stdout():
+            return self.client.loadURDF(str(path), **kwargs)
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by `n` steps."""
+        cid = self.client_id
+        step = pybullet.stepSimulation
+        for _ in range(n):
+            step(physicsClientId=cid)
+        self.step_count += n
+
+    def detect_collisions(self) -> None:
+        """Update contact points without advancing time (kinematic mode)."""
+        pybullet.performCollisionDetection(physicsClientId=self.client_id)
+
+    # -- state ----------------------------------------------------------------------------------
+    def save_state(self) -> int:
+        """Snapshot the world in memory; returns an id for `restore_state`."""
+        return self.client.saveState()
+
+    def restore_state(self, state_id: int, step_count: int) -> None:
+        self.client.restoreState(stateId=state_id)
+        self.step_count = step_count
+
+    def remove_state(self, state_id: int) -> None:
+        self.client.removeState(state_id)
+
+    def save_state_file(self, path: Path) -> None:
+        """Write the world state to a .bullet file (used by checkpoints for resume)."""
+        self.client.saveBullet(str(path))
+
+    def restore_state_file(self, path: Path, step_count: int) -> None:
+        self.client.restoreState(fileName=str(path))
+        self.step_count = step_count
+
+    def close(self) -> None:
+        try:
+            self.client.disconnect()
+        except pybullet.error:
+            pass
+
+    def __enter__(self) -> Backend:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,147 @@
+"""The self-touch scene: backend + torso + skin, stepped in control steps.
+
+This is the one scene object: the babbling controllers drive it directly and the Gymnasium
+env (`devrobot.envs.self_touch`) wraps it. It holds no controller logic and no recording; an
+observer passed to `advance` is called after every physics step it asks for (sensor streams).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from devrobot.config import PhysicsConfig, SkinConfig, TorsoConfig
+from devrobot.sim.backend import Backend, steps_per_period
+from devrobot.sim.skin import Skin, SkinReading
+from devrobot.sim.torso import ContactArrays, Torso
+
+
+@dataclass
+class Health:
+    """Why the physics was judged broken (empty when fine)."""
+
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return not self.reason
+
+
+class SelfTouchScene:
+    """The iCub-like torso alone in the world, with self-collision and the four skin ports."""
+
+    def __init__(
+        self,
+        physics: PhysicsConfig | None = None,
+        torso: TorsoConfig | None = None,
+        skin: SkinConfig | None = None,
+        control_dt: float = 0.0125,
+        skin_rng: np.random.Generator | None = None,
+        gui: bool = False,
+    ) -> None:
+        self.backend = Backend(physics or PhysicsConfig(), gui=gui)
+        self.torso = Torso(self.backend, torso or TorsoConfig())
+        self.skin = Skin(self.torso, skin or SkinConfig(), rng=skin_rng)
+        self.control_dt = control_dt
+        self.control_steps = steps_per_period(control_dt, self.backend.physics_dt, "control_dt")
+        self._contacts_step = -1
+        self._contacts: ContactArrays | None = None
+        self._kinematic_dirty = False
+
+    # -- clock and commands ---------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.backend.time
+
+    @property
+    def n_motors(self) -> int:
+        return len(self.torso.motor_names)
+
+    def advance(
+        self,
+        n_control_steps: int = 1,
+        on_step: Callable[[SelfTouchScene], None] | None = None,
+        next_due_step: Callable[[], int] | None = None,
+    ) -> None:
+        """Run `n_control_steps` control steps of physics.
+
+        If `on_step` is given, it is called after each physics step whose step count reaches
+        `next_due_step()` (so sensor streams sample at physics resolution without a Python call
+        per step when nothing is due).
+        """
+        backend = self.backend
+        end = backend.step_count + n_control_steps * self.control_steps
+        while backend.step_count < end:
+            if on_step is None:
+                backend.step(end - backend.step_count)
+                break
+            due = max(next_due_step(), backend.step_count + 1)
+            backend.step(min(due, end) - backend.step_count)
+            if backend.step_count >= due:
+                on_step(self)
+
+    # -- sensing --------------------------------------------------------------------------------
+    def _refresh_kinematic(self) -> None:
+        if self._kinematic_dirty:
+            self.backend.detect_collisions()
+            self._kinematic_dirty = False
+            self._contacts_step = -1
+
+    def contacts(self) -> ContactArrays:
+        """Contacts at the current step (one query per step, cached)."""
+        self._refresh_kinematic()
+        if self._contacts_step != self.backend.step_count or self._contacts is None:
+            self._contacts = self.torso.contacts()
+            self._contacts_step = self.backend.step_count
+        return self._contacts
+
+    def read_skin(self) -> SkinReading:
+        return self.skin.read(self.contacts())
+
+    def chips_touched(self) -> dict[str, np.ndarray]:
+        return self.skin.chips_touched(self.contacts())
+
+    def motor_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(35,) motor positions (deg) and velocities (deg/s)."""
+        return self.torso.motor_state_deg()
+
+    # -- kinematic mode -------------------------------------------------------------------------
+    def set_configuration(self, motor_deg: np.ndarray) -> None:
+        """Teleport to a configuration without dynamics; contacts are refreshed on demand."""
+        self.torso.reset_motors(motor_deg)
+        self._kinematic_dirty = True
+
+    def contact_distances(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lightweight query: (n, 4) ids (body_a, body_b, link_a, link_b), (n,) distances (m)."""
+        self._refresh_kinematic()
+        return self.torso.contact_distances()
+
+    def max_penetration(self) -> float:
+        """Deepest interpenetration (m, >= 0) among current contacts."""
+        contacts = self.contacts()
+        return float(max(0.0, -contacts.distance.min())) if len(contacts) else 0.0
+
+    # -- health and state -----------------------------------------------------------------------
+    def check_health(self, max_velocity_deg: float, limit_tolerance_deg: float) -> Health:
+        """NaN, exploding velocities or a joint far outside its limits mean a blow-up."""
+        q, dq = self.torso.joint_states()
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            return Health("non-finite joint state")
+        if np.abs(dq).max(initial=0.0) * 180.0 / np.pi > max_velocity_deg:
+            return Health(f"joint velocity above {max_velocity_deg} deg/s")
+        tol = np.radians(limit_tolerance_deg)
+        lo, hi = self.torso.joint_limits[:, 0], self.torso.joint_limits[:, 1]
+        if ((q < lo - tol) | (q > hi + tol)).any():
+            return Health(f"joint more than {limit_tolerance_deg} deg outside its limits")
+        return Health()
+
+    def save_state(self) -> tuple[int, int]:
+        return self.backend.save_state(), self.backend.step_count
+
+    def restore_state(self, snapshot: tuple[int, int]) -> None:
+        self.backend.restore_state(*snapshot)
+        self._contacts_step = -1
+
+    def close(self) -> None:
+        self.backend.close()

@@ -1,0 +1,168 @@
+"""Contacts -> taxel values for the four skin ports, per chip.
+
+After one contact query (`Torso.contacts()`), everything is numpy: each contact point on a skin
+link presses with an effective normal force `F = max(solver force, stiffness * penetration)`
+(the solver force in dynamic mode, the penetration depth through the skin's compliance in
+kinematic mode, where there is no solver). PyBullet reports only 1-2 points between convex
+shapes, so each point's footprint is spread over the neighbouring taxels with a Gaussian kernel
+of radius `spread_sigma`, gated by the taxel normal facing the contact:
+
+    f_t = sum_c F_c exp(-|p_t - p_c|^2 / (2 sigma^2)) [n_t . n_c >= cos_max_angle]   (kernel)
+    v_t = 255 (1 - exp(-f_t / saturation_force))                                    (sensor)
+
+`pressure` mode adds Gaussian noise to active taxels and quantizes to 8 bits (0..255);
+`icubsim` mode reads 255 on every taxel of a chip with any active taxel, 0 elsewhere, as
+iCub_SIM does. A taxel is active when its noise-free value reaches `touch_threshold`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devrobot.config import SkinConfig
+from devrobot.icub import SKIN_PARTS
+from devrobot.sim.skin_layout import PartLayout, all_part_layouts
+from devrobot.sim.torso import ContactArrays, Torso
+
+
+@dataclass
+class SkinReading:
+    """One readout: the port vectors and the noise-free chip activation per part."""
+
+    ports: dict[str, np.ndarray]  # part -> (192,) or (384,) float values 0..255
+    chips_touched: dict[str, np.ndarray]  # part -> (n_chips,) bool
+    touched_part_pairs: set[tuple[str, str]]  # body parts in contact (sorted name pairs)
+
+
+class Skin:
+    """The four skin ports of the torso (left/right hand and forearm)."""
+
+    def __init__(self, torso: Torso, config: SkinConfig | None = None, rng=None) -> None:
+        self.torso = torso
+        self.config = config or SkinConfig()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.layouts: dict[str, PartLayout] = all_part_layouts()
+        # Flatten all taxels of all parts into one array, grouped by simulated link.
+        rows = []  # (sim link, part index, slot, position(3), normal(3), chip)
+        for p, part in enumerate(SKIN_PARTS):
+            layout = self.layouts[part]
+            for slot in layout.taxel_slots:
+                link_index, pose = torso.mount(layout.links[slot])
+                pos = pose[:3, :3] @ layout.positions[slot] + pose[:3, 3]
+                nrm = pose[:3, :3] @ layout.normals[slot]
+                rows.append((link_index, p, slot, pos, nrm, layout.chip_of_slot[slot]))
+        rows.sort(key=lambda r: (r[0], r[1], r[2]))
+        self.taxel_link = np.array([r[0] for r in rows], dtype=np.int64)
+        self.taxel_part = np.array([r[1] for r in rows], dtype=np.int64)
+        self.taxel_slot = np.array([r[2] for r in rows], dtype=np.int64)
+        self.taxel_position = np.array([r[3] for r in rows])  # sim-link frame, metres
+        self.taxel_normal = np.array([r[4] for r in rows])
+        self.taxel_chip = np.array([r[5] for r in rows], dtype=np.int64)
+        self.link_taxels: dict[int, slice] = {}
+        for link in np.unique(self.taxel_link):
+            idx = np.flatnonzero(self.taxel_link == link)
+            self.link_taxels[int(link)] = slice(int(idx[0]), int(idx[-1]) + 1)
+        self.n_chips = {part: self.layouts[part].n_chips for part in SKIN_PARTS}
+        self._chip_flat_offset = np.cumsum([0] + [self.n_chips[p] for p in SKIN_PARTS])
+        self._taxel_chip_flat = self._chip_flat_offset[self.taxel_part] + self.taxel_chip
+        self._zero_ports = {
+            part: np.zeros(len(self.layouts[part].positions)) for part in SKIN_PARTS
+        }
+
+    # -- readout ---------------------------------------------------------------------------------
+    def effective_forces(self, contacts: ContactArrays) -> np.ndarray:
+        """F per contact point (N): solver force, or stiffness x penetration if larger."""
+        return np.maximum(
+            contacts.force, self.config.stiffness * np.maximum(0.0, -contacts.distance)
+        )
+
+    def taxel_forces(self, contacts: ContactArrays) -> np.ndarray:
+        """Spread contact forces onto taxels: (n_taxels,) kernel-weighted force sum (N)."""
+        cfg = self.config
+        forces = np.zeros(len(self.taxel_link))
+        if len(contacts) == 0:
+            return forces
+        f_eff = self.effective_forces(contacts)
+        body = self.torso.body
+        # Each contact can press a skin link on side A and/or side B.
+        sides = []
+        for link, on_robot, pos, normal_sign in (
+            (contacts.link_a, contacts.body_a == body, contacts.position_a, -1.0),
+            (contacts.link_b, contacts.body_b == body, contacts.position_b, 1.0),
+        ):
+            for i in np.flatnonzero(on_robot & (f_eff > 0)):
+                sl = self.link_taxels.get(int(link[i]))
+                if sl is not None:
+                    sides.append((int(link[i]), sl, pos[i], normal_sign * contacts.normal_on_b[i],
+                                  f_eff[i]))  # fmt: skip
+        if not sides:
+            return forces
+        links = sorted({s[0] for s in sides})
+        link_pos, link_rot = self.torso.link_world_poses(links)
+        frame = {link: (link_pos[k], link_rot[k]) for k, link in enumerate(links)}
+        inv_two_sigma2 = 1.0 / (2.0 * cfg.spread_sigma**2)
+        for link, sl, p_world, n_world, f in sides:
+            origin, rot = frame[link]
+            p_local = rot.T @ (p_world - origin)
+            n_local = rot.T @ n_world
+            d2 = np.sum((self.taxel_position[sl] - p_local) ** 2, axis=1)
+            facing = self.taxel_normal[sl] @ n_local >= cfg.cos_max_angle
+            forces[sl] += f * np.exp(-d2 * inv_two_sigma2) * facing  # kernel
+        return forces
+
+    def read(self, contacts: ContactArrays) -> SkinReading:
+        """Port vectors of the four parts for these contacts (draws noise in pressure mode)."""
+        cfg = self.config
+        forces = self.taxel_forces(contacts)
+        pairs = self.touched_part_pairs(contacts)
+        if not forces.any():
+            return SkinReading(
+                {p: v.copy() for p, v in self._zero_ports.items()},
+                {p: np.zeros(self.n_chips[p], dtype=bool) for p in SKIN_PARTS},
+                pairs,
+            )
+        values, active, chip_flat = self._activation(forces)
+        if cfg.mode == "icubsim":
+            out = np.where(chip_flat[self._taxel_chip_flat], 255.0, 0.0)
+        else:
+            noisy = values + self.rng.normal(0.0, cfg.noise_std, size=values.shape) * active
+            out = np.where(active, np.clip(np.rint(noisy), 1.0, 255.0), 0.0)
+        ports = {p: v.copy() for p, v in self._zero_ports.items()}
+        for p, part in enumerate(SKIN_PARTS):
+            sel = self.taxel_part == p
+            ports[part][self.taxel_slot[sel]] = out[sel]
+        return SkinReading(ports, self._split_chips(chip_flat), pairs)
+
+    def _activation(self, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Noise-free taxel values, active taxels and active chips (flat over all parts)."""
+        values = 255.0 * (1.0 - np.exp(-forces / self.config.saturation_force))  # sensor
+        active = values >= self.config.touch_threshold
+        chip_flat = np.zeros(self._chip_flat_offset[-1], dtype=bool)
+        chip_flat[self._taxel_chip_flat[active]] = True
+        return values, active, chip_flat
+
+    def _split_chips(self, chip_flat: np.ndarray) -> dict[str, np.ndarray]:
+        return {
+            part: chip_flat[self._chip_flat_offset[p] : self._chip_flat_offset[p + 1]]
+            for p, part in enumerate(SKIN_PARTS)
+        }
+
+    def chips_touched(self, contacts: ContactArrays) -> dict[str, np.ndarray]:
+        """Noise-free chip activation per part (the ground truth of what the skin feels)."""
+        return self._split_chips(self._activation(self.taxel_forces(contacts))[2])
+
+    def touched_part_pairs(self, contacts: ContactArrays) -> set[tuple[str, str]]:
+        """Body parts pressing on each other (F > 0); other bodies are called 'external'."""
+        if len(contacts) == 0:
+            return set()
+        f_eff = self.effective_forces(contacts)
+        body = self.torso.body
+        part = self.torso.link_part
+        pairs = set()
+        for i in np.flatnonzero(f_eff > 0):
+            a = part.get(int(contacts.link_a[i]), "?") if contacts.body_a[i] == body else "external"
+            b = part.get(int(contacts.link_b[i]), "?") if contacts.body_b[i] == body else "external"
+            pairs.add((min(a, b), max(a, b)))
+        return pairs

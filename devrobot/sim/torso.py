@@ -1,0 +1,358 @@
+"""The iCub-like torso in a Backend: motors <-> joints, targets, state, self-collision filter.
+
+The user's joint space is the 35 iCub motors (torso yaw, roll, pitch; 16 per arm) in degrees.
+The URDF has more joints than motors (coupled finger phalanges): `coupling` (n_joints x 35)
+maps motor angles to link-joint angles, `decoding` (35 x n_joints) reads the encoders back
+(a distal motor reads the sum of its two phalanges, the pinky motor half the sum of the six
+ring and little phalanges). The conversion degrees <-> radians happens here and nowhere else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+
+from devrobot.config import TorsoConfig
+from devrobot.icub import (
+    ARM_MOTORS,
+    ICUBSIM_ARM_LIMITS,
+    ICUBSIM_TORSO_LIMITS,
+    SIDES,
+    TORSO_MOTORS,
+)
+from devrobot.sim import body_model as bm
+from devrobot.sim.backend import Backend
+
+DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ContactArrays:
+    """Contacts of the robot with itself or other bodies at one instant (all arrays (n,)).
+
+    link_a/link_b: link indices (-1 = base) on body_a/body_b; position_a/position_b (n, 3) in
+    world metres; normal_on_b (n, 3) points from B to A; distance (m, < 0 = penetration);
+    force: normal force (N, 0 in kinematic mode).
+    """
+
+    body_a: np.ndarray
+    body_b: np.ndarray
+    link_a: np.ndarray
+    link_b: np.ndarray
+    position_a: np.ndarray
+    position_b: np.ndarray
+    normal_on_b: np.ndarray
+    distance: np.ndarray
+    force: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.distance)
+
+
+def contacts_from_pybullet(points) -> ContactArrays:
+    if not points:
+        z = np.zeros(0)
+        zi = np.zeros(0, dtype=np.int64)
+        z3 = np.zeros((0, 3))
+        return ContactArrays(zi, zi, zi, zi, z3, z3, z3, z, z)
+    ids = np.array([p[1:5] for p in points], dtype=np.int64)
+    vec = np.array([p[5] + p[6] + p[7] + p[8:10] for p in points], dtype=float)
+    return ContactArrays(
+        ids[:, 0], ids[:, 1], ids[:, 2], ids[:, 3],
+        vec[:, 0:3], vec[:, 3:6], vec[:, 6:9], vec[:, 9], vec[:, 10],
+    )  # fmt: skip
+
+
+HAND_MOTORS = ARM_MOTORS[7:]
+
+
+def rest_motors_deg(config: TorsoConfig) -> np.ndarray:
+    """(35,) rest pose: torso then left arm then right arm, clipped to the motor limits."""
+    pose = dict(config.rest_pose)
+    torso = [pose.get(m, 0.0) for m in TORSO_MOTORS]
+    arm = [pose.get(m, 0.0) for m in ARM_MOTORS]
+    q = np.array(torso + arm + arm, dtype=float)
+    limits = np.vstack([ICUBSIM_TORSO_LIMITS, ICUBSIM_ARM_LIMITS, ICUBSIM_ARM_LIMITS])
+    return np.clip(q, limits[:, 0], limits[:, 1])
+
+
+def locked_motors(config: TorsoConfig) -> list[str]:
+    """Motors whose joints are frozen (merged) in the physics for this config."""
+    locked = list(TORSO_MOTORS) if config.torso_locked else []
+    hand = {"all": (), "spread": HAND_MOTORS[1:], "none": HAND_MOTORS}[config.hand_joints]
+    for side in SIDES:
+        locked += [f"{side}_{m}" for m in hand]
+    return locked
+
+
+class Torso:
+    """The robot body loaded into a backend, with self-collision on."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        config: TorsoConfig | None = None,
+        base_position=(0.0, 0.0, 0.6),
+    ) -> None:
+        self.backend = backend
+        self.config = config or TorsoConfig()
+        self.model = bm.build_body_model()
+        self.motor_names = bm.all_motor_names()
+        motor_index = {m: i for i, m in enumerate(self.motor_names)}
+        self.rest_motors_deg = rest_motors_deg(self.config)
+        by_motor = {cp.motor: cp for cp in self.model.couplings}
+        locked = locked_motors(self.config)
+        self.locked_motor_mask = np.zeros(len(self.motor_names), dtype=bool)
+        self.locked_motor_mask[[motor_index[m] for m in locked]] = True
+        locked_joints: dict[str, float] = {}
+        for motor in locked:
+            angle = self.rest_motors_deg[motor_index[motor]] * DEG
+            for joint, gain in by_motor[motor].joints:
+                locked_joints[joint] = gain * angle
+        self.locked_joints = locked_joints
+        c = backend.client
+        flags = (
+            pybullet.URDF_USE_SELF_COLLISION
+            | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+            | pybullet.URDF_USE_INERTIA_FROM_FILE
+            | pybullet.URDF_MERGE_FIXED_LINKS
+        )
+        self.body = backend.load_urdf(
+            bm.urdf_path(locked_joints),
+            basePosition=base_position,
+            useFixedBase=True,
+            flags=flags,
+        )
+        n = c.getNumJoints(self.body)
+        infos = [c.getJointInfo(self.body, i) for i in range(n)]
+        self.link_names: list[str] = [info[12].decode() for info in infos]
+        self.base_name = c.getBodyInfo(self.body)[0].decode()
+        self.link_index = {name: i for i, name in enumerate(self.link_names)}
+        self.link_index[self.base_name] = -1
+        self.joint_ids = np.array(
+            [i for i, info in enumerate(infos) if info[2] == pybullet.JOINT_REVOLUTE],
+            dtype=np.int64,
+        )
+        self.joint_names = [infos[i][1].decode() for i in self.joint_ids]
+        col = {name: k for k, name in enumerate(self.joint_names)}
+        n_motors = len(self.motor_names)
+        self.coupling = np.zeros((len(self.joint_ids), n_motors))
+        self.decoding = np.zeros((n_motors, len(self.joint_ids)))
+        for m, motor in enumerate(self.motor_names):
+            gains = [(j, g) for j, g in by_motor[motor].joints if g != 0.0 and j in col]
+            total = sum(abs(g) for _, g in gains)
+            for joint, gain in gains:
+                self.coupling[col[joint], m] = gain
+                self.decoding[m, col[joint]] = np.sign(gain) / total  # encoder = mean reading
+        # Frozen motors read their frozen angle.
+        self.locked_reading_deg = np.where(self.locked_motor_mask, self.rest_motors_deg, 0.0)
+        self.motor_limits_deg = np.vstack(
+            [ICUBSIM_TORSO_LIMITS, ICUBSIM_ARM_LIMITS, ICUBSIM_ARM_LIMITS]
+        )
+        joints = {j.name: j for j in self.model.joints}
+        self.joint_effort = np.array([joints[j].effort for j in self.joint_names])
+        self.joint_max_velocity = np.array([joints[j].velocity_deg * DEG for j in self.joint_names])
+        self.joint_limits = np.array([np.radians(joints[j].limits_deg) for j in self.joint_names])
+        self._joint_id_list = self.joint_ids.tolist()
+        self._zero_vel = [[0.0]] * len(self.joint_ids)
+        self._mounts = self._resolve_mounts()
+        # Body part of each simulated link: its own, else that of the links merged into it.
+        self.link_part: dict[int, str] = {}
+        for link in sorted(self.model.links, key=lambda lk: lk.name not in self.link_index):
+            if link.part:
+                self.link_part.setdefault(self.mount(link.name)[0], link.part)
+        self._filter_collisions()
+        self.reset_motors(self.rest_motors_deg)
+        self.hold_current()
+
+    def _resolve_mounts(self) -> dict[str, tuple[int, np.ndarray]]:
+        """For every model link: the simulated link it was merged into and its pose there."""
+        joint_to_child = {j.child: j for j in self.model.joints}
+        mounts: dict[str, tuple[int, np.ndarray]] = {}
+        for link in self.model.links:
+            transform = np.eye(4)
+            name = link.name
+            while name not in self.link_index:
+                joint = joint_to_child[name]
+                transform = bm.joint_transform(joint, self.locked_joints.get(joint.name, 0.0)) @ (
+                    transform
+                )
+                name = joint.parent
+            mounts[link.name] = (self.link_index[name], transform)
+        return mounts
+
+    def mount(self, link_name: str) -> tuple[int, np.ndarray]:
+        """(simulated link index, 4x4 pose of `link_name`'s frame in that link's frame).
+
+        A link of the body model that was merged into its parent (frozen joints) is carried by
+        the parent: skin taxels defined in its frame are moved with this transform.
+        """
+        return self._mounts[link_name]
+
+    # -- motor <-> joint --------------------------------------------------------------------------
+    def motor_to_joint_rad(self, motor_deg: np.ndarray) -> np.ndarray:
+        return self.coupling @ (np.asarray(motor_deg, dtype=float) * DEG)
+
+    def joint_rad_to_motor_deg(self, joint_rad: np.ndarray) -> np.ndarray:
+        return (self.decoding @ joint_rad) / DEG + self.locked_reading_deg
+
+    def joint_vel_to_motor_deg_s(self, joint_rad_s: np.ndarray) -> np.ndarray:
+        return (self.decoding @ joint_rad_s) / DEG
+
+    def clip_motors(self, motor_deg: np.ndarray) -> np.ndarray:
+        return np.clip(motor_deg, self.motor_limits_deg[:, 0], self.motor_limits_deg[:, 1])
+
+    # -- commands ---------------------------------------------------------------------------------
+    def set_position_targets(self, motor_deg: np.ndarray, max_velocity_deg: float | None = None):
+        """Position control toward `motor_deg` (35,), clipped to the motor limits."""
+        q = self.motor_to_joint_rad(self.clip_motors(motor_deg))
+        c = self.backend.client
+        jids = self.joint_ids.tolist()
+        if max_velocity_deg is None:
+            c.setJointMotorControlArray(
+                self.body, jids, pybullet.POSITION_CONTROL, targetPositions=q.tolist(),
+                forces=self.joint_effort.tolist(), positionGains=[0.3] * len(jids),
+            )  # fmt: skip
+        else:
+            for k, j in enumerate(jids):
+                c.setJointMotorControl2(
+                    self.body, j, pybullet.POSITION_CONTROL, targetPosition=float(q[k]),
+                    force=float(self.joint_effort[k]), positionGain=0.3,
+                    maxVelocity=float(min(self.joint_max_velocity[k], max_velocity_deg * DEG)),
+                )  # fmt: skip
+
+    def set_velocity_targets(self, motor_deg_s: np.ndarray) -> None:
+        """Velocity control: motor velocities (35,) in deg/s, clipped to each joint's limit."""
+        v = self.coupling @ (np.asarray(motor_deg_s, dtype=float) * DEG)
+        v = np.clip(v, -self.joint_max_velocity, self.joint_max_velocity)
+        self.backend.client.setJointMotorControlArray(
+            self.body, self.joint_ids.tolist(), pybullet.VELOCITY_CONTROL,
+            targetVelocities=v.tolist(), forces=self.joint_effort.tolist(),
+        )  # fmt: skip
+
+    def hold_current(self) -> None:
+        """Position targets at the current configuration (used after reset/restore)."""
+        self.set_position_targets(self.motor_positions_deg())
+
+    # -- state ------------------------------------------------------------------------------------
+    def joint_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """Link-joint positions (rad) and velocities (rad/s), (n_joints,) each."""
+        states = self.backend.client.getJointStates(self.body, self.joint_ids.tolist())
+        q = np.fromiter((s[0] for s in states), dtype=float, count=len(states))
+        dq = np.fromiter((s[1] for s in states), dtype=float, count=len(states))
+        return q, dq
+
+    def motor_positions_deg(self) -> np.ndarray:
+        return self.joint_rad_to_motor_deg(self.joint_states()[0])
+
+    def motor_state_deg(self) -> tuple[np.ndarray, np.ndarray]:
+        q, dq = self.joint_states()
+        return self.joint_rad_to_motor_deg(q), self.joint_vel_to_motor_deg_s(dq)
+
+    def reset_motors(self, motor_deg: np.ndarray) -> None:
+        """Teleport to a configuration with zero velocity (kinematic mode, reset)."""
+        q = self.motor_to_joint_rad(self.clip_motors(motor_deg))
+        pybullet.resetJointStatesMultiDof(
+            self.body, self._joint_id_list, q[:, None].tolist(), targetVelocities=self._zero_vel,
+            physicsClientId=self.backend.client_id,
+        )  # fmt: skip
+
+    def contacts(self) -> ContactArrays:
+        """All contact points involving the robot (self-contacts and other bodies)."""
+        return contacts_from_pybullet(self.backend.client.getContactPoints(bodyA=self.body))
+
+    def contact_distances(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lightweight contact query: (n, 4) ids (body_a, body_b, link_a, link_b) and (n,)
+        signed distances (m), for the kinematic sweep that needs nothing else."""
+        points = pybullet.getContactPoints(self.body, physicsClientId=self.backend.client_id)
+        if not points:
+            return np.zeros((0, 4), dtype=np.int64), np.zeros(0)
+        ids = np.array([p[1:5] for p in points], dtype=np.int64)
+        return ids, np.array([p[8] for p in points])
+
+    def link_world_poses(self, link_indices: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (n, 3) and rotation matrices (n, 3, 3) of link frames."""
+        c = self.backend.client
+        pos = np.zeros((len(link_indices), 3))
+        rot = np.zeros((len(link_indices), 3, 3))
+        for k, li in enumerate(link_indices):
+            if li == -1:
+                p, q = c.getBasePositionAndOrientation(self.body)
+            else:
+                st = c.getLinkState(self.body, li, computeForwardKinematics=1)
+                p, q = st[4], st[5]
+            pos[k] = p
+            rot[k] = np.asarray(c.getMatrixFromQuaternion(q)).reshape(3, 3)
+        return pos, rot
+
+    def motion_radii(self) -> np.ndarray:
+        """(n_links + 1, n_joints) lever arms r[L, j] (m): how far any point of link L can be
+        from the axis of joint j, for every configuration (0 where j does not move L).
+
+        Row 0 is the base, row L + 1 link L. A point of L moves at most sum_j r[L, j] |dq_j| when
+        the joints change by dq (radians): used by the kinematic sweep to step safely.
+        Bound: the path through the joint origins between j and L (each hop is rigid, so its
+        length holds in every configuration) plus L's reach (origin to its AABB's far corner).
+        """
+        if getattr(self, "_motion_radii", None) is not None:
+            return self._motion_radii
+        c = self.backend.client
+        n_links = len(self.link_names)
+        origins, _ = self.link_world_poses(list(range(n_links)))
+        parent = [c.getJointInfo(self.body, i)[16] for i in range(n_links)]
+        col = {int(j): k for k, j in enumerate(self.joint_ids)}
+        radii = np.zeros((n_links + 1, len(self.joint_ids)))
+        for link in range(n_links):
+            lo, hi = (np.asarray(v) for v in c.getAABB(self.body, link))
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                for z in (lo[2], hi[2])])  # fmt: skip
+            reach = float(np.linalg.norm(corners - origins[link], axis=1).max())
+            path = 0.0
+            node = link
+            while node != -1:
+                if node in col:
+                    radii[link + 1, col[node]] = path + reach
+                up = parent[node]
+                if up != -1:
+                    path += float(np.linalg.norm(origins[node] - origins[up]))
+                node = up
+        self._motion_radii = radii
+        return radii
+
+    # -- self-collision filter --------------------------------------------------------------------
+    def _filter_collisions(self) -> None:
+        """Disable collision for pairs that always touch.
+
+        PyBullet's EXCLUDE_PARENT flag only skips direct parent/child pairs. We also skip each
+        link against its nearest ancestor that has a collision shape (e.g. palm vs forearm,
+        across the massless wrist links), and neighbouring fingers of one hand (index-middle,
+        middle-ring, ring-little), which are side by side by construction. Everything else,
+        thumb against fingers included, collides.
+        """
+        c = self.backend.client
+        has_shape = {link.name for link in self.model.links if link.shapes}
+        model_pairs: set[tuple[str, str]] = set()
+        for link in self.model.links:
+            if link.name not in has_shape:
+                continue
+            ancestor = self.model.parent_of(link.name)
+            while ancestor is not None and ancestor not in has_shape:
+                ancestor = self.model.parent_of(ancestor)
+            if ancestor is not None:
+                model_pairs.add((ancestor, link.name))
+        neighbours = (("index", "middle"), ("middle", "ring"), ("ring", "little"))
+        for side in SIDES:
+            for f1, f2 in neighbours:
+                for a in (1, 2, 3):
+                    for b in (1, 2, 3):
+                        model_pairs.add((f"{side}_{f1}_{a}", f"{side}_{f2}_{b}"))
+        sim_pairs = set()
+        for a, b in model_pairs:
+            ia, ib = self.mount(a)[0], self.mount(b)[0]
+            if ia != ib:
+                sim_pairs.add((min(ia, ib), max(ia, ib)))
+        for ia, ib in sorted(sim_pairs):
+            c.setCollisionFilterPair(self.body, self.body, ia, ib, 0)
+        self.filtered_pairs = sorted(sim_pairs)
