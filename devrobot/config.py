@@ -46,7 +46,7 @@ class PhysicsConfig:
 
 
 DEFAULT_REST_POSE: tuple[tuple[str, float], ...] = (
-    ("hand_finger", 50.0),
+    ("hand_finger", 49.0),
     ("thumb_oppose", 20.0),
     ("thumb_proximal", 10.0),
     ("thumb_distal", 20.0),
@@ -64,14 +64,17 @@ class TorsoConfig:
 
     `hand_joints`: "all" (all 9 hand motors drive their finger links), "spread" (only
     hand_finger, the fingers' adduction, is articulated; flexion and opposition are frozen at
-    `rest_pose`) or "none" (the whole hand is rigid). `torso_locked`: freeze the 3 torso joints.
+    `rest_pose`) or "none" (default: the whole hand is rigid at `rest_pose`). With articulated
+    fingers, hands pressed together by the arms can push the light finger links past their
+    joint limits (PyBullet's limits are soft under large contact forces), which the session
+    counts as blow-ups; the rigid hand never does. `torso_locked`: freeze the 3 torso joints.
     Frozen joints become fixed joints merged into their parent link, which makes the physics
     several times faster (the babbling of seed 001 moves neither the torso nor the finger
     flexion); their motors still appear on the ports, reading the frozen angle, and commands to
     them are ignored. `rest_pose`: (motor, degrees) pairs; unnamed motors rest at 0 (clipped).
     """
 
-    hand_joints: str = "spread"
+    hand_joints: str = "none"
     torso_locked: bool = True
     rest_pose: tuple[tuple[str, float], ...] = DEFAULT_REST_POSE
 
@@ -235,7 +238,7 @@ class KinematicConfig:
     new target and stops at first contact (see `devrobot.control.kinematic`)."""
 
     max_depth: float = 0.003  # m: deepest interpenetration ever recorded (skin compliance)
-    sweep_step: float = 0.01  # m: largest Cartesian travel of any point between sweep checks
+    sweep_step: float = 0.007  # m: largest travel of any point between sweep checks
     bisection_tolerance: float = 0.0005  # m: stop refining once depth is within this
     max_bisections: int = 12
 
@@ -256,7 +259,7 @@ class SessionConfig:
     samples: int = 10_000  # configurations (kinematic)
     control_dt: float = 0.0125  # s (80 Hz); a whole multiple of physics_dt
     flush_interval: float = 5.0  # simulated seconds between flushes + checkpoints
-    snapshot_interval: float = 0.25  # s between in-memory good states (blow-up recovery)
+    snapshot_interval: float = 1.0  # s between in-memory good states (blow-up recovery)
     max_joint_velocity: float = 2000.0  # deg/s above which the physics has blown up
     limit_tolerance: float = 10.0  # deg a joint may be outside its limits before it is a blow-up
     physics: PhysicsConfig = PhysicsConfig()

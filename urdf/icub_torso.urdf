@@ -288,49 +288,49 @@
     <parent link="chest"/><child link="left_shoulder_1"/>
     <origin xyz="0 0.11374 0.235" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.65806279" upper="0.17453293" effort="20" velocity="1.74533"/>
+    <limit lower="-1.65806279" upper="0.17453293" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="left_shoulder_roll" type="revolute">
     <parent link="left_shoulder_1"/><child link="left_shoulder_2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0.00000000" upper="2.80648944" effort="20" velocity="1.74533"/>
+    <limit lower="0.00000000" upper="2.80648944" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="left_shoulder_yaw" type="revolute">
     <parent link="left_shoulder_2"/><child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-0.64577182" upper="1.39626340" effort="20" velocity="1.74533"/>
+    <limit lower="-0.64577182" upper="1.39626340" effort="8" velocity="1.74533"/>
     <dynamics damping="0.03268" friction="0.0"/>
   </joint>
   <joint name="left_elbow" type="revolute">
     <parent link="left_upper_arm"/><child link="left_forearm"/>
     <origin xyz="0 0 -0.15228" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0.27052603" upper="1.85004901" effort="20" velocity="1.74533"/>
+    <limit lower="0.27052603" upper="1.85004901" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="left_wrist_prosup" type="revolute">
     <parent link="left_forearm"/><child link="left_wrist_1"/>
     <origin xyz="0 0 -0.1413" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.57079633" upper="1.57079633" effort="6" velocity="2.0944"/>
+    <limit lower="-1.57079633" upper="1.57079633" effort="3" velocity="2.0944"/>
     <dynamics damping="0.0130885" friction="0.0"/>
   </joint>
   <joint name="left_wrist_pitch" type="revolute">
     <parent link="left_wrist_1"/><child link="left_wrist_2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.57079633" upper="0.00000000" effort="6" velocity="2.0944"/>
+    <limit lower="-1.57079633" upper="0.00000000" effort="3" velocity="2.0944"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="left_wrist_yaw" type="revolute">
     <parent link="left_wrist_2"/><child link="left_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.34906585" upper="0.69813170" effort="6" velocity="2.0944"/>
+    <limit lower="-0.34906585" upper="0.69813170" effort="3" velocity="2.0944"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="left_index_abduction" type="revolute">
@@ -474,49 +474,49 @@
     <parent link="chest"/><child link="right_shoulder_1"/>
     <origin xyz="0 -0.11374 0.235" rpy="-0 0 -0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.65806279" upper="0.17453293" effort="20" velocity="1.74533"/>
+    <limit lower="-1.65806279" upper="0.17453293" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="right_shoulder_roll" type="revolute">
     <parent link="right_shoulder_1"/><child link="right_shoulder_2"/>
     <origin xyz="0 0 0" rpy="-0 0 -0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="0.00000000" upper="2.80648944" effort="20" velocity="1.74533"/>
+    <limit lower="0.00000000" upper="2.80648944" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="right_shoulder_yaw" type="revolute">
     <parent link="right_shoulder_2"/><child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="-0 0 -0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.64577182" upper="1.39626340" effort="20" velocity="1.74533"/>
+    <limit lower="-0.64577182" upper="1.39626340" effort="8" velocity="1.74533"/>
     <dynamics damping="0.03268" friction="0.0"/>
   </joint>
   <joint name="right_elbow" type="revolute">
     <parent link="right_upper_arm"/><child link="right_forearm"/>
     <origin xyz="0 0 -0.15228" rpy="-0 0 -0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0.27052603" upper="1.85004901" effort="20" velocity="1.74533"/>
+    <limit lower="0.27052603" upper="1.85004901" effort="8" velocity="1.74533"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="right_wrist_prosup" type="revolute">
     <parent link="right_forearm"/><child link="right_wrist_1"/>
     <origin xyz="0 0 -0.1413" rpy="-0 0 -0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.57079633" upper="1.57079633" effort="6" velocity="2.0944"/>
+    <limit lower="-1.57079633" upper="1.57079633" effort="3" velocity="2.0944"/>
     <dynamics damping="0.0130885" friction="0.0"/>
   </joint>
   <joint name="right_wrist_pitch" type="revolute">
     <parent link="right_wrist_1"/><child link="right_wrist_2"/>
     <origin xyz="0 0 0" rpy="-0 0 -0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="-1.57079633" upper="0.00000000" effort="6" velocity="2.0944"/>
+    <limit lower="-1.57079633" upper="0.00000000" effort="3" velocity="2.0944"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="right_wrist_yaw" type="revolute">
     <parent link="right_wrist_2"/><child link="right_hand"/>
     <origin xyz="0 0 0" rpy="-0 0 -0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.34906585" upper="0.69813170" effort="6" velocity="2.0944"/>
+    <limit lower="-0.34906585" upper="0.69813170" effort="3" velocity="2.0944"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <joint name="right_index_abduction" type="revolute">

@@ -5,13 +5,12 @@ Each move of the random-step walk (`RandomStepBabbler.next_targets`) goes from t
 configuration q0 toward the new target q1 along the joint-space segment q(s) = q0 + s (q1 - q0).
 
 Stopping rule (documented and tested):
-1. Conservative advancement. At q(s), one collision query reports every unfiltered link pair
-   closer than the query threshold with its distance d. A point of link L moves at most
-   D_L = sum_j r[L, j] |q1_j - q0_j| per unit s (`Torso.motion_radii`), so pair (A, B) cannot
-   meet before s + d / (D_A + D_B); pairs not reported are at least `threshold` apart. The sweep
-   jumps to the smallest such s (but at least `sweep_step / max D` ahead, so it always
-   progresses, and no point ever travels more than `sweep_step` between checks when nothing is
-   near).
+1. Bounded steps. A point of link L moves at most D_L = sum_j r[L, j] |q1_j - q0_j| per unit
+   s (`Torso.motion_radii`). Between two checks no point travels more than `sweep_step`
+   (default 7 mm: two moving points close at most 14 mm, less than the 15 mm thickness of the
+   thinnest link, a finger, so no link can be jumped over). Pairs the collision query reports
+   near (distance d >= 0) shrink the step to d / (D_A + D_B), conservative advancement, but
+   never below `bisection_tolerance / max D` so the sweep always progresses.
 2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
    (penetration > 0): the arm touched something.
 3. If at that s any penetration exceeds `max_depth` (the skin's compliance), bisect between the
@@ -56,30 +55,39 @@ class KinematicSampler:
         config: KinematicConfig,
         babbling: RandomStepConfig,
         rng: np.random.Generator,
-        query_threshold: float,
     ) -> None:
         self.scene = scene
         self.config = config
         self.walk = RandomStepBabbler(babbling, rng)
-        self.threshold = query_threshold
         torso = scene.torso
         self.radii = torso.motion_radii()  # (links + 1, joints)
         self.coupling = torso.coupling
-        # Rows of links on each arm, and each link's own joint (for sibling fingers).
-        side_of = {link + 1: part.split("_", 1)[0] for link, part in torso.link_part.items()}
-        self.arm_rows = {
-            side: np.array([r for r, sd in side_of.items() if sd == side], dtype=np.int64)
-            for side in ("left", "right")
-        }
-        own = np.zeros_like(self.radii)
-        col = {int(j): k for k, j in enumerate(torso.joint_ids)}
-        for link in range(len(torso.link_names)):
-            if link in col:
-                own[link + 1, col[link]] = self.radii[link + 1, col[link]]
-        self.own_radii = own
         self.current: np.ndarray | None = None
         self.redrawn = 0
         self._last_query = None  # (configuration, result): the sweep starts where the last ended
+
+    @property
+    def moves(self) -> int:
+        return self.walk.moves
+
+    settled = True  # every kinematic sample counts
+
+    def state(self) -> dict:
+        """JSON-ready state for checkpoints: the walk and the current configuration."""
+        return {"walk": self.walk.state(), "current": self.current.tolist(),
+                "redrawn": self.redrawn}  # fmt: skip
+
+    def load_state(self, state: dict, scene=None) -> None:
+        walk = state["walk"]
+        self.walk.targets = np.asarray(walk["targets"], dtype=float)
+        self.walk.moves = int(walk["moves"])
+        self.current = np.asarray(state["current"], dtype=float)
+        self.redrawn = int(state["redrawn"])
+        self._last_query = None
+        self.scene.set_configuration(self.current)
+
+    def reissue(self, scene=None) -> None:
+        """Nothing to re-send: there are no motor targets in kinematic mode."""
 
     def reset(self) -> np.ndarray:
         torso = self.scene.torso
@@ -135,12 +143,10 @@ class KinematicSampler:
         if max_travel <= 0:
             self.scene.set_configuration(q1)
             return SweepResult(1.0, q1, "target", 1, self.scene.max_penetration())
-        min_step = cfg.sweep_step / max_travel
-        # Unreported pairs are >= threshold apart; their relative speed is at most the fastest
-        # point of each arm plus a finger's own joint (siblings on one hand).
-        far_rel = sum(float(travel[rows].max(initial=0.0)) for rows in self.arm_rows.values())
-        far_rel += float((self.own_radii @ dq_joint).max())
-        far_step = self.threshold / max(far_rel, 1e-12)
+        # Nothing near: no point travels more than sweep_step between checks (thinner than
+        # half the thinnest link, so nothing can be jumped over). Near pairs slow it further.
+        far_step = cfg.sweep_step / max_travel
+        min_step = cfg.bisection_tolerance / max_travel
 
         def q_at(s: float) -> np.ndarray:
             return q0 + s * (q1 - q0)
@@ -152,7 +158,7 @@ class KinematicSampler:
         while True:
             # Conservative advancement from the current check's separated pairs.
             apart = distance >= 0
-            step = min(far_step, 1.0)
+            step = far_step
             if apart.any():
                 rel = travel[link_a[apart] + 1] + travel[np.maximum(link_b[apart], -1) + 1]
                 with np.errstate(divide="ignore"):

@@ -169,8 +169,11 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[MotorCoupling]]:
         "hand",
         "skin",
     )
-    big = dict(effort=20.0, velocity_deg=100.0)
-    wrist = dict(effort=6.0, velocity_deg=120.0)
+    # Efforts (N m) a few times the gravity load (shoulder ~2.4, elbow ~0.9 N m with the arm
+    # horizontal): enough to track targets, weak enough that a blocked arm presses with a
+    # modest force instead of crushing the fingers through their joint limits.
+    big = dict(effort=8.0, velocity_deg=100.0)
+    wrist = dict(effort=3.0, velocity_deg=120.0)
     add_joint(
         "shoulder_pitch", "chest", "shoulder_1", (0.0, SHOULDER_OFFSET_Y, SHOULDER_HEIGHT),
         (0, 1, 0), lim["shoulder_pitch"], **big,

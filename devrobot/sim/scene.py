@@ -45,8 +45,8 @@ class SelfTouchScene:
         self.skin = Skin(self.torso, skin or SkinConfig(), rng=skin_rng)
         self.control_dt = control_dt
         self.control_steps = steps_per_period(control_dt, self.backend.physics_dt, "control_dt")
-        self._contacts_step = -1
-        self._contacts: ContactArrays | None = None
+        self._version = 0
+        self._cache: dict[str, tuple[tuple[int, int], object]] = {}
         self._kinematic_dirty = False
 
     # -- clock and commands ---------------------------------------------------------------------
@@ -81,41 +81,69 @@ class SelfTouchScene:
             if backend.step_count >= due:
                 on_step(self)
 
-    # -- sensing --------------------------------------------------------------------------------
-    def _refresh_kinematic(self) -> None:
+    # -- sensing (each quantity computed at most once per state, then cached) ------------------
+    def _token(self) -> tuple[int, int]:
+        return (self.backend.step_count, self._version)
+
+    def _cached(self, key: str, compute):
         if self._kinematic_dirty:
             self.backend.detect_collisions()
             self._kinematic_dirty = False
-            self._contacts_step = -1
+        token = self._token()
+        hit = self._cache.get(key)
+        if hit is not None and hit[0] == token:
+            return hit[1]
+        value = compute()
+        self._cache[key] = (token, value)
+        return value
+
+    def _state_changed(self, needs_detection: bool) -> None:
+        self._version += 1
+        self._kinematic_dirty = self._kinematic_dirty or needs_detection
 
     def contacts(self) -> ContactArrays:
-        """Contacts at the current step (one query per step, cached)."""
-        self._refresh_kinematic()
-        if self._contacts_step != self.backend.step_count or self._contacts is None:
-            self._contacts = self.torso.contacts()
-            self._contacts_step = self.backend.step_count
-        return self._contacts
+        """Contacts at the current state (one query per state)."""
+        return self._cached("contacts", self.torso.contacts)
+
+    def taxel_forces(self) -> np.ndarray:
+        """Kernel-spread contact force on every taxel (N), see `Skin.taxel_forces`."""
+        return self._cached("forces", lambda: self.skin.taxel_forces(self.contacts()))
 
     def read_skin(self) -> SkinReading:
-        return self.skin.read(self.contacts())
+        """The four port vectors now (noise drawn once per state; later calls reuse it)."""
+        return self._cached(
+            "reading", lambda: self.skin.read(self.contacts(), forces=self.taxel_forces())
+        )
 
     def chips_touched(self) -> dict[str, np.ndarray]:
-        return self.skin.chips_touched(self.contacts())
+        """Noise-free chip activation per part (ground truth)."""
+        return self._cached("chips", lambda: self.skin.chips_touched(forces=self.taxel_forces()))
+
+    def touched_part_pairs(self) -> set[tuple[str, str]]:
+        return self._cached("pairs", lambda: self.skin.touched_part_pairs(self.contacts()))
+
+    def joint_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """Link-joint positions (rad) and velocities (rad/s)."""
+        return self._cached("joints", self.torso.joint_states)
 
     def motor_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(35,) motor positions (deg) and velocities (deg/s)."""
-        return self.torso.motor_state_deg()
+
+        def compute():
+            q, dq = self.joint_states()
+            return self.torso.joint_rad_to_motor_deg(q), self.torso.joint_vel_to_motor_deg_s(dq)
+
+        return self._cached("motors", compute)
 
     # -- kinematic mode -------------------------------------------------------------------------
     def set_configuration(self, motor_deg: np.ndarray) -> None:
         """Teleport to a configuration without dynamics; contacts are refreshed on demand."""
         self.torso.reset_motors(motor_deg)
-        self._kinematic_dirty = True
+        self._state_changed(needs_detection=True)
 
     def contact_distances(self) -> tuple[np.ndarray, np.ndarray]:
         """Lightweight query: (n, 4) ids (body_a, body_b, link_a, link_b), (n,) distances (m)."""
-        self._refresh_kinematic()
-        return self.torso.contact_distances()
+        return self._cached("distances", self.torso.contact_distances)
 
     def max_penetration(self) -> float:
         """Deepest interpenetration (m, >= 0) among current contacts."""
@@ -125,7 +153,7 @@ class SelfTouchScene:
     # -- health and state -----------------------------------------------------------------------
     def check_health(self, max_velocity_deg: float, limit_tolerance_deg: float) -> Health:
         """NaN, exploding velocities or a joint far outside its limits mean a blow-up."""
-        q, dq = self.torso.joint_states()
+        q, dq = self.torso.joint_states()  # always fresh: this is the safety net
         if not (np.isfinite(q).all() and np.isfinite(dq).all()):
             return Health("non-finite joint state")
         if np.abs(dq).max(initial=0.0) * 180.0 / np.pi > max_velocity_deg:
@@ -141,7 +169,12 @@ class SelfTouchScene:
 
     def restore_state(self, snapshot: tuple[int, int]) -> None:
         self.backend.restore_state(*snapshot)
-        self._contacts_step = -1
+        self._state_changed(needs_detection=True)  # PyBullet keeps the old contact list
+
+    def restore_state_file(self, path, step_count: int) -> None:
+        """Load a .bullet checkpoint (the clock is set to `step_count`)."""
+        self.backend.restore_state_file(path, step_count)
+        self._state_changed(needs_detection=True)
 
     def close(self) -> None:
         self.backend.close()

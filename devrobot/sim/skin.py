@@ -112,10 +112,13 @@ class Skin:
             forces[sl] += f * np.exp(-d2 * inv_two_sigma2) * facing  # kernel
         return forces
 
-    def read(self, contacts: ContactArrays) -> SkinReading:
-        """Port vectors of the four parts for these contacts (draws noise in pressure mode)."""
+    def read(self, contacts: ContactArrays, forces: np.ndarray | None = None) -> SkinReading:
+        """Port vectors of the four parts for these contacts (draws noise in pressure mode).
+
+        `forces`: the contacts' taxel forces if already computed (`taxel_forces`)."""
         cfg = self.config
-        forces = self.taxel_forces(contacts)
+        if forces is None:
+            forces = self.taxel_forces(contacts)
         pairs = self.touched_part_pairs(contacts)
         if not forces.any():
             return SkinReading(
@@ -149,9 +152,13 @@ class Skin:
             for p, part in enumerate(SKIN_PARTS)
         }
 
-    def chips_touched(self, contacts: ContactArrays) -> dict[str, np.ndarray]:
+    def chips_touched(
+        self, contacts: ContactArrays | None = None, forces: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
         """Noise-free chip activation per part (the ground truth of what the skin feels)."""
-        return self._split_chips(self._activation(self.taxel_forces(contacts))[2])
+        if forces is None:
+            forces = self.taxel_forces(contacts)
+        return self._split_chips(self._activation(forces)[2])
 
     def touched_part_pairs(self, contacts: ContactArrays) -> set[tuple[str, str]]:
         """Body parts pressing on each other (F > 0); other bodies are called 'external'."""

@@ -156,6 +156,7 @@ class Torso:
         self.joint_max_velocity = np.array([joints[j].velocity_deg * DEG for j in self.joint_names])
         self.joint_limits = np.array([np.radians(joints[j].limits_deg) for j in self.joint_names])
         self._joint_id_list = self.joint_ids.tolist()
+        self._joint_effort_list = self.joint_effort.tolist()
         self._zero_vel = [[0.0]] * len(self.joint_ids)
         self._mounts = self._resolve_mounts()
         # Body part of each simulated link: its own, else that of the links merged into it.
@@ -202,26 +203,30 @@ class Torso:
         return (self.decoding @ joint_rad_s) / DEG
 
     def clip_motors(self, motor_deg: np.ndarray) -> np.ndarray:
-        return np.clip(motor_deg, self.motor_limits_deg[:, 0], self.motor_limits_deg[:, 1])
+        """The configuration the robot can take: motor limits applied, frozen motors at their
+        frozen angle (what the encoders would read after reaching `motor_deg`)."""
+        clipped = np.clip(motor_deg, self.motor_limits_deg[:, 0], self.motor_limits_deg[:, 1])
+        return np.where(self.locked_motor_mask, self.rest_motors_deg, clipped)
 
     # -- commands ---------------------------------------------------------------------------------
     def set_position_targets(self, motor_deg: np.ndarray, max_velocity_deg: float | None = None):
-        """Position control toward `motor_deg` (35,), clipped to the motor limits."""
+        """Position control toward `motor_deg` (35,), clipped to the motor limits.
+
+        Each joint moves at most at its velocity limit (or `max_velocity_deg`, deg/s, if lower),
+        with its effort limit, like the iCub's position controller.
+        """
         q = self.motor_to_joint_rad(self.clip_motors(motor_deg))
-        c = self.backend.client
-        jids = self.joint_ids.tolist()
-        if max_velocity_deg is None:
-            c.setJointMotorControlArray(
-                self.body, jids, pybullet.POSITION_CONTROL, targetPositions=q.tolist(),
-                forces=self.joint_effort.tolist(), positionGains=[0.3] * len(jids),
-            )  # fmt: skip
-        else:
-            for k, j in enumerate(jids):
-                c.setJointMotorControl2(
-                    self.body, j, pybullet.POSITION_CONTROL, targetPosition=float(q[k]),
-                    force=float(self.joint_effort[k]), positionGain=0.3,
-                    maxVelocity=float(min(self.joint_max_velocity[k], max_velocity_deg * DEG)),
-                )  # fmt: skip
+        vmax = self.joint_max_velocity
+        if max_velocity_deg is not None:
+            vmax = np.minimum(vmax, max_velocity_deg * DEG)
+        control = pybullet.setJointMotorControl2
+        mode = pybullet.POSITION_CONTROL
+        body, cid = self.body, self.backend.client_id
+        for j, target, force, v in zip(
+            self._joint_id_list, q.tolist(), self._joint_effort_list, vmax.tolist()
+        ):
+            control(body, j, mode, targetPosition=target, force=force, positionGain=0.3,
+                    maxVelocity=v, physicsClientId=cid)  # fmt: skip
 
     def set_velocity_targets(self, motor_deg_s: np.ndarray) -> None:
         """Velocity control: motor velocities (35,) in deg/s, clipped to each joint's limit."""

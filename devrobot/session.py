@@ -1,0 +1,443 @@
+"""A babbling session: scene + controller + sensor streams -> yarpdatadumper dumps + sidecar.
+
+Output folder:
+    <out>/config.json                 the SessionConfig (seed included) and software version
+    <out>/icubSim_<port>/{data,info}.log  one yarpdatadumper folder per port (7 ports)
+    <out>/groundtruth/                exact state per control step (devrobot.io.groundtruth)
+    <out>/checkpoint.json (+ .bullet) what `resume` needs: flushed sizes, RNG, controller state
+    <out>/summary.json                counts and timings of the finished run
+
+Nothing is recorded from a broken physics state: samples wait in a pending list and are
+committed only at the next healthy snapshot; a blow-up (NaN, exploding velocity, joint far out
+of its limits) restores the last snapshot, is counted, and the controller babbles a new move.
+Every `flush_interval` simulated seconds the dumps are fsync'ed and a checkpoint is written; the
+uninterrupted run reloads its own checkpoint exactly as `resume` does, so a killed-and-resumed
+run writes the same bytes as one that never stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from devrobot import __version__
+from devrobot.config import SessionConfig, from_dict, to_dict
+from devrobot.config import replace as config_replace
+from devrobot.control.babbling import RandomStepBabbler, SinusoidalBabbler
+from devrobot.control.kinematic import KinematicSampler
+from devrobot.icub import SKIN_PARTS, skin_port_name
+from devrobot.io.atomic import atomic_write_json
+from devrobot.io.groundtruth import GroundTruthWriter, pair_vector
+from devrobot.io.yarpdump import DumpSet
+from devrobot.rng import generator_state, make_rngs, set_generator_state
+from devrobot.sim.scene import SelfTouchScene
+from devrobot.sim.sensors import Sample, SensorStreams
+
+KINEMATIC_QUERY_THRESHOLD = 0.08  # contact breaking threshold: near pairs reported a bit early
+KINEMATIC_SAMPLE_PERIOD = 0.05  # s of virtual time between kinematic samples on the ports
+KINEMATIC_FLUSH_EVERY = 5000  # samples between checkpoints in kinematic mode
+_RNG_NAMES = ("controller", "skin_noise", "ports")
+MAX_CONSECUTIVE_BLOWUPS = 50  # restoring the same snapshot this often means a broken config
+
+
+@dataclass
+class SessionSummary:
+    """What a session wrote; `line()` is the one-line summary the CLI prints."""
+
+    out_dir: str
+    mode: str
+    sim_time: float
+    wall_time: float
+    samples_per_port: dict[str, int]
+    touch_samples_per_part: dict[str, int]
+    moves: int
+    settled_touch_moves: int
+    blowups: int
+    resumed: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def line(self) -> str:
+        total = sum(self.samples_per_port.values())
+        touches = ", ".join(f"{p} {n}" for p, n in self.touch_samples_per_part.items())
+        rtf = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+        speed = (
+            f"{self.extra.get('configurations', 0) / max(self.wall_time, 1e-9):,.0f} configs/s"
+            if self.mode == "kinematic"
+            else f"RTF {rtf:.1f}"
+        )
+        return (
+            f"{self.mode}: {self.sim_time:.1f} s simulated, {total:,} samples on "
+            f"{len(self.samples_per_port)} ports, touch samples {touches}, {self.moves} moves, "
+            f"{self.blowups} blow-ups, wall {self.wall_time:.1f} s ({speed}) -> {self.out_dir}"
+        )
+
+
+class BabbleSession:
+    """Run (or resume) one recording in `out_dir`."""
+
+    def __init__(
+        self,
+        config: SessionConfig,
+        out_dir: str | Path,
+        *,
+        gui: bool = False,
+        progress: bool = True,
+        _resume: bool = False,
+    ) -> None:
+        self.config = config
+        self.out_dir = Path(out_dir)
+        self.gui = gui
+        self.progress = progress
+        self.resumed = _resume
+        if not _resume:
+            if (self.out_dir / "checkpoint.json").exists():
+                raise FileExistsError(
+                    f"{self.out_dir} already holds a session; use `devrobot babble --resume "
+                    f"{self.out_dir}` to continue it or choose another --out"
+                )
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(
+                self.out_dir / "config.json",
+                {"config": to_dict(config), "seed": config.seed, "devrobot_version": __version__},
+            )
+        self.rngs = make_rngs(config.seed)
+        physics = config.physics
+        if config.mode == "kinematic":
+            physics = config_replace(physics, contact_breaking_threshold=KINEMATIC_QUERY_THRESHOLD)
+        self.scene = SelfTouchScene(
+            physics, config.torso, config.skin, config.control_dt, self.rngs["skin_noise"], gui=gui
+        )
+        self.streams = SensorStreams(config.ports, self.scene.backend.physics_dt, self.rngs["ports"])
+        if config.mode == "random":
+            self.controller = RandomStepBabbler(config.babbling, self.rngs["controller"])
+        elif config.mode == "sinusoidal":
+            self.controller = SinusoidalBabbler(config.sinusoidal, self.rngs["controller"])
+        else:
+            self.controller = KinematicSampler(
+                self.scene, config.kinematic, config.babbling, self.rngs["controller"]
+            )
+        self.samples_per_port = {port: 0 for port in self.streams.ports}
+        self.touch_samples = {part: 0 for part in SKIN_PARTS}
+        self.blowups = 0
+        self.settled_touch_moves = 0
+        self.configurations = 0
+        self.wall_time_before = 0.0
+        self._last_counted_move = -1
+        self._skin_port_part = {skin_port_name(p, config.ports.prefix): p for p in SKIN_PARTS}
+
+    # -- construction for resume ----------------------------------------------------------------
+    @classmethod
+    def resume(
+        cls,
+        out_dir: str | Path,
+        *,
+        duration: float | None = None,
+        samples: int | None = None,
+        gui: bool = False,
+        progress: bool = True,
+    ) -> BabbleSession:
+        """Continue a killed (or finished) session from its last checkpoint, same seed stream.
+
+        `duration` / `samples` extend a finished session."""
+        out_dir = Path(out_dir)
+        try:
+            saved = json.loads((out_dir / "config.json").read_text())
+            checkpoint = json.loads((out_dir / "checkpoint.json").read_text())
+        except FileNotFoundError as exc:
+            raise FileNotFoundError(f"{out_dir}: not a resumable session ({exc.filename})") from None
+        config = from_dict(SessionConfig, saved["config"], str(out_dir / "config.json"))
+        changes = {}
+        if duration is not None:
+            changes["duration"] = duration
+        if samples is not None:
+            changes["samples"] = samples
+        if changes:
+            config = config_replace(config, **changes)
+            atomic_write_json(out_dir / "config.json", {**saved, "config": to_dict(config)})
+        session = cls(config, out_dir, gui=gui, progress=progress, _resume=True)
+        session._load_checkpoint(checkpoint)
+        return session
+
+    # -- running --------------------------------------------------------------------------------
+    def run(self) -> SessionSummary:
+        started = time.perf_counter()
+        try:
+            if self.config.mode == "kinematic":
+                self._run_kinematic(started)
+            else:
+                self._run_dynamic(started)
+        finally:
+            self.scene.close()
+        return self._write_summary(started)
+
+    def _open_dumps(self) -> None:
+        cfg = self.config.ports
+        self.dumps = DumpSet(self.out_dir, stamp=cfg.stamp, float_style=cfg.float_style)
+        for port in self.streams.ports:
+            self.dumps.add(port)
+        self.dumps.connect_all(cfg.epoch_offset)
+        self.groundtruth = GroundTruthWriter(self.out_dir)
+
+    def _commit(self, samples: list[Sample], rows: list[tuple]) -> None:
+        """Move healthy pending samples and ground-truth rows to the writers."""
+        tx_rx = self.config.ports.stamp == "tx+rx"
+        stamp_rx = self.config.ports.stamp == "rx"
+        for s in samples:
+            if tx_rx:
+                self.dumps.write(s.port, s.seq, s.tx, s.values, rx=s.rx)
+            else:
+                self.dumps.write(s.port, s.seq, s.rx if stamp_rx else s.tx, s.values)
+            self.samples_per_port[s.port] += 1
+            part = self._skin_port_part.get(s.port)
+            if part is not None and s.values.any():
+                self.touch_samples[part] += 1
+        for row in rows:
+            self.groundtruth.add(*row)
+        samples.clear()
+        rows.clear()
+
+    def _ground_truth_row(self, motors: np.ndarray, settled: bool, move: int) -> tuple:
+        chips = self.scene.chips_touched()
+        pairs = self.scene.touched_part_pairs()
+        chip_vector = np.concatenate([chips[p] for p in SKIN_PARTS])
+        if settled and move != self._last_counted_move and chip_vector.any():
+            self.settled_touch_moves += 1
+            self._last_counted_move = move
+        step = self.scene.backend.step_count
+        return (step, self.scene.time, motors, chip_vector, pair_vector(pairs), settled, move)
+
+    def _run_dynamic(self, started: float) -> None:
+        cfg = self.config
+        scene = self.scene
+        if not self.resumed:
+            self._open_dumps()
+            self.controller.reset(scene)
+            self._checkpoint()
+        pending: list[Sample] = []
+        rows: list[tuple] = []
+
+        def collect(sc) -> None:
+            pending.extend(self.streams.sample_due(sc))
+
+        snapshot = self._snapshot()
+        consecutive = 0
+        next_snapshot = scene.time + cfg.snapshot_interval
+        next_flush = scene.time + cfg.flush_interval
+        bar = _progress(self.progress, cfg.duration, scene.time, "s sim")
+        wall_pace = time.perf_counter() - scene.time
+        try:
+            while scene.time < cfg.duration - 1e-9:
+                self.controller.update(scene)
+                scene.advance(1, on_step=collect, next_due_step=self.streams.next_due_step)
+                health = scene.check_health(cfg.max_joint_velocity, cfg.limit_tolerance)
+                if not health:
+                    self.blowups += 1
+                    consecutive += 1
+                    if consecutive > MAX_CONSECUTIVE_BLOWUPS:
+                        raise RuntimeError(
+                            f"physics blew up {consecutive} times in a row at t = "
+                            f"{scene.time:.3f} s ({health.reason}); check the config "
+                            f"(physics_dt, solver_iterations, targets) in {self.out_dir}"
+                        )
+                    pending.clear()
+                    rows.clear()
+                    self._restore_snapshot(snapshot)
+                    self.controller.recover(scene)
+                    continue
+                consecutive = 0
+                motors = scene.motor_state()[0]
+                rows.append(self._ground_truth_row(motors, self.controller.settled,
+                                                   self.controller.moves))  # fmt: skip
+                if scene.time >= next_snapshot - 1e-9:
+                    self._commit(pending, rows)
+                    scene.backend.remove_state(snapshot["state"][0])
+                    snapshot = self._snapshot()
+                    next_snapshot += cfg.snapshot_interval
+                if scene.time >= next_flush - 1e-9:
+                    self._commit(pending, rows)
+                    self._checkpoint()
+                    scene.backend.remove_state(snapshot["state"][0])
+                    snapshot = self._snapshot()
+                    next_flush += cfg.flush_interval
+                    bar.update_to(scene.time)
+                if self.gui:  # pace the window at real time
+                    ahead = scene.time - (time.perf_counter() - wall_pace)
+                    if ahead > 0:
+                        time.sleep(ahead)
+            self._commit(pending, rows)
+            self._checkpoint()
+            bar.update_to(scene.time)
+        finally:
+            bar.close()
+        self.dumps.close_all(cfg.ports.epoch_offset + scene.time)
+        self.wall_time_before += time.perf_counter() - started
+
+    def _run_kinematic(self, started: float) -> None:
+        cfg = self.config
+        scene = self.scene
+        sampler: KinematicSampler = self.controller
+        if not self.resumed:
+            self._open_dumps()
+            sampler.reset()
+            self._checkpoint()
+        bar = _progress(self.progress, cfg.samples, self.configurations, "configs")
+        epoch = cfg.ports.epoch_offset
+        try:
+            while self.configurations < cfg.samples:
+                result = sampler.next_sample()
+                k = self.configurations
+                t = k * KINEMATIC_SAMPLE_PERIOD
+                reading = scene.read_skin()
+                motors = result.motors_deg
+                values = {"torso": motors[0:3], "left_arm": motors[3:19],
+                          "right_arm": motors[19:35]}  # fmt: skip
+                samples = []
+                for stream in self.streams.streams:
+                    v = (reading.ports[stream.source[5:]] if stream.source.startswith("skin:")
+                         else values[stream.source])  # fmt: skip
+                    samples.append(Sample(stream.port, k, epoch + t, epoch + t, v))
+                    stream.seq = k + 1
+                chip_vector = np.concatenate([reading.chips_touched[p] for p in SKIN_PARTS])
+                row = (k, t, motors.copy(), chip_vector, pair_vector(reading.touched_part_pairs),
+                       True, k)  # fmt: skip
+                if chip_vector.any():
+                    self.settled_touch_moves += 1
+                self._commit(samples, [row])
+                self.configurations += 1
+                if self.configurations % KINEMATIC_FLUSH_EVERY == 0:
+                    self._checkpoint()
+                    bar.update_to(self.configurations)
+            self._checkpoint()
+            bar.update_to(self.configurations)
+        finally:
+            bar.close()
+        self.dumps.close_all(epoch + self.configurations * KINEMATIC_SAMPLE_PERIOD)
+        self.wall_time_before += time.perf_counter() - started
+
+    # -- snapshots (blow-up recovery) and checkpoints (resume) ----------------------------------
+    def _snapshot(self) -> dict:
+        return {
+            "state": self.scene.save_state(),
+            "controller": self.controller.state(),
+            "rngs": {n: generator_state(self.rngs[n]) for n in _RNG_NAMES},
+            "streams": self.streams.state(),
+        }
+
+    def _restore_snapshot(self, snapshot: dict) -> None:
+        self.scene.restore_state(snapshot["state"])
+        for name, state in snapshot["rngs"].items():
+            set_generator_state(self.rngs[name], state)
+        self.streams.load_state(snapshot["streams"])
+        self.controller.load_state(snapshot["controller"], self.scene)
+
+    def _checkpoint(self) -> None:
+        """Flush everything and write checkpoint.json (+ the physics state for dynamic modes)."""
+        dumps_state = self.dumps.checkpoint()
+        n_chunks = self.groundtruth.flush()
+        backend = self.scene.backend
+        bullet_name = None
+        if self.config.mode != "kinematic":
+            bullet_name = f"checkpoint-{backend.step_count:012d}.bullet"
+            tmp = self.out_dir / f".{bullet_name}.tmp-{os.getpid()}"
+            backend.save_state_file(tmp)
+            os.replace(tmp, self.out_dir / bullet_name)
+            # Continue from the file exactly as a resumed run would.
+            self.scene.restore_state_file(self.out_dir / bullet_name, backend.step_count)
+            self.controller.reissue(self.scene)
+        state = {
+            "step_count": backend.step_count,
+            "bullet": bullet_name,
+            "dumps": dumps_state,
+            "groundtruth_chunks": n_chunks,
+            "controller": self.controller.state(),
+            "rngs": {n: generator_state(self.rngs[n]) for n in _RNG_NAMES},
+            "streams": self.streams.state(),
+            "counters": {
+                "samples_per_port": self.samples_per_port,
+                "touch_samples": self.touch_samples,
+                "blowups": self.blowups,
+                "settled_touch_moves": self.settled_touch_moves,
+                "last_counted_move": self._last_counted_move,
+                "configurations": self.configurations,
+            },
+        }
+        atomic_write_json(self.out_dir / "checkpoint.json", state)
+        for old in self.out_dir.glob("checkpoint-*.bullet"):
+            if old.name != bullet_name:
+                old.unlink()
+
+    def _load_checkpoint(self, ck: dict) -> None:
+        cfg = self.config.ports
+        self.dumps = DumpSet.resume(self.out_dir, ck["dumps"], float_style=cfg.float_style)
+        self.groundtruth = GroundTruthWriter(self.out_dir, n_chunks=int(ck["groundtruth_chunks"]))
+        for name, state in ck["rngs"].items():
+            set_generator_state(self.rngs[name], state)
+        self.streams.load_state(ck["streams"])
+        counters = ck["counters"]
+        self.samples_per_port = dict(counters["samples_per_port"])
+        self.touch_samples = dict(counters["touch_samples"])
+        self.blowups = int(counters["blowups"])
+        self.settled_touch_moves = int(counters["settled_touch_moves"])
+        self._last_counted_move = int(counters["last_counted_move"])
+        self.configurations = int(counters["configurations"])
+        backend = self.scene.backend
+        if ck["bullet"]:
+            self.scene.restore_state_file(self.out_dir / ck["bullet"], int(ck["step_count"]))
+        self.controller.load_state(ck["controller"], self.scene)
+        self.dumps.connect_all(cfg.epoch_offset + backend.time)
+
+    def _write_summary(self, started: float) -> SessionSummary:
+        mode = self.config.mode
+        sim_time = (
+            self.configurations * KINEMATIC_SAMPLE_PERIOD
+            if mode == "kinematic"
+            else self.scene.backend.time
+        )
+        summary = SessionSummary(
+            out_dir=str(self.out_dir),
+            mode=mode,
+            sim_time=sim_time,
+            wall_time=time.perf_counter() - started,
+            samples_per_port=dict(self.samples_per_port),
+            touch_samples_per_part=dict(self.touch_samples),
+            moves=int(self.controller.moves),
+            settled_touch_moves=self.settled_touch_moves,
+            blowups=self.blowups,
+            resumed=self.resumed,
+            extra={"configurations": self.configurations} if mode == "kinematic" else {},
+        )
+        atomic_write_json(self.out_dir / "summary.json", summary.__dict__)
+        return summary
+
+
+class _Progress:
+    """A tqdm bar over simulated seconds or samples (silent when disabled)."""
+
+    def __init__(self, enabled: bool, total: float, start: float, unit: str) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=start, unit=unit, dynamic_ncols=True,
+                            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} "
+                            "[{elapsed}<{remaining}]")  # fmt: skip
+        self.value = start
+
+    def update_to(self, value: float) -> None:
+        if self.bar is not None:
+            self.bar.update(value - self.value)
+        self.value = value
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _progress(enabled: bool, total: float, start: float, unit: str) -> _Progress:
+    return _Progress(enabled, total, start, unit)
