@@ -113,7 +113,9 @@ class BabbleSession:
         self.scene = SelfTouchScene(
             physics, config.torso, config.skin, config.control_dt, self.rngs["skin_noise"], gui=gui
         )
-        self.streams = SensorStreams(config.ports, self.scene.backend.physics_dt, self.rngs["ports"])
+        self.streams = SensorStreams(
+            config.ports, self.scene.backend.physics_dt, self.rngs["ports"]
+        )
         if config.mode == "random":
             self.controller = RandomStepBabbler(config.babbling, self.rngs["controller"])
         elif config.mode == "sinusoidal":
@@ -150,7 +152,9 @@ class BabbleSession:
             saved = json.loads((out_dir / "config.json").read_text())
             checkpoint = json.loads((out_dir / "checkpoint.json").read_text())
         except FileNotFoundError as exc:
-            raise FileNotFoundError(f"{out_dir}: not a resumable session ({exc.filename})") from None
+            raise FileNotFoundError(
+                f"{out_dir}: not a resumable session ({exc.filename})"
+            ) from None
         config = from_dict(SessionConfig, saved["config"], str(out_dir / "config.json"))
         changes = {}
         if duration is not None:

@@ -226,5 +226,3 @@ def test_sweep_steps_at_most_sweep_step_when_nothing_is_near(scene):
         scene.set_configuration(b)
         travel.append(float(np.linalg.norm(taxels_world(scene) - pa, axis=1).max()))
     assert max(travel) <= CONFIG.sweep_step * 1.05, f"taxels moved {max(travel):.3f} m"
-
-

@@ -63,7 +63,7 @@ def test_healthy_scene_passes_in_other_hand_modes(mode):
         scene.close()
 
 
-@pytest.mark.parametrize("name", ["left_elbow", "right_wrist_yaw", "left_index_abduction"])
+@pytest.mark.parametrize("name", ["left_elbow", "right_wrist_yaw", "left_wrist_pitch"])
 def test_nan_position_is_a_blowup(healthy, name):
     scene = healthy
     _, jid = joint(scene, name)
