@@ -1,0 +1,166 @@
+"""The `devrobot` command.
+
+    devrobot babble --duration 600 --seed 1 --out runs/babble1
+    devrobot babble --mode sinusoidal --arm left --duration 60 --out runs/sin1
+    devrobot babble --mode kinematic --samples 100000 --seed 1 --out runs/kin1
+    devrobot babble --resume runs/babble1
+    devrobot report runs/babble1
+    devrobot demo --out runs/demo            # short babbling session + report (the main job)
+    devrobot bench sim [--json] [--quick]
+
+Every long command shows progress and ends with a one-line summary of what it wrote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from devrobot.config import ConfigError, SessionConfig, load_config, replace
+
+
+def _session_config(args: argparse.Namespace) -> SessionConfig:
+    config = load_config(args.config) if args.config else SessionConfig()
+    changes = {}
+    if args.mode is not None:
+        changes["mode"] = args.mode
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    if args.samples is not None:
+        changes["samples"] = args.samples
+    if args.skin_mode is not None:
+        changes["skin.mode"] = args.skin_mode
+    if args.hand_joints is not None:
+        changes["torso.hand_joints"] = args.hand_joints
+    if args.stamp is not None:
+        changes["ports.stamp"] = args.stamp
+    if args.arm is not None:
+        mode = changes.get("mode", config.mode)
+        if mode == "sinusoidal":
+            if args.arm not in ("left", "right"):
+                raise ConfigError(f"--arm for sinusoidal babbling must be left or right, not {args.arm}")
+            changes["sinusoidal.arm"] = args.arm
+        else:
+            changes["babbling.arms"] = args.arm
+    if args.part is not None:
+        changes["sinusoidal.part"] = args.part
+    return replace(config, **changes) if changes else config
+
+
+def cmd_babble(args: argparse.Namespace) -> int:
+    from devrobot.session import BabbleSession
+
+    if args.resume:
+        session = BabbleSession.resume(
+            args.resume,
+            duration=args.duration,
+            samples=args.samples,
+            gui=args.gui,
+            progress=not args.no_progress,
+        )
+    else:
+        if args.out is None:
+            raise ConfigError("babble needs --out DIR (or --resume DIR)")
+        config = _session_config(args)
+        session = BabbleSession(config, args.out, gui=args.gui, progress=not args.no_progress)
+    summary = session.run()
+    print(summary.line())
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from devrobot.report import write_report
+
+    path = write_report(Path(args.run), Path(args.out) if args.out else None)
+    print(f"report: {path}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The main job on defaults: a short self-touch babbling session, then its report."""
+    from devrobot.report import write_report
+    from devrobot.session import BabbleSession
+
+    out = Path(args.out)
+    config = replace(SessionConfig(), duration=args.duration, seed=args.seed)
+    if (out / "checkpoint.json").exists():
+        session = BabbleSession.resume(out, duration=args.duration, progress=not args.no_progress)
+    else:
+        session = BabbleSession(config, out, progress=not args.no_progress)
+    summary = session.run()
+    print(summary.line())
+    report = write_report(out)
+    print(f"demo: {summary.sim_time:.0f} s of self-touch babbling in {out}, report {report}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if args.what != "sim":
+        raise ConfigError(f"unknown benchmark {args.what!r}; available: sim")
+    from devrobot.bench.sim import format_bench, run_sim_bench
+
+    result = run_sim_bench(quick=args.quick)
+    print(json.dumps(result, indent=2, sort_keys=True) if args.json else format_bench(result))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="devrobot", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    b = sub.add_parser("babble", help="run a babbling session that records yarpdatadumper dumps")
+    b.add_argument("--out", help="output folder (one yarpdatadumper folder per port inside)")
+    b.add_argument("--resume", metavar="DIR", help="continue a killed or finished session")
+    b.add_argument("--config", help="TOML file with SessionConfig tables")
+    b.add_argument("--mode", choices=["random", "sinusoidal", "kinematic"])
+    b.add_argument("--duration", type=float, help="simulated seconds (random, sinusoidal)")
+    b.add_argument("--samples", type=int, help="configurations (kinematic)")
+    b.add_argument("--seed", type=int)
+    b.add_argument("--arm", choices=["left", "right", "both", "alternate"])
+    b.add_argument("--part", choices=["arm", "hand"], help="sinusoidal: joints 0-6 or 7-15")
+    b.add_argument("--skin-mode", choices=["pressure", "icubsim"])
+    b.add_argument("--hand-joints", choices=["all", "spread", "none"])
+    b.add_argument("--stamp", choices=["tx", "rx", "tx+rx"], help="data.log time stamps")
+    b.add_argument("--gui", action="store_true", help="show the PyBullet window (real time)")
+    b.add_argument("--no-progress", action="store_true")
+    b.set_defaults(func=cmd_babble)
+
+    r = sub.add_parser("report", help="write report.md with figures for a run folder")
+    r.add_argument("run")
+    r.add_argument("--out", help="report folder (default RUN/report)")
+    r.set_defaults(func=cmd_report)
+
+    d = sub.add_parser("demo", help="main job: short self-touch babbling session + report")
+    d.add_argument("--out", default="runs/demo")
+    d.add_argument("--duration", type=float, default=120.0)
+    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--no-progress", action="store_true")
+    d.set_defaults(func=cmd_demo)
+
+    be = sub.add_parser("bench", help="measure the performance figures")
+    be.add_argument("what", choices=["sim"])
+    be.add_argument("--json", action="store_true", help="machine-readable output")
+    be.add_argument("--quick", action="store_true", help="smaller sizes (seconds, not a minute)")
+    be.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, FileExistsError, FileNotFoundError) as exc:
+        print(f"devrobot: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("devrobot: interrupted; `devrobot babble --resume DIR` continues", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
