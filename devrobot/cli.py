@@ -42,7 +42,9 @@ def _session_config(args: argparse.Namespace) -> SessionConfig:
         mode = changes.get("mode", config.mode)
         if mode == "sinusoidal":
             if args.arm not in ("left", "right"):
-                raise ConfigError(f"--arm for sinusoidal babbling must be left or right, not {args.arm}")
+                raise ConfigError(
+                    f"--arm for sinusoidal babbling must be left or right, not {args.arm}"
+                )
             changes["sinusoidal.arm"] = args.arm
         else:
             changes["babbling.arms"] = args.arm

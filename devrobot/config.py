@@ -100,6 +100,7 @@ class SkinConfig:
     noise_std: float = 1.0
     touch_threshold: float = 1.0
     cos_max_angle: float = 0.0  # taxels facing more than 90 degrees away feel nothing
+    positions_dir: str = ""  # skinGui positions/*.txt to load ('' = the built-in layout)
 
     def __post_init__(self) -> None:
         if self.mode not in ("pressure", "icubsim"):

@@ -27,7 +27,9 @@ def run(config: SessionConfig, out: Path) -> BabbleSession:
 
 
 def dump_bytes(out: Path) -> dict[str, bytes]:
-    return {port: (folder / "data.log").read_bytes() for port, folder in find_port_dumps(out).items()}
+    return {
+        port: (folder / "data.log").read_bytes() for port, folder in find_port_dumps(out).items()
+    }
 
 
 def groundtruth_arrays(out: Path) -> dict[str, np.ndarray]:

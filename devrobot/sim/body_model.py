@@ -445,6 +445,33 @@ def joint_damping(model: BodyModel, joint: Joint, physics_dt: float = 1.0 / 240.
     return min(0.05, 0.25 * subtree_inertia(model, joint) / physics_dt)
 
 
+def link_pose_in(
+    model: BodyModel, link: str, ancestor: str, angles: dict[str, float] | None = None
+) -> np.ndarray:
+    """4x4 pose of `link`'s frame in `ancestor`'s frame, joints at `angles` (rad, default 0)."""
+    angles = angles or {}
+    joint_to_child = {j.child: j for j in model.joints}
+    pose = np.eye(4)
+    name = link
+    while name != ancestor:
+        if name not in joint_to_child:
+            raise ValueError(f"{ancestor!r} is not an ancestor of {link!r}")
+        joint = joint_to_child[name]
+        pose = joint_transform(joint, angles.get(joint.name, 0.0)) @ pose
+        name = joint.parent
+    return pose
+
+
+def joint_angles_for(model: BodyModel, motors_deg: dict[str, float]) -> dict[str, float]:
+    """Link-joint angles (rad) that the couplings give for motor angles (deg, by motor name)."""
+    angles: dict[str, float] = {}
+    for coupling in model.couplings:
+        if coupling.motor in motors_deg:
+            for joint, gain in coupling.joints:
+                angles[joint] = gain * math.radians(motors_deg[coupling.motor])
+    return angles
+
+
 def to_urdf(model: BodyModel, locked_joints: dict[str, float] | None = None) -> str:
     """URDF text for the model (revolute joints in radians, limits from degrees).
 

@@ -43,7 +43,7 @@ class Skin:
         self.torso = torso
         self.config = config or SkinConfig()
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self.layouts: dict[str, PartLayout] = all_part_layouts()
+        self.layouts: dict[str, PartLayout] = all_part_layouts(self.config.positions_dir)
         # Flatten all taxels of all parts into one array, grouped by simulated link.
         rows = []  # (sim link, part index, slot, position(3), normal(3), chip)
         for p, part in enumerate(SKIN_PARTS):

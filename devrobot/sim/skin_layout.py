@@ -19,9 +19,11 @@ No pybullet here. Layout of the left side is computed and the right side is its 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from devrobot.config import DEFAULT_REST_POSE
 from devrobot.icub import (
     CHIP_SLOTS,
     FINGERTIP_ORDER,
@@ -31,6 +33,7 @@ from devrobot.icub import (
     TAXEL_OFFSETS,
     part_kind,
 )
+from devrobot.io.skingui import SkinPositionsError, read_positions, write_positions
 from devrobot.sim import body_model as bm
 
 # The 10 taxels of a triangle in barycentric-like 2-D coordinates of an "up" triangle with
@@ -185,8 +188,96 @@ def part_layout(part: str) -> PartLayout:
     return PartLayout(part, positions, normals, tuple(links), chip_of_slot)
 
 
-def all_part_layouts() -> dict[str, PartLayout]:
+def all_part_layouts(positions_dir: str | Path | None = None) -> dict[str, PartLayout]:
+    """Layouts of the four parts: generated, or read from skinGui files in `positions_dir`."""
+    if positions_dir:
+        return {part: read_part_layout(part, Path(positions_dir) / f"{part}.txt")
+                for part in SKIN_PARTS}  # fmt: skip
     return {part: part_layout(part) for part in SKIN_PARTS}
+
+
+# ---------------------------------------------------------------------------------------------
+# skinGui position files. A file holds the whole part in ONE frame, the part's root link
+# (`<side>_hand` or `<side>_forearm`), as the iCub's files do; fingertip rows are expressed in
+# the hand frame with the fingers at the default rest pose (`DEFAULT_REST_POSE`).
+
+REPO_POSITIONS_DIR = Path(__file__).resolve().parents[2] / "urdf" / "skin" / "positions"
+
+
+def root_link(part: str) -> str:
+    return part  # 'left_hand' / 'left_forearm' are the link names of the part roots
+
+
+def _rest_angles() -> dict[str, float]:
+    model = bm.build_body_model()
+    pose = dict(DEFAULT_REST_POSE)
+    motors = {f"{side}_{m}": v for side in ("left", "right") for m, v in pose.items()}
+    return bm.joint_angles_for(model, motors)
+
+
+def _slot_links(part: str) -> tuple[str, ...]:
+    """The link each slot's taxel is mounted on, per our chip assignment."""
+    return part_layout(part).links
+
+
+def layout_in_root_frame(layout: PartLayout) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, normals) of every slot in the part's root link frame at the rest pose."""
+    model = bm.build_body_model()
+    angles = _rest_angles()
+    positions = np.zeros_like(layout.positions)
+    normals = np.zeros_like(layout.normals)
+    root = root_link(layout.part)
+    for link in set(layout.links) - {""}:
+        pose = bm.link_pose_in(model, link, root, angles)
+        rows = np.array([name == link for name in layout.links])
+        positions[rows] = layout.positions[rows] @ pose[:3, :3].T + pose[:3, 3]
+        normals[rows] = layout.normals[rows] @ pose[:3, :3].T
+    return positions, normals
+
+
+def write_part_layout(part: str, path: str | Path) -> Path:
+    """Write a part's generated layout as a skinGui positions file (root frame)."""
+    positions, normals = layout_in_root_frame(part_layout(part))
+    return write_positions(path, part, positions, normals)
+
+
+def read_part_layout(part: str, path: str | Path) -> PartLayout:
+    """A part's layout from a skinGui positions file (ours or a real iCub's).
+
+    Rows are taken in the part's root frame; slots our chip map assigns to fingertips are moved
+    into their distal-phalanx frames (rest-pose kinematics), so articulated fingers carry them.
+    Rows of zeros are empty slots: they are not taxels, whatever the port map says.
+    """
+    data = read_positions(path)
+    size = PORT_SIZE[part_kind(part)]
+    if len(data) != size:
+        raise SkinPositionsError(f"{path}: {len(data)} rows, expected {size} for {part}")
+    model = bm.build_body_model()
+    angles = _rest_angles()
+    generated = part_layout(part)
+    links = list(generated.links)
+    chip_of_slot = generated.chip_of_slot.copy()
+    positions = np.zeros((size, 3))
+    normals = np.zeros((size, 3))
+    valid = data.valid
+    root = root_link(part)
+    for slot in range(size):
+        if chip_of_slot[slot] < 0 or not valid[slot]:
+            chip_of_slot[slot] = -1
+            links[slot] = ""
+            continue
+        pose = bm.link_pose_in(model, links[slot], root, angles)
+        rot, origin = pose[:3, :3], pose[:3, 3]
+        positions[slot] = rot.T @ (data.positions[slot] - origin)
+        normal = rot.T @ data.normals[slot]
+        normals[slot] = normal / max(np.linalg.norm(normal), 1e-12)
+    return PartLayout(part, positions, normals, tuple(links), chip_of_slot)
+
+
+if __name__ == "__main__":
+    REPO_POSITIONS_DIR.mkdir(parents=True, exist_ok=True)
+    for skin_part in SKIN_PARTS:
+        print(f"wrote {write_part_layout(skin_part, REPO_POSITIONS_DIR / f'{skin_part}.txt')}")
 
 
 def chip_count(part: str) -> int:
