@@ -239,7 +239,7 @@ class KinematicConfig:
     new target and stops at first contact (see `devrobot.control.kinematic`)."""
 
     max_depth: float = 0.003  # m: deepest interpenetration ever recorded (skin compliance)
-    sweep_step: float = 0.007  # m: largest travel of any point between sweep checks
+    sweep_step: float = 0.014  # m: largest approach of two points between sweep checks
     bisection_tolerance: float = 0.0005  # m: stop refining once depth is within this
     max_bisections: int = 12
 

@@ -6,9 +6,9 @@ configuration q0 toward the new target q1 along the joint-space segment q(s) = q
 
 Stopping rule (documented and tested):
 1. Bounded steps. A point of link L moves at most D_L = sum_j r[L, j] |q1_j - q0_j| per unit
-   s (`Torso.motion_radii`). Between two checks no point travels more than `sweep_step`
-   (default 7 mm: two moving points close at most 14 mm, less than the 15 mm thickness of the
-   thinnest link, a finger, so no link can be jumped over). Pairs the collision query reports
+   s (`Torso.motion_radii`). Between two checks no two points approach each other by more than
+   `sweep_step` (default 14 mm, less than the 15 mm thickness of the thinnest link, a finger,
+   so no link can be jumped over; a graze shallower than about half of it can be missed). Pairs the collision query reports
    near (distance d >= 0) shrink the step to d / (D_A + D_B), conservative advancement, but
    never below `bisection_tolerance / max D` so the sweep always progresses.
 2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
@@ -62,6 +62,12 @@ class KinematicSampler:
         torso = scene.torso
         self.radii = torso.motion_radii()  # (links + 1, joints)
         self.coupling = torso.coupling
+        side_of = {link + 1: part.split("_", 1)[0] for link, part in torso.link_part.items()}
+        self.arm_rows = [
+            np.array([r for r, sd in side_of.items() if sd == side], dtype=np.int64)
+            for side in ("left", "right")
+        ]
+        self.articulated_hands = torso.config.hand_joints != "none"
         self.current: np.ndarray | None = None
         self.redrawn = 0
         self._last_query = None  # (configuration, result): the sweep starts where the last ended
@@ -123,67 +129,81 @@ class KinematicSampler:
         return result
 
     # -- the sweep ------------------------------------------------------------------------------
-    def _query(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Contacts at configuration q: link_a, link_b, pair keys, signed distances (m)."""
-        if self._last_query is not None and np.array_equal(self._last_query[0], q):
-            return self._last_query[1]
-        self.scene.set_configuration(q)
-        ids, distance = self.scene.contact_distances()
-        body = self.scene.torso.body
-        link_b = np.where(ids[:, 1] == body, ids[:, 3], -2)  # -2: another body
-        result = (ids[:, 2], link_b, link_b * 1000 + ids[:, 2], distance)
-        self._last_query = (q.copy(), result)
-        return result
+    def _probe(self, joint_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Contacts at link-joint angles (rad): link_a, link_b, pair keys, signed distances (m)."""
+        ids, distance = self.scene.probe(joint_rad)
+        link_b = np.where(ids[:, 1] == self.scene.torso.body, ids[:, 3], -2)  # -2: another body
+        return ids[:, 2], link_b, link_b * 1000 + ids[:, 2], distance
 
     def sweep(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
         cfg = self.config
-        dq_joint = np.abs(self.coupling @ ((q1 - q0) * DEG))  # rad per unit s, per joint
-        travel = self.radii @ dq_joint  # (links + 1,) max displacement per unit s (m)
+        j0 = self.coupling @ (q0 * DEG)
+        dj = self.coupling @ ((q1 - q0) * DEG)  # link-joint change per unit s (rad)
+        travel = self.radii @ np.abs(dj)  # (links + 1,) max displacement per unit s (m)
         max_travel = float(travel.max())
         if max_travel <= 0:
             self.scene.set_configuration(q1)
             return SweepResult(1.0, q1, "target", 1, self.scene.max_penetration())
-        # Nothing near: no point travels more than sweep_step between checks (thinner than
-        # half the thinnest link, so nothing can be jumped over). Near pairs slow it further.
-        far_step = cfg.sweep_step / max_travel
+        # Nothing near: no two points approach each other by more than sweep_step between
+        # checks (less than the thinnest link, so nothing can be jumped over). Near pairs slow
+        # it further. Relative travel: moving vs static links <= the mover's travel; links of
+        # one arm form a chain, so their relative travel <= the descendant's; the two arms add
+        # up; articulated fingers are siblings on a hand and add up too.
+        side_max = [float(travel[rows].max(initial=0.0)) for rows in self.arm_rows]
+        relative = sum(side_max) + (max(side_max) if self.articulated_hands else 0.0)
+        far_step = cfg.sweep_step / max(relative, 1e-12)
         min_step = cfg.bisection_tolerance / max_travel
 
         def q_at(s: float) -> np.ndarray:
             return q0 + s * (q1 - q0)
 
-        link_a, link_b, keys, distance = self._query(q0)
+        if self._last_query is not None and np.array_equal(self._last_query[0], q0):
+            link_a, link_b, keys, distance = self._last_query[1]
+        else:
+            link_a, link_b, keys, distance = self._probe(j0)
         touching0 = set(keys[distance < 0].tolist())
         s = 0.0
         checks = 1
         while True:
             # Conservative advancement from the current check's separated pairs.
-            apart = distance >= 0
             step = far_step
-            if apart.any():
+            if len(distance):
+                apart = distance >= 0
                 rel = travel[link_a[apart] + 1] + travel[np.maximum(link_b[apart], -1) + 1]
-                with np.errstate(divide="ignore"):
-                    safe = np.where(rel > 0, distance[apart] / rel, np.inf)
-                step = min(step, float(safe.min()))
+                if len(rel):
+                    with np.errstate(divide="ignore"):
+                        step = min(step, float(np.min(distance[apart] / rel)))
             s_next = min(1.0, s + max(step, min_step))
-            link_a, link_b, keys, distance = self._query(q_at(s_next))
+            probe = self._probe(j0 + s_next * dj)
+            link_a, link_b, keys, distance = probe
             checks += 1
             depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
             if depth > cfg.max_depth:
-                return self._bisect(q_at, s, s_next, checks)
+                return self._finish(self._bisect(j0, dj, q_at, s, s_next, checks))
             if depth > 0 and any(k not in touching0 for k in keys[distance < 0].tolist()):
-                return SweepResult(s_next, q_at(s_next), "contact", checks, depth)
+                return self._finish(SweepResult(s_next, q_at(s_next), "contact", checks, depth),
+                                    probe)  # fmt: skip
             if s_next >= 1.0:
-                return SweepResult(1.0, q1.copy(), "target", checks, depth)
+                return self._finish(SweepResult(1.0, q1.copy(), "target", checks, depth), probe)
             s = s_next
 
-    def _bisect(self, q_at, s_lo: float, s_hi: float, checks: int) -> SweepResult:
+    def _finish(self, result: SweepResult, probe=None) -> SweepResult:
+        """Remember the last probe (the next sweep starts there) and leave the scene in sync."""
+        self._last_query = (result.motors_deg.copy(), probe) if probe is not None else None
+        return result
+
+    def _bisect(self, j0, dj, q_at, s_lo: float, s_hi: float, checks: int) -> SweepResult:
         """Find s in (s_lo, s_hi] with 0 < depth <= max_depth; s_lo is within max_depth."""
         cfg = self.config
+
+        def depth_at(s: float) -> float:
+            distance = self._probe(j0 + s * dj)[3]
+            return float(max(0.0, -distance.min())) if len(distance) else 0.0
+
         for _ in range(cfg.max_bisections):
             mid = 0.5 * (s_lo + s_hi)
-            self.scene.set_configuration(q_at(mid))
             checks += 1
-            depth = self.scene.max_penetration()
+            depth = depth_at(mid)
             if depth > cfg.max_depth:
                 s_hi = mid
             elif depth > 0.0:
@@ -192,6 +212,5 @@ class KinematicSampler:
                 s_lo = mid
             if (s_hi - s_lo) <= 1e-6:
                 break
-        self.scene.set_configuration(q_at(s_lo))
         checks += 1
-        return SweepResult(s_lo, q_at(s_lo), "depth", checks, self.scene.max_penetration())
+        return SweepResult(s_lo, q_at(s_lo), "depth", checks, depth_at(s_lo))

@@ -145,6 +145,15 @@ class SelfTouchScene:
         """Lightweight query: (n, 4) ids (body_a, body_b, link_a, link_b), (n,) distances (m)."""
         return self._cached("distances", self.torso.contact_distances)
 
+    def probe(self, joint_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kinematic hot path: teleport to link-joint angles (rad) and return contact ids and
+        distances, like `contact_distances()` after `set_configuration()`."""
+        result = self.torso.probe_joint_configuration(joint_rad)
+        self._state_changed(needs_detection=False)
+        self._kinematic_dirty = False  # the probe just ran the detection
+        self._cache["distances"] = (self._token(), result)
+        return result
+
     def max_penetration(self) -> float:
         """Deepest interpenetration (m, >= 0) among current contacts."""
         contacts = self.contacts()

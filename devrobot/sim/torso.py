@@ -277,6 +277,17 @@ class Torso:
         ids = np.array([p[1:5] for p in points], dtype=np.int64)
         return ids, np.array([p[8] for p in points])
 
+    def probe_joint_configuration(self, joint_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Teleport the link joints to `joint_rad` (radians, zero velocity), detect collisions and
+        return `contact_distances()`: the kinematic sweep's hot path, one call per check."""
+        cid = self.backend.client_id
+        pybullet.resetJointStatesMultiDof(
+            self.body, self._joint_id_list, joint_rad[:, None].tolist(),
+            targetVelocities=self._zero_vel, physicsClientId=cid,
+        )  # fmt: skip
+        pybullet.performCollisionDetection(physicsClientId=cid)
+        return self.contact_distances()
+
     def link_world_poses(self, link_indices: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """World positions (n, 3) and rotation matrices (n, 3, 3) of link frames."""
         c = self.backend.client

@@ -206,13 +206,13 @@ def taxels_world(scene) -> np.ndarray:
 def test_sweep_steps_at_most_sweep_step_when_nothing_is_near(scene):
     ks = sampler(scene)
     checked = []
-    query = ks._query
+    probe = ks._probe
 
-    def spy(q):
-        checked.append(q.copy())
-        return query(q)
+    def spy(joint_rad):
+        checked.append(scene.torso.joint_rad_to_motor_deg(joint_rad))
+        return probe(joint_rad)
 
-    ks._query = spy
+    ks._probe = spy
     q0 = scene.torso.rest_motors_deg.copy()
     q1 = q0.copy()
     q1[LEFT] = -60.0  # left arm swings forward through free space
