@@ -8,9 +8,10 @@ Stopping rule (documented and tested):
 1. Bounded steps. A point of link L moves at most D_L = sum_j r[L, j] |q1_j - q0_j| per unit
    s (`Torso.motion_radii`). Between two checks no two points approach each other by more than
    `sweep_step` (default 14 mm, less than the 15 mm thickness of the thinnest link, a finger,
-   so no link can be jumped over; a graze shallower than about half of it can be missed). Pairs the collision query reports
-   near (distance d >= 0) shrink the step to d / (D_A + D_B), conservative advancement, but
-   never below `bisection_tolerance / max D` so the sweep always progresses.
+   so no link can be jumped over; a graze shallower than about half of it can be missed).
+   Pairs the collision query reports near (distance d >= 0) shrink the step to
+   d / (D_A + D_B) (conservative advancement), but never below `bisection_tolerance / max D`,
+   so the sweep always progresses.
 2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
    (penetration > 0): the arm touched something.
 3. If at that s any penetration exceeds `max_depth` (the skin's compliance), bisect between the
@@ -129,7 +130,7 @@ class KinematicSampler:
         return result
 
     # -- the sweep ------------------------------------------------------------------------------
-    def _probe(self, joint_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _probe(self, joint_rad: np.ndarray) -> tuple[np.ndarray, ...]:
         """Contacts at link-joint angles (rad): link_a, link_b, pair keys, signed distances (m)."""
         ids, distance = self.scene.probe(joint_rad)
         link_b = np.where(ids[:, 1] == self.scene.torso.body, ids[:, 3], -2)  # -2: another body
