@@ -8,16 +8,12 @@ simulations in one process never share state. Simulated time is the only clock: 
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
-from collections.abc import Iterator
 from pathlib import Path
 
-import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from devrobot.config import PhysicsConfig
+from devrobot.sim._bullet import pybullet, quiet_stdout  # noqa: I001  (first: quiet import)
 
 
 def steps_per_period(period_s: float, physics_dt: float, what: str) -> int:
@@ -30,26 +26,6 @@ def steps_per_period(period_s: float, physics_dt: float, what: str) -> int:
             f"({physics_dt} s); got {ratio:.6f} steps"
         )
     return steps
-
-
-@contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Silence output that PyBullet's C code prints to file descriptor 1 (URDF merge logs)."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, ValueError, OSError):  # no real stdout (captured), nothing to do
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, fd)
-        yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(devnull)
-        os.close(saved)
 
 
 class Backend:

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 
 from devrobot.config import TorsoConfig
 from devrobot.icub import (
@@ -23,6 +22,7 @@ from devrobot.icub import (
     TORSO_MOTORS,
 )
 from devrobot.sim import body_model as bm
+from devrobot.sim._bullet import pybullet
 from devrobot.sim.backend import Backend
 
 DEG = np.pi / 180.0
