@@ -10,6 +10,8 @@ of radius `spread_sigma`, gated by the taxel normal facing the contact:
     f_t = sum_c F_c exp(-|p_t - p_c|^2 / (2 sigma^2)) [n_t . n_c >= cos_max_angle]   (kernel)
     v_t = 255 (1 - exp(-f_t / saturation_force))                                    (sensor)
 
+A contact at least `thickness` deep presses at least hard enough for its nearest facing taxel
+to reach `touch_threshold` (so softer or more saturating skins never miss a real contact).
 `pressure` mode adds Gaussian noise to active taxels and quantizes to 8 bits (0..255);
 `icubsim` mode reads 255 on every taxel of a chip with any active taxel, 0 elsewhere, as
 iCub_SIM does. A taxel is active when its noise-free value reaches `touch_threshold`.
@@ -67,6 +69,11 @@ class Skin:
         self.n_chips = {part: self.layouts[part].n_chips for part in SKIN_PARTS}
         self._chip_flat_offset = np.cumsum([0] + [self.n_chips[p] for p in SKIN_PARTS])
         self._taxel_chip_flat = self._chip_flat_offset[self.taxel_part] + self.taxel_chip
+        # Force at which a taxel reaches touch_threshold (inverse of the sensor curve), a hair up.
+        cfg = self.config
+        self._felt_force = (
+            -cfg.saturation_force * np.log1p(-min(cfg.touch_threshold, 254.999) / 255.0) * 1.001
+        )
         self._zero_ports = {
             part: np.zeros(len(self.layouts[part].positions)) for part in SKIN_PARTS
         }
@@ -96,20 +103,24 @@ class Skin:
                 sl = self.link_taxels.get(int(link[i]))
                 if sl is not None:
                     sides.append((int(link[i]), sl, pos[i], normal_sign * contacts.normal_on_b[i],
-                                  f_eff[i]))  # fmt: skip
+                                  f_eff[i], -contacts.distance[i]))  # fmt: skip
         if not sides:
             return forces
         links = sorted({s[0] for s in sides})
         link_pos, link_rot = self.torso.link_world_poses(links)
         frame = {link: (link_pos[k], link_rot[k]) for k, link in enumerate(links)}
         inv_two_sigma2 = 1.0 / (2.0 * cfg.spread_sigma**2)
-        for link, sl, p_world, n_world, f in sides:
+        for link, sl, p_world, n_world, f, depth in sides:
             origin, rot = frame[link]
             p_local = rot.T @ (p_world - origin)
             n_local = rot.T @ n_world
             d2 = np.sum((self.taxel_position[sl] - p_local) ** 2, axis=1)
             facing = self.taxel_normal[sl] @ n_local >= cfg.cos_max_angle
-            forces[sl] += f * np.exp(-d2 * inv_two_sigma2) * facing  # kernel
+            weights = np.exp(-d2 * inv_two_sigma2) * facing  # kernel
+            w_max = weights.max()
+            if depth >= cfg.thickness and 0.0 < w_max and f * w_max < self._felt_force:
+                f = self._felt_force / w_max  # deeper than the skin: always felt
+            forces[sl] += f * weights
         return forces
 
     def read(self, contacts: ContactArrays, forces: np.ndarray | None = None) -> SkinReading:

@@ -295,7 +295,11 @@ class Torso:
         rot = np.zeros((len(link_indices), 3, 3))
         for k, li in enumerate(link_indices):
             if li == -1:
-                p, q = c.getBasePositionAndOrientation(self.body)
+                # PyBullet gives the base's inertial frame; compose back to its URDF link frame.
+                com_p, com_q = c.getBasePositionAndOrientation(self.body)
+                local_p, local_q = c.getDynamicsInfo(self.body, -1)[3:5]
+                inv_p, inv_q = c.invertTransform(local_p, local_q)
+                p, q = c.multiplyTransforms(com_p, com_q, inv_p, inv_q)
             else:
                 st = c.getLinkState(self.body, li, computeForwardKinematics=1)
                 p, q = st[4], st[5]

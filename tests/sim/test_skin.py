@@ -256,11 +256,6 @@ def test_contact_deeper_than_thickness_is_felt(rig, part, mode):
         assert reading.ports[part][slot] > 0, (part, slot)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="SkinConfig.thickness ('a contact this deep or deeper is always felt') is never read "
-    "by devrobot.sim.skin: with softer skin (a valid config) a 3 mm deep contact is not felt",
-)
 @pytest.mark.parametrize(
     "config",
     [SkinConfig(stiffness=1.0), SkinConfig(saturation_force=1000.0)],

@@ -394,18 +394,7 @@ def test_merged_fingertips_have_the_unmerged_world_pose(scenes, other, pose):
 
 @pytest.mark.parametrize(
     "mode",
-    [
-        "spread",
-        pytest.param(
-            "all",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="Torso.link_world_poses(-1) returns the base's inertial (COM) frame, "
-                "not its URDF link frame; with torso_locked=False base_link's COM is 5 cm "
-                "below its frame",
-            ),
-        ),
-    ],
+    ["spread", "all"],
 )
 def test_base_frame_is_the_urdf_link_frame(scenes, mode):
     """The base pose must compose with `mount` like any link: shoulder = base @ joint origin."""
