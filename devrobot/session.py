@@ -129,7 +129,6 @@ class BabbleSession:
         self.blowups = 0
         self.settled_touch_moves = 0
         self.configurations = 0
-        self.wall_time_before = 0.0
         self._last_counted_move = -1
         self._skin_port_part = {skin_port_name(p, config.ports.prefix): p for p in SKIN_PARTS}
 
@@ -280,7 +279,6 @@ class BabbleSession:
         finally:
             bar.close()
         self.dumps.close_all(cfg.ports.epoch_offset + scene.time)
-        self.wall_time_before += time.perf_counter() - started
 
     def _run_kinematic(self, started: float) -> None:
         cfg = self.config
@@ -322,7 +320,6 @@ class BabbleSession:
         finally:
             bar.close()
         self.dumps.close_all(epoch + self.configurations * KINEMATIC_SAMPLE_PERIOD)
-        self.wall_time_before += time.perf_counter() - started
 
     # -- snapshots (blow-up recovery) and checkpoints (resume) ----------------------------------
     def _snapshot(self) -> dict:
