@@ -172,9 +172,9 @@ class BabbleSession:
         started = time.perf_counter()
         try:
             if self.config.mode == "kinematic":
-                self._run_kinematic(started)
+                self._run_kinematic()
             else:
-                self._run_dynamic(started)
+                self._run_dynamic()
         finally:
             self.scene.close()
         return self._write_summary(started)
@@ -215,7 +215,7 @@ class BabbleSession:
         step = self.scene.backend.step_count
         return (step, self.scene.time, motors, chip_vector, pair_vector(pairs), settled, move)
 
-    def _run_dynamic(self, started: float) -> None:
+    def _run_dynamic(self) -> None:
         cfg = self.config
         scene = self.scene
         if not self.resumed:
@@ -280,7 +280,7 @@ class BabbleSession:
             bar.close()
         self.dumps.close_all(cfg.ports.epoch_offset + scene.time)
 
-    def _run_kinematic(self, started: float) -> None:
+    def _run_kinematic(self) -> None:
         cfg = self.config
         scene = self.scene
         sampler: KinematicSampler = self.controller
