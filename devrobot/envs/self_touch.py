@@ -33,6 +33,7 @@ from gymnasium import spaces
 
 from devrobot.config import PhysicsConfig, SkinConfig, TorsoConfig
 from devrobot.icub import SKIN_PARTS
+from devrobot.sim.backend import Camera
 from devrobot.sim.scene import SelfTouchScene
 from devrobot.sim.skin import SkinReading
 
@@ -44,15 +45,8 @@ motors are named in `info["joints_clipped"]`, so a clipped observation is never 
 MAX_JOINT_VELOCITY_DEG_S = 1.0e5
 """Bound (deg/s) of the joint velocity observation; readings are clipped to +-this value."""
 
-RENDER_WIDTH, RENDER_HEIGHT = 320, 240
-
-# Camera in front of the robot (world frame, metres): the base stands at z = 0.6 m, the chest
-# spans z 0.75-0.9 and the arms reach forward to x 0.1-0.3.
-CAMERA_EYE = (0.8, 0.35, 1.0)
-CAMERA_TARGET = (0.12, 0.0, 0.78)
-CAMERA_UP = (0.0, 0.0, 1.0)
-CAMERA_FOV_DEG = 45.0
-CAMERA_NEAR, CAMERA_FAR = 0.05, 5.0
+RENDER_CAMERA = Camera(width=320, height=240)
+"""Offscreen camera in front of the robot, slightly to its left and above (see `Camera`)."""
 
 
 class SelfTouchEnv(gymnasium.Env):
@@ -149,20 +143,7 @@ class SelfTouchEnv(gymnasium.Env):
         """(240, 320, 3) uint8 RGB from an offscreen camera in front of the torso."""
         if self.render_mode != "rgb_array":
             return None
-        client = self.scene.backend.client
-        view = client.computeViewMatrix(CAMERA_EYE, CAMERA_TARGET, CAMERA_UP)
-        projection = client.computeProjectionMatrixFOV(
-            CAMERA_FOV_DEG, RENDER_WIDTH / RENDER_HEIGHT, CAMERA_NEAR, CAMERA_FAR
-        )
-        _, _, rgba, _, _ = client.getCameraImage(
-            RENDER_WIDTH,
-            RENDER_HEIGHT,
-            viewMatrix=view,
-            projectionMatrix=projection,
-            renderer=client.ER_TINY_RENDERER,
-        )
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(RENDER_HEIGHT, RENDER_WIDTH, 4)
-        return np.ascontiguousarray(rgba[:, :, :3])
+        return self.scene.backend.render(RENDER_CAMERA)
 
     def close(self) -> None:
         self.scene.close()

@@ -8,12 +8,41 @@ simulations in one process never share state. Simulated time is the only clock: 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from pybullet_utils.bullet_client import BulletClient
 
 from devrobot.config import PhysicsConfig
 from devrobot.sim._bullet import pybullet, quiet_stdout  # noqa: I001  (first: quiet import)
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A look-at camera on a sphere around `target`.
+
+    `target` (x, y, z) in metres, world frame; `distance` in metres; `yaw` degrees about world z
+    (PyBullet convention: 0 looks along +y, 90 looks along -x, i.e. from the front of the
+    robot); `pitch` degrees (negative looks down); `fov` vertical field of view in degrees;
+    `width`, `height` in pixels; `near`, `far` clip distances in metres.
+    """
+
+    target: tuple[float, float, float] = (0.12, 0.0, 0.78)
+    distance: float = 0.72
+    yaw: float = 100.0
+    pitch: float = -30.0
+    fov: float = 45.0
+    width: int = 320
+    height: int = 320
+    near: float = 0.02
+    far: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.width < 1 or self.height < 1:
+            raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        if not (0 < self.near < self.far) or self.distance <= 0:
+            raise ValueError("camera needs 0 < near < far and distance > 0")
 
 
 def steps_per_period(period_s: float, physics_dt: float, what: str) -> int:
@@ -95,6 +124,24 @@ class Backend:
     def restore_state_file(self, path: Path, step_count: int) -> None:
         self.client.restoreState(fileName=str(path))
         self.step_count = step_count
+
+    def render(self, camera: Camera) -> np.ndarray:
+        """The world as it is now: (height, width, 3) uint8 RGB, ER_TINY_RENDERER (no GPU/GUI)."""
+        c = self.client
+        view = c.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=list(camera.target), distance=camera.distance, yaw=camera.yaw,
+            pitch=camera.pitch, roll=0.0, upAxisIndex=2,
+        )  # fmt: skip
+        projection = c.computeProjectionMatrixFOV(
+            fov=camera.fov, aspect=camera.width / camera.height, nearVal=camera.near,
+            farVal=camera.far,
+        )  # fmt: skip
+        _, _, rgba, _, _ = c.getCameraImage(
+            camera.width, camera.height, viewMatrix=view, projectionMatrix=projection,
+            renderer=pybullet.ER_TINY_RENDERER,
+        )  # fmt: skip
+        image = np.asarray(rgba, dtype=np.uint8).reshape(camera.height, camera.width, 4)
+        return image[:, :, :3].copy()
 
     def close(self) -> None:
         try:
