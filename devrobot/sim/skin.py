@@ -66,6 +66,14 @@ class Skin:
         for link in np.unique(self.taxel_link):
             idx = np.flatnonzero(self.taxel_link == link)
             self.link_taxels[int(link)] = slice(int(idx[0]), int(idx[-1]) + 1)
+        self._taxel_sq = (self.taxel_position**2).sum(1)
+        self._part_rows = [
+            (part, rows, self.taxel_slot[rows])
+            for p, part in enumerate(SKIN_PARTS)
+            for rows in [np.flatnonzero(self.taxel_part == p)]
+        ]
+        self._link_has_skin = np.zeros(len(torso.link_names) + 1, dtype=bool)  # row = link + 1
+        self._link_has_skin[np.asarray(list(self.link_taxels), dtype=np.int64) + 1] = True
         self.n_chips = {part: self.layouts[part].n_chips for part in SKIN_PARTS}
         self._chip_flat_offset = np.cumsum([0] + [self.n_chips[p] for p in SKIN_PARTS])
         self._taxel_chip_flat = self._chip_flat_offset[self.taxel_part] + self.taxel_chip
@@ -93,34 +101,38 @@ class Skin:
             return forces
         f_eff = self.effective_forces(contacts)
         body = self.torso.body
-        # Each contact can press a skin link on side A and/or side B.
-        sides = []
-        for link, on_robot, pos, normal_sign in (
-            (contacts.link_a, contacts.body_a == body, contacts.position_a, -1.0),
-            (contacts.link_b, contacts.body_b == body, contacts.position_b, 1.0),
-        ):
-            for i in np.flatnonzero(on_robot & (f_eff > 0)):
-                sl = self.link_taxels.get(int(link[i]))
-                if sl is not None:
-                    sides.append((int(link[i]), sl, pos[i], normal_sign * contacts.normal_on_b[i],
-                                  f_eff[i], -contacts.distance[i]))  # fmt: skip
-        if not sides:
+        has_skin = self._link_has_skin
+        # Each contact can press a skin link on side A (outward normal -n_B) and/or side B (+n_B).
+        ia = np.flatnonzero((contacts.body_a == body) & (f_eff > 0) & has_skin[contacts.link_a + 1])
+        ib = np.flatnonzero((contacts.body_b == body) & (f_eff > 0) & has_skin[contacts.link_b + 1])
+        if len(ia) + len(ib) == 0:
             return forces
-        links = sorted({s[0] for s in sides})
-        link_pos, link_rot = self.torso.link_world_poses(links)
-        frame = {link: (link_pos[k], link_rot[k]) for k, link in enumerate(links)}
+        link = np.concatenate([contacts.link_a[ia], contacts.link_b[ib]])
+        point = np.concatenate([contacts.position_a[ia], contacts.position_b[ib]])
+        normal = np.concatenate([-contacts.normal_on_b[ia], contacts.normal_on_b[ib]])
+        index = np.concatenate([ia, ib])
+        force = f_eff[index]
+        deep = -contacts.distance[index] >= cfg.thickness
+        links = np.unique(link)
+        origins, rotations = self.torso.link_world_poses(links.tolist())
         inv_two_sigma2 = 1.0 / (2.0 * cfg.spread_sigma**2)
-        for link, sl, p_world, n_world, f, depth in sides:
-            origin, rot = frame[link]
-            p_local = rot.T @ (p_world - origin)
-            n_local = rot.T @ n_world
-            d2 = np.sum((self.taxel_position[sl] - p_local) ** 2, axis=1)
-            facing = self.taxel_normal[sl] @ n_local >= cfg.cos_max_angle
+        for origin, rot, li in zip(origins, rotations, links.tolist()):
+            sel = link == li
+            sl = self.link_taxels[li]
+            p_local = (point[sel] - origin) @ rot  # (k, 3) in the link frame
+            n_local = normal[sel] @ rot
+            taxels = self.taxel_position[sl]
+            # |t - p|^2 = |t|^2 - 2 t.p + |p|^2, (T, k)
+            d2 = self._taxel_sq[sl, None] - 2.0 * taxels @ p_local.T + (p_local**2).sum(1)
+            facing = self.taxel_normal[sl] @ n_local.T >= cfg.cos_max_angle
             weights = np.exp(-d2 * inv_two_sigma2) * facing  # kernel
-            w_max = weights.max()
-            if depth >= cfg.thickness and 0.0 < w_max and f * w_max < self._felt_force:
-                f = self._felt_force / w_max  # deeper than the skin: always felt
-            forces[sl] += f * weights
+            f = force[sel]
+            w_max = weights.max(axis=0)
+            # Deeper than the skin: always felt by the nearest facing taxel.
+            weak = deep[sel] & (w_max > 0) & (f * w_max < self._felt_force)
+            if weak.any():
+                f = np.where(weak, self._felt_force / np.maximum(w_max, 1e-300), f)
+            forces[sl] += weights @ f
         return forces
 
     def read(self, contacts: ContactArrays, forces: np.ndarray | None = None) -> SkinReading:
@@ -141,12 +153,15 @@ class Skin:
         if cfg.mode == "icubsim":
             out = np.where(chip_flat[self._taxel_chip_flat], 255.0, 0.0)
         else:
-            noisy = values + self.rng.normal(0.0, cfg.noise_std, size=values.shape) * active
-            out = np.where(active, np.clip(np.rint(noisy), 1.0, 255.0), 0.0)
-        ports = {p: v.copy() for p, v in self._zero_ports.items()}
-        for p, part in enumerate(SKIN_PARTS):
-            sel = self.taxel_part == p
-            ports[part][self.taxel_slot[sel]] = out[sel]
+            out = np.zeros_like(values)
+            on = np.flatnonzero(active)
+            noisy = values[on] + self.rng.normal(0.0, cfg.noise_std, size=len(on))  # sensor noise
+            out[on] = np.clip(np.rint(noisy), 1.0, 255.0)  # 8-bit quantization
+        ports = {}
+        for part, rows, slots in self._part_rows:
+            port = self._zero_ports[part].copy()
+            port[slots] = out[rows]
+            ports[part] = port
         return SkinReading(ports, self._split_chips(chip_flat), pairs)
 
     def _activation(self, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -289,10 +289,16 @@ class Torso:
         return self.contact_distances()
 
     def link_world_poses(self, link_indices: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        """World positions (n, 3) and rotation matrices (n, 3, 3) of link frames."""
+        """World positions (n, 3) and rotation matrices (n, 3, 3) of link (URDF) frames."""
         c = self.backend.client
+        n_links = len(self.link_names)
+        if any(not -1 <= li < n_links for li in link_indices):
+            # (PyBullet segfaults on an out-of-range link index instead of raising)
+            raise ValueError(f"link indices must be in [-1, {n_links}), got {link_indices}")
         pos = np.zeros((len(link_indices), 3))
         rot = np.zeros((len(link_indices), 3, 3))
+        links = [li for li in link_indices if li != -1]
+        states = iter(c.getLinkStates(self.body, links, computeForwardKinematics=1) or ())
         for k, li in enumerate(link_indices):
             if li == -1:
                 # PyBullet gives the base's inertial frame; compose back to its URDF link frame.
@@ -301,10 +307,10 @@ class Torso:
                 inv_p, inv_q = c.invertTransform(local_p, local_q)
                 p, q = c.multiplyTransforms(com_p, com_q, inv_p, inv_q)
             else:
-                st = c.getLinkState(self.body, li, computeForwardKinematics=1)
-                p, q = st[4], st[5]
+                state = next(states)
+                p, q = state[4], state[5]
             pos[k] = p
-            rot[k] = np.asarray(c.getMatrixFromQuaternion(q)).reshape(3, 3)
+            rot[k] = np.reshape(c.getMatrixFromQuaternion(q), (3, 3))
         return pos, rot
 
     def motion_radii(self) -> np.ndarray:
