@@ -63,7 +63,9 @@ class SessionSummary:
     extra: dict = field(default_factory=dict)
 
     def line(self) -> str:
-        total = sum(self.samples_per_port.values())
+        per_port = ", ".join(
+            f"{_short_port(port)} {n:,}" for port, n in self.samples_per_port.items()
+        )
         touches = ", ".join(f"{p} {n}" for p, n in self.touch_samples_per_part.items())
         rtf = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
         speed = (
@@ -72,10 +74,17 @@ class SessionSummary:
             else f"RTF {rtf:.1f}"
         )
         return (
-            f"{self.mode}: {self.sim_time:.1f} s simulated, {total:,} samples on "
-            f"{len(self.samples_per_port)} ports, touch samples {touches}, {self.moves} moves, "
-            f"{self.blowups} blow-ups, wall {self.wall_time:.1f} s ({speed}) -> {self.out_dir}"
+            f"{self.mode}: {self.sim_time:.1f} s simulated; samples per port: {per_port}; "
+            f"touch samples: {touches}; {self.moves} moves, {self.blowups} blow-ups; "
+            f"wall {self.wall_time:.1f} s ({speed}) -> {self.out_dir}"
         )
+
+
+def _short_port(port: str) -> str:
+    """'/icubSim/skin/left_hand_comp' -> 'skin/left_hand', '/icubSim/torso/state:o' -> 'torso'."""
+    parts = port.strip("/").split("/")[1:]
+    name = "/".join(parts).removesuffix("/state:o").removesuffix("_comp")
+    return name
 
 
 class BabbleSession:

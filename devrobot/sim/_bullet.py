@@ -17,27 +17,29 @@ def _flush_c_stdio() -> None:
 
 
 @contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Silence what PyBullet's C code prints to file descriptor 1 (banner, URDF merge logs)."""
+def quiet_stdout(stream=None) -> Iterator[None]:
+    """Silence what PyBullet's C code prints to a file descriptor (stdout by default: URDF merge
+    logs; the import banner goes to stderr)."""
+    stream = stream or sys.stdout
     try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, ValueError, OSError):  # no real stdout (captured), nothing to do
+        fd = stream.fileno()
+    except (AttributeError, ValueError, OSError):  # no real file (captured), nothing to do
         yield
         return
-    sys.stdout.flush()
+    stream.flush()
     saved = os.dup(fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, fd)
         yield
     finally:
-        _flush_c_stdio()  # C's stdout buffer would otherwise reach the real fd at exit
+        _flush_c_stdio()
         os.dup2(saved, fd)
         os.close(devnull)
         os.close(saved)
 
 
-with quiet_stdout():
+with quiet_stdout(sys.stderr):
     import pybullet
 
 __all__ = ["pybullet", "quiet_stdout"]
