@@ -1,0 +1,1 @@
+"""The offline pipeline: synchronization, preprocessing, dataset build/validate (no pybullet)."""
