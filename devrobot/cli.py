@@ -20,36 +20,34 @@ from pathlib import Path
 
 from devrobot.config import ConfigError, SessionConfig, load_config, replace
 
+_OVERRIDES = {  # command-line option -> SessionConfig field (dotted for nested configs)
+    "mode": "mode",
+    "seed": "seed",
+    "duration": "duration",
+    "samples": "samples",
+    "skin_mode": "skin.mode",
+    "hand_joints": "torso.hand_joints",
+    "stamp": "ports.stamp",
+    "part": "sinusoidal.part",
+}
+
 
 def _session_config(args: argparse.Namespace) -> SessionConfig:
     config = load_config(args.config) if args.config else SessionConfig()
-    changes = {}
-    if args.mode is not None:
-        changes["mode"] = args.mode
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    if args.duration is not None:
-        changes["duration"] = args.duration
-    if args.samples is not None:
-        changes["samples"] = args.samples
-    if args.skin_mode is not None:
-        changes["skin.mode"] = args.skin_mode
-    if args.hand_joints is not None:
-        changes["torso.hand_joints"] = args.hand_joints
-    if args.stamp is not None:
-        changes["ports.stamp"] = args.stamp
+    changes = {
+        key: getattr(args, option)
+        for option, key in _OVERRIDES.items()
+        if getattr(args, option) is not None
+    }
     if args.arm is not None:
-        mode = changes.get("mode", config.mode)
-        if mode == "sinusoidal":
+        if changes.get("mode", config.mode) == "sinusoidal":
             if args.arm not in ("left", "right"):
                 raise ConfigError(
-                    f"--arm for sinusoidal babbling must be left or right, not {args.arm}"
+                    f"--arm for sinusoidal babbling must be left or right: {args.arm}"
                 )
             changes["sinusoidal.arm"] = args.arm
         else:
             changes["babbling.arms"] = args.arm
-    if args.part is not None:
-        changes["sinusoidal.part"] = args.part
     return replace(config, **changes) if changes else config
 
 

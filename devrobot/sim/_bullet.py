@@ -41,5 +41,6 @@ def quiet_stdout(stream=None) -> Iterator[None]:
 
 with quiet_stdout(sys.stderr):
     import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
-__all__ = ["pybullet", "quiet_stdout"]
+__all__ = ["BulletClient", "pybullet", "quiet_stdout"]

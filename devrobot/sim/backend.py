@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pybullet_utils.bullet_client import BulletClient
 
 from devrobot.config import PhysicsConfig
-from devrobot.sim._bullet import pybullet, quiet_stdout  # noqa: I001  (first: quiet import)
+from devrobot.sim._bullet import BulletClient, pybullet, quiet_stdout
 
 
 @dataclass(frozen=True)

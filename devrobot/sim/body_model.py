@@ -145,6 +145,13 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[MotorCoupling]]:
             Joint(f"left_{name}", parent_name, f"left_{child}", xyz, axis, limits, rpy, **kw)
         )
 
+    def add_phalanx(name: str, length: float, tip: bool) -> str:
+        """A finger segment along -z; the distal one (tip) carries a skin chip."""
+        end = -length + (0.0 if tip else 0.002)  # small gap to the next phalanx
+        shape = _capsule_down(FINGER_RADIUS, -FINGER_RADIUS, end)
+        add_link(name, 0.008, [shape], "hand", "skin" if tip else "white")
+        return name
+
     def couple(motor, *joint_gains):
         couplings.append(
             MotorCoupling(f"left_{motor}", tuple((f"left_{j}", g) for j, g in joint_gains))
@@ -205,15 +212,7 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[MotorCoupling]]:
         )  # fmt: skip
         parent = f"{finger}_base"
         for k, length in enumerate(lengths):
-            child = f"{finger}_{k + 1}"
-            tip = k == 2
-            add_link(
-                child,
-                0.008,
-                [_capsule_down(FINGER_RADIUS, -FINGER_RADIUS, -length + (0.0 if tip else 0.002))],
-                "hand",
-                "skin" if tip else "white",
-            )
+            child = add_phalanx(f"{finger}_{k + 1}", length, tip=k == 2)
             offset = 0.0 if k == 0 else -lengths[k - 1]
             span = 90.0
             add_joint(f"{finger}_flex_{k + 1}", parent, child, (0.0, 0.0, offset), (-1, 0, 0),
@@ -235,15 +234,7 @@ def _left_arm() -> tuple[list[Link], list[Joint], list[MotorCoupling]]:
               lim["thumb_oppose"], **fingers)  # fmt: skip
     parent = "thumb_base"
     for k, length in enumerate(THUMB_PHALANGES):
-        child = f"thumb_{k + 1}"
-        tip = k == 2
-        add_link(
-            child,
-            0.008,
-            [_capsule_down(FINGER_RADIUS, -FINGER_RADIUS, -length + (0.0 if tip else 0.002))],
-            "hand",
-            "skin" if tip else "white",
-        )
+        child = add_phalanx(f"thumb_{k + 1}", length, tip=k == 2)
         if k == 0:
             # Thumb frame: -z points out along the thumb (45 deg between +x and -z).
             xyz, rpy, limits = (0.008, 0.0, 0.0), (0.0, -math.pi / 4, 0.0), lim["thumb_proximal"]
