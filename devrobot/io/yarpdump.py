@@ -11,8 +11,24 @@ Writer side: :func:`dump_folder_name`, :func:`unique_dump_folder`, :func:`format
 :class:`PortDumpWriter`, :class:`DumpSet`.
 
 Reader side: :func:`read_info_log`, :func:`parse_data_log`, :func:`read_port_dump`,
-:func:`find_port_dumps`. The reader never crashes on bad input and never drops a line silently:
-every rejected line or anomaly is counted in a :class:`ProblemReport`.
+:func:`find_port_dumps`, :func:`part_of_port`, :func:`map_ports_to_parts`. The reader never
+crashes on bad input and never drops a line silently: every rejected line or anomaly is counted
+in a :class:`ProblemReport` (per file, first line of each kind), and ``strict`` turns any of
+them into a :class:`DumpFormatError` ``"file:line: ..."``.
+
+What YARP versions write, and how it is read:
+
+- ``info.log``: ``Type: Bottle;`` (``Image;``, ``Image:jpg;``, ``Image:ppm; Video:avi(...);``,
+  ``Depth;`` ... are not numbers: such folders are skipped with a message naming them), an
+  optional ``Stamp: tx|rx|tx+rx;`` line (older versions have none: 1 or 2 times per line are
+  then guessed), ``[<time>] <source port> [connected|disconnected]`` events. The port name is
+  the source port of the first event, never our folder name.
+- Early yarpdatadumpers wrote no info.log but put ``Type:`` and ``Source: /port [connected]``
+  lines into data.log; they are read as metadata.
+- ``data.log``: ``<seq> <tx|rx> <payload>`` or ``<seq> <tx> <rx> <payload>``; ``seq`` is -1
+  for a message without envelope (never a sequence error); the payload is a bottle printed
+  with any float style (``%f`` with zeros stripped, ``%.15g``, 17-21 significant digits,
+  ``-0.0``, integers, ``nan``/``inf``), possibly nested ``( )`` with quoted strings.
 """
 
 from __future__ import annotations
@@ -44,15 +60,19 @@ __all__ = [
     "DumpSet",
     "DumpWarning",
     "InfoLog",
+    "PARTS",
     "ParsedLog",
     "PortDump",
     "PortDumpWriter",
+    "PortMappingError",
     "ProblemReport",
     "dump_folder_name",
     "find_port_dumps",
     "format_floats",
+    "map_ports_to_parts",
     "parse_data_log",
     "parse_info_log",
+    "part_of_port",
     "read_info_log",
     "read_port_dump",
     "unique_dump_folder",
@@ -487,6 +507,13 @@ class DumpSet:
 _INFO_TYPE = re.compile(r"^\s*Type:\s*(.*?)\s*;?\s*$")
 _INFO_STAMP = re.compile(r"^\s*Stamp:\s*(.*?)\s*;?\s*$")
 _INFO_EVENT = re.compile(r"^\s*\[\s*([^\]\s]+)\s*\]\s+(\S+)\s+\[(connected|disconnected)\]\s*$")
+# Early yarpdatadumper (no info.log yet): "Source: /port [connected]" lines inside data.log.
+_INFO_SOURCE = re.compile(r"^\s*Source:\s*(\S+)\s+\[(connected|disconnected)\]\s*$")
+#: Metadata lines an early yarpdatadumper wrote into data.log itself (see :func:`parse_data_log`).
+_HEADER_LINE = re.compile(
+    r"^\s*(?:Type:[^\n]*;|Stamp:[^\n]*;|Source:\s*\S+\s+\[(?:dis)?connected\]"
+    r"|\[[^\]\n]*\]\s+\S+\s+\[(?:dis)?connected\])\s*$"
+)
 _STAMP_ALIASES = {"tx": "tx", "rx": "rx", "tx+rx": "tx+rx", "rx+tx": "tx+rx"}
 
 
@@ -494,7 +521,11 @@ _STAMP_ALIASES = {"tx": "tx", "rx": "rx", "tx+rx": "tx+rx", "rx+tx": "tx+rx"}
 class InfoLog:
     """Contents of an ``info.log``.
 
-    ``events`` holds ``(time_s, remote_port, connected)``; ``unparsed`` holds
+    ``type`` is the first item of the ``Type:`` line (``"Bottle"``, ``"Image"``,
+    ``"Image:jpg"``, ``"Depth"``, ...; None when the line is missing) and ``type_extras`` the
+    items after it (``Type: Image; Video:mkv(huffyuv);`` -> ``["Video:mkv(huffyuv)"]``).
+    ``events`` holds ``(time_s, remote_port, connected)`` (``time_s`` NaN for the untimed
+    ``Source: /port [connected]`` lines of early dumpers); ``unparsed`` holds
     ``(line_number, text)`` for lines that matched nothing.
     """
 
@@ -504,6 +535,12 @@ class InfoLog:
     events: list[tuple[float, str, bool]] = field(default_factory=list)
     unparsed: list[tuple[int, str]] = field(default_factory=list)
     path: Path | None = None
+    type_extras: list[str] = field(default_factory=list)
+
+    @property
+    def is_bottle(self) -> bool:
+        """True for a Bottle dump (numbers per line); a missing ``Type:`` line counts as Bottle."""
+        return self.type is None or self.type.strip().lower() == "bottle"
 
 
 def parse_info_log(text: str, *, path: Path | None = None) -> InfoLog:
@@ -524,10 +561,18 @@ def parse_info_log(text: str, *, path: Path | None = None) -> InfoLog:
             if info.port_name is None:
                 info.port_name = m.group(2)
             continue
+        m = _INFO_SOURCE.match(line)
+        if m:
+            info.events.append((math.nan, m.group(1), m.group(2) == "connected"))
+            if info.port_name is None:
+                info.port_name = m.group(1)
+            continue
         m = _INFO_TYPE.match(line)
         if m and info.type is None:
-            info.type = m.group(1)
-            continue
+            items = [item.strip() for item in m.group(1).split(";") if item.strip()]
+            if items:
+                info.type, info.type_extras = items[0], items[1:]
+                continue
         m = _INFO_STAMP.match(line)
         if m and info.stamp is None and m.group(1).replace(" ", "") in _STAMP_ALIASES:
             info.stamp = _STAMP_ALIASES[m.group(1).replace(" ", "")]
@@ -570,6 +615,8 @@ class ProblemReport:
     n_lines: int = 0
     n_accepted: int = 0
     notes: list[str] = field(default_factory=list)
+    #: Metadata lines (``Type:``/``Source:``) of an early yarpdatadumper found in data.log.
+    n_metadata: int = 0
 
     def add(self, kind: str, line: int, message: str, count: int = 1) -> None:
         """Record ``count`` occurrences of ``kind``, the earliest of which is at ``line``."""
@@ -623,10 +670,13 @@ class ProblemReport:
 
     def summary(self) -> str:
         """One line, e.g. ``data.log: 3 lines rejected: wrong_width x2 (first at line 17), ...``."""
+        n = self.total_rejected
         if self.counts["empty_stream"]:
             text = f"{self.source}: empty stream (no messages)"
+            if n:
+                text += f"; {n} line{'' if n == 1 else 's'} rejected: "
+                text += self._describe(REJECT_KINDS)
         else:
-            n = self.total_rejected
             text = f"{self.source}: {n} line{'' if n == 1 else 's'} rejected"
             if n:
                 text += ": " + self._describe(REJECT_KINDS)
@@ -646,6 +696,7 @@ class ProblemReport:
             "total_flagged": self.total_flagged,
             "n_lines": self.n_lines,
             "n_accepted": self.n_accepted,
+            "n_metadata": self.n_metadata,
             "notes": list(self.notes),
         }
 
@@ -672,6 +723,9 @@ class ParsedLog:
     line_numbers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     stamp_mode: str | None = None
     source: str = "<data.log>"
+    #: ``(line_number, text)`` of metadata lines (early dumpers wrote ``Type:`` / ``Source:``
+    #: lines into data.log); they are not data and not problems.
+    metadata: list[tuple[int, str]] = field(default_factory=list)
 
     def __len__(self) -> int:
         return int(self.seq.shape[0])
@@ -892,8 +946,19 @@ def parse_data_log(
     ``stamp``: ``"tx"``, ``"rx"`` or ``"tx+rx"`` (two times per line); None guesses 1 or 2
     stamps from the first lines (:func:`_guess_n_stamps`), reporting ``stamp_mode`` None for a
     single stamp. The payload width is the majority token count; lines of another width,
-    non-numeric lines and a truncated last line are removed; duplicated/decreasing ``seq``
-    (``-1`` = no envelope, never checked) and backwards times are counted but kept.
+    non-numeric lines and an unterminated last line (yarpdatadumper ends every line with a
+    newline, so it was cut mid-write: ``truncated_line``) are removed; duplicated/decreasing
+    ``seq`` and backwards times are counted but kept.
+
+    ``seq = -1`` marks a message without envelope: it is never checked against its
+    neighbours. Such a line may carry one time more than the others (a ``--txTime`` dumper
+    writes the empty envelope's ``0.000000`` tx time and then the rx time); it is kept, with
+    the rx time as its stamp, and noted. With two stamps the tx column of ``-1`` lines (the
+    empty envelope's time) is not checked for going back.
+
+    ``Type:`` / ``Stamp:`` / ``Source: /port [connected]`` / ``[t] /port [connected]`` lines
+    (early yarpdatadumpers wrote them into data.log) are metadata: kept in ``metadata``,
+    counted in ``problems.n_metadata`` and noted, not parsed as data.
     Flat numeric lines are converted in bulk; lines with ``(`` or ``"`` use a slower
     tokenizer that flattens numeric leaves (see :func:`_flatten_bottle`).
     With ``strict`` the first problem raises :class:`DumpFormatError` ``"source:line: ..."``.
@@ -934,6 +999,44 @@ def _token_counts(lines: list[str], text: str, exact: bool) -> np.ndarray:
     return counts
 
 
+def _metadata_lines(lines: list[str], text: str) -> dict[int, str]:
+    """``{0-based line: text}`` of the metadata lines early yarpdatadumpers put in data.log."""
+    # Every metadata line holds ':' or ']', numbers never do; one-character searches are fast.
+    if ":" not in text and "]" not in text:
+        return {}
+    return {
+        i: ln.strip()
+        for i, ln in enumerate(lines)
+        if (":" in ln or "]" in ln) and _HEADER_LINE.match(ln)
+    }
+
+
+def _rescue_unenveloped(
+    lines: list[str], candidates: np.ndarray, width: int
+) -> tuple[list[int], list[list[float]]]:
+    """Lines ``-1 0.000000 <rx> <payload>`` among ``candidates`` (one time too many).
+
+    A ``--txTime`` yarpdatadumper writes both the (empty) envelope's tx time, 0, and the rx
+    time for a message without envelope. Returns the line indices and the rows
+    ``[-1, rx, payload...]`` (``width`` fields).
+    """
+    kept: list[int] = []
+    rows: list[list[float]] = []
+    for i in candidates:
+        tokens = lines[int(i)].split()
+        if len(tokens) != width + 1 or tokens[0] != "-1":
+            continue
+        try:
+            numbers = [_to_float(t) for t in tokens]
+        except ValueError:
+            continue
+        if numbers[1] != 0.0:
+            continue
+        kept.append(int(i))
+        rows.append([numbers[0], *numbers[2:]])
+    return kept, rows
+
+
 def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog | None:
     """Body of :func:`parse_data_log`; None asks for a rerun with ``exact`` token counts."""
     stamp_mode = stamp
@@ -944,16 +1047,30 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
         lines.pop()
     n = len(lines)
     report.n_lines = n
-    if not terminated:
-        report.notes.append("last line has no trailing newline")
     counts = _token_counts(lines, text, exact)
+
+    # Lines that are neither data nor candidates for the width vote.
+    metadata = _metadata_lines(lines, text)
+    cut = n - 1 if not terminated and lines[-1].strip() else None
+    excluded = np.zeros(n, dtype=bool)
+    if metadata:
+        excluded[list(metadata)] = True
+        report.n_metadata = len(metadata)
+        i0 = min(metadata)
+        report.notes.append(
+            f"{len(metadata)} metadata line{'' if len(metadata) == 1 else 's'} "
+            f"(Type:/Stamp:/Source: lines of an early yarpdatadumper) in data.log, first at "
+            f"line {i0 + 1}: {metadata[i0]!r}; not data"
+        )
+    if cut is not None:
+        excluded[cut] = True
 
     # Nested bottles / quoted strings: tokenized one by one.
     special: dict[int, tuple[list[float], int]] = {}
     bad_special: dict[int, str] = {}
     if "(" in text or '"' in text:
         for i, ln in enumerate(lines):
-            if "(" in ln or '"' in ln:
+            if ("(" in ln or '"' in ln) and not excluded[i]:
                 numbers, n_strings, msg = _flatten_bottle(ln)
                 if numbers is None:
                     bad_special[i] = msg
@@ -966,16 +1083,19 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     bad_mask = np.zeros(n, dtype=bool)
     if bad_special:
         bad_mask[list(bad_special)] = True
-    # Lines that take part in the width vote: not blank, not malformed.
-    voting = ((counts > 0) | is_special) & ~bad_mask
+    # Lines that take part in the width vote: not blank, not malformed, not excluded.
+    voting = ((counts > 0) | is_special) & ~bad_mask & ~excluded
 
     n_stamps = 2 if stamp == "tx+rx" else 1
     if not voting.any():
-        _report_blank(report, counts, is_special)
+        _report_blank(report, counts, is_special | excluded)
         _report_dict(report, "non_numeric", bad_special)
+        _report_cut(report, lines, cut, None)
         if not bad_special:
             report.add("empty_stream", 1, "expected at least one message, got an empty stream")
-        return _empty_parsed(report, n_stamps, stamp_mode, 0, source)
+        parsed = _empty_parsed(report, n_stamps, stamp_mode, 0, source)
+        parsed.metadata = [(i + 1, metadata[i]) for i in sorted(metadata)]
+        return parsed
 
     width = _majority(counts[voting])
     fast_idx = np.flatnonzero(voting & (counts == width) & ~is_special)
@@ -985,6 +1105,7 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     header = 1 + n_stamps
 
     bad_lines: dict[int, str] = {}
+    rescued: list[int] = []
     rows = np.zeros((0, max(width, header)), dtype=np.float64)
     idx = np.zeros(0, dtype=np.int64)
     if width >= header:
@@ -996,21 +1117,21 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
         if true_widths:
             for j, w in true_widths.items():
                 counts[fast_idx[j]] = w
-            voting = ((counts > 0) | is_special) & ~bad_mask
+            voting = ((counts > 0) | is_special) & ~bad_mask & ~excluded
             if not exact and (not voting.any() or _majority(counts[voting]) != width):
                 return None
         if fast_ok.all():
             rows, idx = fast_rows, fast_idx
         else:
             rows, idx = fast_rows[fast_ok], fast_idx[fast_ok]
+        extra_rows: list[np.ndarray] = []
+        extra_idx: list[np.ndarray] = []
         # Nested lines of the right width.
         special_idx = np.array(sorted(i for i in special if counts[i] == width), dtype=np.int64)
         if special_idx.size:
             special_rows = np.array([special[int(i)][0] for i in special_idx], dtype=np.float64)
-            rows = np.concatenate([rows, special_rows.reshape(-1, width)])
-            idx = np.concatenate([idx, special_idx])
-            order = np.argsort(idx, kind="stable")
-            rows, idx = rows[order], idx[order]
+            extra_rows.append(special_rows.reshape(-1, width))
+            extra_idx.append(special_idx)
             with_strings = [int(i) for i in special_idx if special[int(i)][1]]
             if with_strings:
                 report.add(
@@ -1019,6 +1140,24 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
                     "expected numeric leaves, got quoted strings (dropped)",
                     len(with_strings),
                 )
+        # Envelope-less lines of a --txTime dumper: one time more than the others.
+        if n_stamps == 1 and stamp in (None, "tx"):
+            candidates = np.flatnonzero(voting & (counts == width + 1) & ~is_special)
+            if candidates.size:
+                rescued, rescued_rows = _rescue_unenveloped(lines, candidates, width)
+            if rescued:
+                extra_rows.append(np.array(rescued_rows, dtype=np.float64).reshape(-1, width))
+                extra_idx.append(np.array(rescued, dtype=np.int64))
+                report.notes.append(
+                    f"{len(rescued)} envelope-less line{'' if len(rescued) == 1 else 's'} "
+                    f"(seq -1) with tx 0 and an rx time (yarpdatadumper --txTime), first at "
+                    f"line {rescued[0] + 1}: kept with the rx time as stamp"
+                )
+        if extra_rows:
+            rows = np.concatenate([rows, *extra_rows])
+            idx = np.concatenate([idx, *extra_idx])
+            order = np.argsort(idx, kind="stable")
+            rows, idx = rows[order], idx[order]
         # Header fields: integral sequence number and finite timestamps.
         seq_col = rows[:, 0]
         bad_seq = ~np.isfinite(seq_col) | (seq_col != np.round(seq_col)) | (np.abs(seq_col) > 2**62)
@@ -1036,19 +1175,13 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     else:
         report.notes.append(f"majority width {width} is below the {header} header fields")
 
-    # Everything not accepted, by kind. A rejected unterminated last line was cut mid-write.
-    _report_blank(report, counts, is_special)
+    # Everything not accepted, by kind.
+    _report_blank(report, counts, is_special | excluded)
     bad_lines.update(bad_special)
     wrong = voting & (counts != width) if width >= header else voting.copy()
-    if not terminated and wrong[n - 1]:
-        wrong[n - 1] = False
-        report.add(
-            "truncated_line",
-            n,
-            f"expected {width} fields (unterminated last line), got {int(counts[n - 1])}",
-        )
-    elif not terminated and n - 1 in bad_lines:
-        report.add("truncated_line", n, f"{bad_lines.pop(n - 1)} (unterminated last line)")
+    if rescued:
+        wrong[rescued] = False
+    _report_cut(report, lines, cut, width)
     _report_dict(report, "non_numeric", bad_lines)
     wrong_idx = np.flatnonzero(wrong)
     if wrong_idx.size:
@@ -1060,14 +1193,32 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
             int(wrong_idx.size),
         )
     if width < header:
-        return _empty_parsed(report, n_stamps, stamp_mode, 0, source)
-    parsed = _assemble(rows, idx + 1, n_stamps, stamp_mode, report, source)
-    _check_order(parsed, [rows[:, 1 + k] for k in range(n_stamps)], report)
+        parsed = _empty_parsed(report, n_stamps, stamp_mode, 0, source)
+    else:
+        parsed = _assemble(rows, idx + 1, n_stamps, stamp_mode, report, source)
+        _check_order(parsed, [rows[:, 1 + k] for k in range(n_stamps)], report)
+    parsed.metadata = [(i + 1, metadata[i]) for i in sorted(metadata)]
     return parsed
 
 
-def _report_blank(report: ProblemReport, counts: np.ndarray, is_special: np.ndarray) -> None:
-    blank_idx = np.flatnonzero((counts == 0) & ~is_special)
+def _report_cut(
+    report: ProblemReport, lines: list[str], cut: int | None, width: int | None
+) -> None:
+    """Report the unterminated last line (0-based ``cut``) as ``truncated_line``."""
+    if cut is None:
+        return
+    got = len(lines[cut].split())
+    expected = "a complete line" if width is None else f"{width} fields"
+    report.add(
+        "truncated_line",
+        cut + 1,
+        f"expected {expected} ending in a newline, got {got} field{'' if got == 1 else 's'} "
+        "and no newline (cut mid-write)",
+    )
+
+
+def _report_blank(report: ProblemReport, counts: np.ndarray, not_blank: np.ndarray) -> None:
+    blank_idx = np.flatnonzero((counts == 0) & ~not_blank)
     if blank_idx.size:
         report.add(
             "blank_line",
@@ -1085,40 +1236,53 @@ def _report_dict(report: ProblemReport, kind: str, by_line: Mapping[int, str]) -
 
 
 def _check_order(parsed: ParsedLog, stamp_cols: list[np.ndarray], report: ProblemReport) -> None:
-    """Count duplicated/decreasing sequence numbers and timestamps that go back."""
+    """Count duplicated/decreasing sequence numbers and timestamps that go back.
+
+    Rows with ``seq == -1`` (no envelope) take no part in the sequence checks, nor in the tx
+    check of a two-stamp log (their tx is the empty envelope's time).
+    """
     seq = parsed.seq
     lines = parsed.line_numbers
-    enveloped = np.flatnonzero(seq >= 0)
+    enveloped = np.flatnonzero(seq != -1)
     s = seq[enveloped]
     if s.size > 1:
         d = np.diff(s)
-        for kind, hits, cmp in (
-            ("seq_duplicate", np.flatnonzero(d == 0) + 1, ">"),
-            ("seq_decreasing", np.flatnonzero(d < 0) + 1, ">"),
+        for kind, hits in (
+            ("seq_duplicate", np.flatnonzero(d == 0) + 1),
+            ("seq_decreasing", np.flatnonzero(d < 0) + 1),
         ):
             if hits.size:
                 j = int(hits[0])
                 report.add(
                     kind,
                     int(lines[enveloped[j]]),
-                    f"expected sequence number {cmp} {s[j - 1]}, got {s[j]}",
+                    f"expected sequence number > {s[j - 1]}, got {s[j]}",
                     int(hits.size),
                 )
-    if parsed.seq.size > 1 and stamp_cols:
-        back = np.zeros(parsed.seq.size - 1, dtype=bool)
-        for col in stamp_cols:
-            back |= np.diff(col) < 0
-        hits = np.flatnonzero(back) + 1
-        if hits.size:
-            j = int(hits[0])
-            k = next(k for k, col in enumerate(stamp_cols) if col[j] < col[j - 1])
-            col = stamp_cols[k]
-            report.add(
-                "time_backwards",
-                int(lines[j]),
-                f"expected timestamp >= {col[j - 1]:.6f}, got {col[j]:.6f}",
-                int(hits.size),
-            )
+    if seq.size < 2 or not stamp_cols:
+        return
+    back = np.zeros(seq.size, dtype=bool)
+    first: tuple[int, float, float] | None = None  # (row, previous time, time)
+    for k, col in enumerate(stamp_cols):
+        use = enveloped if (k == 0 and len(stamp_cols) == 2) else np.arange(seq.size)
+        if use.size < 2:
+            continue
+        sub = col[use]
+        hit_pos = np.flatnonzero(np.diff(sub) < 0) + 1
+        if not hit_pos.size:
+            continue
+        back[use[hit_pos]] = True
+        j = int(hit_pos[0])
+        if first is None or int(use[j]) < first[0]:
+            first = (int(use[j]), float(sub[j - 1]), float(sub[j]))
+    if first is not None:
+        row, before, now = first
+        report.add(
+            "time_backwards",
+            int(lines[row]),
+            f"expected timestamp >= {before:.6f}, got {now:.6f}",
+            int(back.sum()),
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -1128,13 +1292,18 @@ def _check_order(parsed: ParsedLog, stamp_cols: list[np.ndarray], report: Proble
 
 @dataclass
 class PortDump:
-    """One port folder read back: ``info.log`` contents and the parsed ``data.log``."""
+    """One port folder read back: ``info.log`` contents and the parsed ``data.log``.
+
+    ``skipped`` is the message (naming the folder) when the folder was not parsed because it
+    holds no numeric bottles (``Type: Image;`` and the like); ``data`` is then empty.
+    """
 
     folder: Path
     port_name: str
     info: InfoLog
     data: ParsedLog
     warnings: list[str] = field(default_factory=list)
+    skipped: str | None = None
 
 
 def _note(message: str, sink: list[str] | None) -> None:
@@ -1144,32 +1313,82 @@ def _note(message: str, sink: list[str] | None) -> None:
         warnings.warn(message, DumpWarning, stacklevel=3)
 
 
+#: Bytes at the top of a data.log searched for an early dumper's Type:/Source: lines.
+_HEAD_BYTES = 1 << 16
+
+
+def _info_from_data_head(data_path: Path, head: bytes | None = None) -> InfoLog:
+    """``Type:`` / ``Source:`` metadata at the top of ``data.log`` (early yarpdatadumper).
+
+    Returns an empty :class:`InfoLog` when there is none (or no readable data.log).
+    """
+    if head is None:
+        try:
+            with open(data_path, "rb") as fh:
+                head = fh.read(_HEAD_BYTES)
+        except OSError:
+            return InfoLog()
+    lines = head[:_HEAD_BYTES].decode("utf-8", errors="replace").split("\n")
+    if len(head) >= _HEAD_BYTES:
+        lines.pop()  # may be cut
+    found = [ln for ln in lines if _HEADER_LINE.match(ln)]
+    return parse_info_log("\n".join(found)) if found else InfoLog()
+
+
+def _skip_message(folder: Path, info: InfoLog) -> str:
+    type_text = "; ".join([str(info.type), *info.type_extras])
+    return (
+        f"{folder}: skipped: 'Type: {type_text};' is not a Bottle dump "
+        "(image/depth files, not numbers)"
+    )
+
+
 def read_port_dump(
     folder: str | os.PathLike[str], *, stamp: str | None = None, strict: bool = False
 ) -> PortDump:
     """Read ``<folder>/info.log`` and ``<folder>/data.log``.
 
     The stamp mode comes from ``stamp`` or else ``info.log``; problem reports name the real
-    ``data.log`` path. Missing files give warnings in ``PortDump.warnings`` (and an
-    ``empty_stream`` for a missing ``data.log``), not exceptions; ``strict`` raises instead.
-    The whole ``data.log`` is read into memory.
+    ``data.log`` path. A missing ``info.log`` or ``data.log`` gives a warning in
+    ``PortDump.warnings`` (and an ``empty_stream`` for a missing ``data.log``), not an
+    exception; ``strict`` raises :class:`DumpFormatError` ``"path:1: ..."`` instead (an early
+    dumper's data.log with its own ``Type:`` line needs no info.log). A folder whose
+    ``Type:`` is not ``Bottle`` (images, depth) is not parsed: ``PortDump.skipped`` and a
+    warning name the folder, ``data`` is empty. The whole ``data.log`` is read into memory.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"{folder}: no such dump folder")
     notes: list[str] = []
     info_path = folder / INFO_LOG
+    data_path = folder / DATA_LOG
+    payload = data_path.read_bytes() if data_path.is_file() else None
+    legacy = False
     if info_path.exists():
         info = read_info_log(info_path)
     else:
-        info = InfoLog()
-        notes.append(f"{info_path}: missing; port name taken from the folder name")
+        info = _info_from_data_head(data_path, payload) if payload else InfoLog()
+        legacy = info.type is not None or bool(info.events)
+        if legacy:
+            notes.append(
+                f"{info_path}: missing; type and port read from the Type:/Source: lines in "
+                f"{data_path} (early yarpdatadumper format)"
+            )
+        elif strict:
+            raise DumpFormatError(f"{info_path}:1: expected an info.log file, got none")
+        else:
+            notes.append(f"{info_path}: missing; port name taken from the folder name")
     for number, raw in info.unparsed:
         notes.append(f"{info_path}:{number}: unrecognised line {raw.strip()!r}")
-    data_path = folder / DATA_LOG
-    if data_path.exists():
-        payload = data_path.read_bytes()
-    else:
+    if not info.is_bottle:
+        message = _skip_message(folder, info)
+        notes.append(message)
+        report = ProblemReport(source=str(data_path), notes=[message])
+        n_stamps = 2 if info.stamp == "tx+rx" else 1
+        empty = _empty_parsed(report, n_stamps, info.stamp, 0, str(data_path))
+        port = info.port_name or folder.name
+        return PortDump(folder, port, info, empty, warnings=notes, skipped=message)
+    if payload is None:
         if strict:
             raise DumpFormatError(f"{data_path}:1: expected a data.log file, got none")
         notes.append(f"{data_path}: missing")
@@ -1177,20 +1396,34 @@ def read_port_dump(
     parsed = parse_data_log(
         payload, stamp=stamp or info.stamp, source=str(data_path), strict=strict
     )
+    if legacy and parsed.metadata:  # every Source: line, not only those near the top
+        info = parse_info_log("\n".join(text for _, text in parsed.metadata))
     if info.port_name is None and info_path.exists():
         notes.append(f"{info_path}: no connection event; port name taken from the folder name")
+    sources = sorted({remote for _, remote, _ in info.events})
+    if len(sources) > 1:
+        notes.append(
+            f"{info.path or data_path}: connection events from {len(sources)} ports "
+            f"({', '.join(sources)}); the port name is the first one, {info.port_name}"
+        )
     port = info.port_name or folder.name
     return PortDump(folder=folder, port_name=port, info=info, data=parsed, warnings=notes)
 
 
 def find_port_dumps(
-    root: str | os.PathLike[str], *, warnings_out: list[str] | None = None
+    root: str | os.PathLike[str],
+    *,
+    warnings_out: list[str] | None = None,
+    include_skipped: bool = False,
 ) -> dict[str, Path]:
     """Map the port name in each dump folder's ``info.log`` to the folder, searching ``root``.
 
-    A folder is any directory (``root`` included) holding ``info.log`` or ``data.log``.
-    Folders without ``info.log`` or without a connection event are keyed by folder name; that
-    and duplicate port names (the first folder in sorted order wins) are reported as
+    A folder is any directory (``root`` included) holding ``info.log`` or ``data.log``; its
+    name plays no part unless nothing else names the port. Folders without ``info.log`` use
+    an early dumper's ``Source:`` line at the top of ``data.log``, else the folder name, as
+    do folders whose ``info.log`` has no connection event. Folders that are not Bottle dumps
+    (``Type: Image;``, ...) are left out unless ``include_skipped``. Each of these cases and
+    duplicate port names (the first folder in sorted order wins) is reported as a
     :class:`DumpWarning` or, when ``warnings_out`` is given, appended to it.
     """
     root = Path(root)
@@ -1200,20 +1433,164 @@ def find_port_dumps(
     found: dict[str, Path] = {}
     for folder in folders:
         info_path = folder / INFO_LOG
-        name: str | None = None
+        info: InfoLog | None = None
         if info_path.is_file():
             try:
-                name = read_info_log(info_path).port_name
+                info = read_info_log(info_path)
             except OSError as exc:
                 _note(f"{info_path}: unreadable ({exc}); using the folder name", warnings_out)
             else:
-                if name is None:
+                if info.port_name is None:
                     _note(f"{info_path}: no connection event; using the folder name", warnings_out)
         else:
-            _note(f"{folder}: no info.log; using the folder name", warnings_out)
-        key = name or folder.name
+            info = _info_from_data_head(folder / DATA_LOG)
+            if info.port_name is not None:
+                _note(
+                    f"{folder}: no info.log; port name from the Source: line in data.log "
+                    "(early yarpdatadumper format)",
+                    warnings_out,
+                )
+            else:
+                _note(f"{folder}: no info.log; using the folder name", warnings_out)
+        if info is not None and not info.is_bottle and not include_skipped:
+            _note(_skip_message(folder, info), warnings_out)
+            continue
+        key = (info.port_name if info is not None else None) or folder.name
         if key in found:
             _note(f"{folder}: port {key!r} already dumped in {found[key]}; ignored", warnings_out)
             continue
         found[key] = folder
     return found
+
+
+# --------------------------------------------------------------------------------------------
+# Ports -> robot parts
+# --------------------------------------------------------------------------------------------
+
+#: The robot parts a session records: joint ports first, then the four skin parts.
+PARTS = (
+    "torso",
+    "left_arm",
+    "right_arm",
+    "left_hand",
+    "left_forearm",
+    "right_hand",
+    "right_forearm",
+)
+
+_PART_PORT = re.compile(
+    r"^/[^/\s]+/(?:(?P<joints>torso|left_arm|right_arm)(?P<state>/state:o)?"
+    r"|skin/(?P<skin>(?:left|right)_(?:hand|forearm))(?P<comp>_comp)?)/?$"
+)
+
+
+class PortMappingError(ValueError):
+    """An explicit port -> part mapping names an unknown part or port, or a part twice."""
+
+
+def part_of_port(port_name: str) -> str | None:
+    """The part (one of :data:`PARTS`) whose data ``port_name`` streams, or None.
+
+    The first path element is the robot (``/icub`` on the real robot, ``/icubSim`` in the
+    simulator, any other name too); then ``<part>[/state:o]`` for torso and arms and
+    ``skin/<part>[_comp]`` for hands and forearms::
+
+        /icubSim/skin/left_hand_comp -> "left_hand"     /icub/left_arm/state:o -> "left_arm"
+        /icub/skin/right_forearm     -> "right_forearm" /icub/torso            -> "torso"
+        /icub/skin/torso_comp        -> None (torso skin)  /icub/head/state:o  -> None
+    """
+    m = _PART_PORT.match(port_name.strip())
+    if m is None:
+        return None
+    return m.group("joints") or m.group("skin")
+
+
+def _port_rank(port_name: str) -> int:
+    """0 for the usual port of a part (``state:o``, ``_comp``), 1 for the bare name."""
+    m = _PART_PORT.match(port_name.strip())
+    return 0 if m is not None and (m.group("state") or m.group("comp")) else 1
+
+
+def _check_mapping(ports: Mapping[str, Path], mapping: Mapping[str, str]) -> dict[str, str]:
+    """Validate an explicit mapping; returns ``{part: port}``."""
+    if not isinstance(mapping, Mapping):
+        raise PortMappingError(f"expected a mapping {{part: port}}, got {type(mapping).__name__}")
+    by_folder = {Path(folder).name: port for port, folder in ports.items()}
+    out: dict[str, str] = {}
+    for key, value in mapping.items():
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise PortMappingError(f"expected part and port names, got {key!r}: {value!r}")
+        if key in PARTS:
+            part, port = key, value
+        elif value in PARTS:
+            part, port = value, key
+        else:
+            raise PortMappingError(
+                f"mapping entry {key!r}: {value!r} names no part; parts are {', '.join(PARTS)}"
+            )
+        if port not in ports:
+            if port not in by_folder:
+                raise PortMappingError(
+                    f"mapping {part}={port!r}: no such port among the dumps "
+                    f"(found: {', '.join(sorted(ports)) or 'none'})"
+                )
+            port = by_folder[port]
+        if part in out and out[part] != port:
+            raise PortMappingError(f"mapping gives part {part} twice: {out[part]!r} and {port!r}")
+        other = next((p for p, q in out.items() if q == port and p != part), None)
+        if other is not None:
+            raise PortMappingError(f"mapping gives port {port!r} to two parts: {other}, {part}")
+        out[part] = port
+    return out
+
+
+def map_ports_to_parts(
+    ports: Mapping[str, Path],
+    mapping: Mapping[str, str] | None = None,
+    *,
+    warnings_out: list[str] | None = None,
+) -> dict[str, Path]:
+    """``{part: folder}`` for the dumps :func:`find_port_dumps` found (``{port: folder}``).
+
+    Parts come from the port names (:func:`part_of_port`). ``mapping`` (``{part: port}``; a
+    ``{port: part}`` entry is accepted too; a port may also be given by its folder name)
+    overrides that for the parts it names and is validated: an unknown part or port, or a
+    part or port given twice, raises :class:`PortMappingError`. Ports that map to no part,
+    ports the mapping overrides and a second port of an already mapped part (``_comp`` and
+    ``state:o`` ports win over bare names, then sorted order) are reported as
+    :class:`DumpWarning` or appended to ``warnings_out``. The result is ordered as
+    :data:`PARTS`; parts without a port are absent.
+    """
+    explicit = _check_mapping(ports, mapping) if mapping else {}
+    used = set(explicit.values())
+    candidates: dict[str, list[str]] = {}
+    for port in sorted(ports):
+        if port in used:
+            continue
+        part = part_of_port(port)
+        if part is None:
+            _note(
+                f"port {port!r} ({ports[port]}): not the port of a known part "
+                f"({', '.join(PARTS)}); ignored",
+                warnings_out,
+            )
+        elif part in explicit:
+            _note(
+                f"port {port!r} ({ports[port]}): part {part} is mapped explicitly to "
+                f"{explicit[part]!r}; ignored",
+                warnings_out,
+            )
+        else:
+            candidates.setdefault(part, []).append(port)
+    chosen = dict(explicit)
+    for part, names in candidates.items():
+        best = min(names, key=lambda p: (_port_rank(p), p))
+        for other in names:
+            if other != best:
+                _note(
+                    f"port {other!r} ({ports[other]}): part {part} already streamed by "
+                    f"{best!r}; ignored",
+                    warnings_out,
+                )
+        chosen[part] = best
+    return {part: Path(ports[chosen[part]]) for part in PARTS if part in chosen}

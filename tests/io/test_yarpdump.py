@@ -20,14 +20,19 @@ from devrobot.io.atomic import (
     atomic_write_text,
 )
 from devrobot.io.yarpdump import (
+    PARTS,
     DumpFormatError,
     DumpSet,
     DumpWarning,
     PortDumpWriter,
+    PortMappingError,
     dump_folder_name,
     find_port_dumps,
     format_floats,
+    map_ports_to_parts,
     parse_data_log,
+    parse_info_log,
+    part_of_port,
     read_info_log,
     read_port_dump,
     unique_dump_folder,
@@ -267,9 +272,16 @@ def test_each_bad_input_kind_is_counted_with_first_line():
 def test_bad_lines_need_not_be_last_for_truncation_and_terminated_short_line_is_wrong_width():
     d = parse_data_log(_good(0, 1.0) + "\n0 1.0\n", stamp="tx")
     assert d.problems["wrong_width"] == 1 and d.problems["truncated_line"] == 0
+    # yarpdatadumper ends every line with a newline: a last line without one was cut
+    # mid-write even when it still looks complete (its last number may be cut short).
     d = parse_data_log(_good(0, 1.0) + "\n" + _good(1, 2.0), stamp="tx")
-    assert d.problems.ok and len(d) == 2
-    assert d.problems.notes == ["last line has no trailing newline"]
+    assert d.problems["truncated_line"] == 1 and d.problems.first_line["truncated_line"] == 2
+    assert len(d) == 1 and d.seq.tolist() == [0]
+    assert d.problems.first_message["truncated_line"] == (
+        "expected 5 fields ending in a newline, got 5 fields and no newline (cut mid-write)"
+    )
+    d = parse_data_log(_good(0, 1.0) + "\n   ", stamp="tx")  # trailing blanks: not a message
+    assert d.problems["blank_line"] == 1 and d.problems["truncated_line"] == 0 and len(d) == 1
 
 
 def test_unterminated_last_line_cut_mid_token_is_truncated():
@@ -373,7 +385,7 @@ def test_property_garbage_never_crashes_and_is_counted(garbage, positions, stamp
     p = d.problems
     assert len(d) == p.n_accepted == d.values.shape[0] == d.seq.shape[0] == d.stamp.shape[0]
     if p["empty_stream"] == 0:
-        assert p.n_accepted + p.total_rejected == p.n_lines
+        assert p.n_accepted + p.total_rejected + p.n_metadata == p.n_lines
     assert isinstance(p.summary(), str)
     json.dumps(p.to_dict())
 
@@ -532,3 +544,282 @@ def test_atomic_write_failure_keeps_old_file(tmp_path: Path, monkeypatch: pytest
         atomic_save_npz(tmp_path / "o.npz", o=np.array([object()]))
     assert _listing(tmp_path) == ["state.json"]
     assert atomic.temp_path_for(target).name == f".state.json.tmp-{os.getpid()}"
+
+
+# ----------------------------------------------------------------------------- YARP variants
+
+
+def write_dump(folder: Path, data: str, info: str | None) -> Path:
+    """A port folder as yarpdatadumper leaves it: ``info`` (None: no info.log) and data.log."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if info is not None:
+        (folder / "info.log").write_text(info)
+    (folder / "data.log").write_text(data)
+    return folder
+
+
+def test_info_log_type_items_and_untimed_source_lines():
+    info = parse_info_log("Type: Image; Video:mkv(huffyuv);\nStamp: rx;\n")
+    assert info.type == "Image" and info.type_extras == ["Video:mkv(huffyuv)"]
+    assert not info.is_bottle and info.stamp == "rx" and not info.unparsed
+    info = parse_info_log("Type: Bottle;\nSource: /icub/torso/state:o [connected]\n")
+    assert info.is_bottle and info.port_name == "/icub/torso/state:o" and info.stamp is None
+    assert (
+        len(info.events) == 1
+        and np.isnan(info.events[0][0])
+        and info.events[0][1:]
+        == (
+            "/icub/torso/state:o",
+            True,
+        )
+    )
+    assert parse_info_log("").is_bottle  # no Type: line: Bottle, as yarpdatadumper defaults
+
+
+IMAGE_TYPES = ["Image;", "Image:ppm;", "Image:jpg;", "Image:png;", "Depth;", "DepthCompressed;",
+               "Image; Video:mkv(huffyuv);", "Image:ppm; Video:avi(huffyuv);"]  # fmt: skip
+
+
+@pytest.mark.parametrize("type_line", IMAGE_TYPES)
+def test_image_dumps_are_skipped_with_a_message_naming_the_folder(tmp_path: Path, type_line):
+    folder = write_dump(
+        tmp_path / "cam",
+        "0 1.000000 00000000.ppm [rgb]\n1 1.033000 00000001.ppm [rgb]\n",
+        f"Type: {type_line}\nStamp: tx;\n[1.000000] /icub/cam/left [connected]\n",
+    )
+    dump = read_port_dump(folder, strict=True)  # a legitimate skip, not an error
+    assert dump.skipped is not None and str(folder) in dump.skipped
+    assert f"'Type: {type_line}'" in dump.skipped and "not a Bottle dump" in dump.skipped
+    assert dump.skipped in dump.warnings and dump.skipped in dump.data.problems.notes
+    assert dump.port_name == "/icub/cam/left"
+    assert len(dump.data) == 0 and dump.data.problems.ok  # not parsed as numbers
+    write_dump(
+        tmp_path / "arm", "0 1.000000 1.0 2.0\n", "Type: Bottle;\n[1.0] /icub/torso [connected]\n"
+    )
+    notes: list[str] = []
+    assert find_port_dumps(tmp_path, warnings_out=notes) == {"/icub/torso": tmp_path / "arm"}
+    assert len(notes) == 1 and str(folder) in notes[0] and "skipped" in notes[0]
+    everything = find_port_dumps(tmp_path, warnings_out=[], include_skipped=True)
+    assert everything["/icub/cam/left"] == folder
+
+
+def test_early_dumper_header_lines_inside_data_log(tmp_path: Path):
+    data = (
+        "Type: Bottle;\n"
+        "Source: /icub/skin/right_hand_comp [connected]\n"
+        "0 12.500000 1.0 2.0\n"
+        "1 12.510000 3.0 4.0\n"
+        "Source: /icub/skin/right_hand_comp [disconnected]\n"
+    )
+    folder = write_dump(tmp_path / "whatever", data, None)
+    dump = read_port_dump(folder, strict=True)  # no info.log needed: data.log says it all
+    d = dump.data
+    assert d.problems.ok and d.problems.n_metadata == 3
+    assert d.values.tolist() == [[1.0, 2.0], [3.0, 4.0]] and d.line_numbers.tolist() == [3, 4]
+    assert d.metadata[0] == (1, "Type: Bottle;")
+    assert dump.port_name == "/icub/skin/right_hand_comp" and dump.info.type == "Bottle"
+    assert [e[2] for e in dump.info.events] == [True, False]
+    assert any("early yarpdatadumper" in w for w in dump.warnings)
+    assert any("metadata line" in n for n in d.problems.notes)
+    notes: list[str] = []
+    assert find_port_dumps(tmp_path, warnings_out=notes) == {"/icub/skin/right_hand_comp": folder}
+    assert "Source:" in notes[0]
+    legacy_image = write_dump(tmp_path / "cam", "Type: Image:ppm;\n0 1.000000 00000000.ppm\n", None)
+    assert read_port_dump(legacy_image).skipped is not None
+
+
+def test_missing_info_log_is_reported_and_strict_raises(tmp_path: Path):
+    folder = write_dump(tmp_path / "icub_torso", "0 1.000000 1.0\n1 2.000000 2.0\n", None)
+    dump = read_port_dump(folder)
+    info_path = folder / "info.log"
+    assert dump.warnings == [f"{info_path}: missing; port name taken from the folder name"]
+    assert dump.port_name == "icub_torso" and len(dump.data) == 2
+    with pytest.raises(DumpFormatError, match=rf"^{re.escape(str(info_path))}:1: expected an info"):
+        read_port_dump(folder, strict=True)
+
+
+def test_info_log_with_and_without_stamp_line(tmp_path: Path):
+    rows = "".join(f"{i} {10 + i:.6f} {10 + i + 0.0004:.6f} 1.5 2.5\n" for i in range(4))
+    with_stamp = write_dump(tmp_path / "a", rows, "Type: Bottle;\nStamp: tx+rx;\n")
+    without = write_dump(tmp_path / "b", rows, "Type: Bottle;\n")
+    for folder in (with_stamp, without):
+        d = read_port_dump(folder).data
+        assert d.problems.ok and d.stamp_mode == "tx+rx" and d.width == 2
+        assert d.tx.tolist() == [10.0, 11.0, 12.0, 13.0]
+        assert np.allclose(d.rx - d.tx, 0.0004)
+
+
+def test_every_float_style_yarp_writes_from_files(tmp_path: Path):
+    styles = [
+        "59.0 0.7286 -0.0 1e-05",  # shortest repr (YARP 3)
+        "59 0.7286 -0 1e-05",  # %.15g / %g: integers and -0 without a point
+        "59.000000000000000000 0.72860000000000002984 -0.0000000000000000000000 "
+        "1.0000000000000000818e-05",  # 21 significant digits
+        "59.0 0.7286 -0.0 0.00001",  # %f with trailing zeros stripped (YARP 2)
+    ]
+    data = "".join(f"{i} {1.0 + i:.6f} {payload}\n" for i, payload in enumerate(styles))
+    folder = write_dump(tmp_path / "p", data, "Type: Bottle;\nStamp: tx;\n")
+    d = read_port_dump(folder, strict=True).data
+    assert d.values.shape == (4, 4)
+    for row in d.values:
+        assert row.tolist() == [59.0, 0.7286, -0.0, 1e-05]
+        assert np.signbit(row[2])
+
+
+def test_minus_one_seq_among_enveloped_lines_from_files(tmp_path: Path):
+    data = (
+        "4 1.000000 1.0 2.0\n"
+        "-1 1.010000 3.0 4.0\n"  # no envelope: neither a duplicate nor a decrease
+        "5 1.020000 5.0 6.0\n"
+        "-1 1.030000 7.0 8.0\n"
+        "-1 1.040000 9.0 10.0\n"
+        "6 1.050000 11.0 12.0\n"
+    )
+    folder = write_dump(tmp_path / "p", data, "Type: Bottle;\nStamp: rx;\n")
+    d = read_port_dump(folder, strict=True).data
+    assert d.problems.ok
+    assert d.seq.tolist() == [4, -1, 5, -1, -1, 6] and d.values[:, 0].tolist() == [
+        1,
+        3,
+        5,
+        7,
+        9,
+        11,
+    ]
+    # Still a real duplicate when the envelopes around -1 repeat.
+    d = parse_data_log("4 1.0 1.0\n-1 1.1 1.0\n4 1.2 1.0\n", stamp="rx")
+    assert d.problems["seq_duplicate"] == 1 and d.problems.first_line["seq_duplicate"] == 3
+
+
+def test_minus_one_seq_with_tx_and_rx_times_of_a_txtime_dumper(tmp_path: Path):
+    # --txTime: an envelope-less message gets the empty envelope's tx (0) and the rx time.
+    data = "7 5.000000 1.0 2.0\n-1 0.000000 5.010000 3.0 4.0\n8 5.020000 5.0 6.0\n"
+    folder = write_dump(tmp_path / "p", data, "Type: Bottle;\nStamp: tx;\n")
+    d = read_port_dump(folder, strict=True).data
+    assert d.problems.ok and len(d) == 3
+    assert d.seq.tolist() == [7, -1, 8] and d.stamp.tolist() == [5.0, 5.01, 5.02]
+    assert d.values.tolist() == [[1, 2], [3, 4], [5, 6]]
+    assert any("envelope-less" in n and "line 2" in n for n in d.problems.notes)
+    # tx+rx: the -1 line's tx is 0; only its rx is checked for going back.
+    data = "7 5.000000 5.000100 1.0\n-1 0.000000 5.010000 2.0\n8 5.020000 5.020100 3.0\n"
+    d = read_port_dump(write_dump(tmp_path / "q", data, "Stamp: tx+rx;\n"), strict=True).data
+    assert d.problems.ok and d.tx.tolist() == [5.0, 0.0, 5.02]
+    d = parse_data_log(data.replace("5.010000", "4.000000"), stamp="tx+rx")
+    assert d.problems["time_backwards"] == 1 and d.problems.first_line["time_backwards"] == 2
+
+
+def test_empty_stream_summary_still_names_rejected_lines():
+    d = parse_data_log("   \n1 2.0 x", stamp="tx", source="d.log")
+    assert d.problems["empty_stream"] == 1 and d.problems["truncated_line"] == 1
+    assert d.problems.summary() == (
+        "d.log: empty stream (no messages); 2 lines rejected: blank_line x1 (first at line 1), "
+        "truncated_line x1 (first at line 2)"
+    )
+
+
+# ----------------------------------------------------------------------------- parts
+
+
+@pytest.mark.parametrize(
+    ("port", "part"),
+    [
+        ("/icubSim/torso/state:o", "torso"),
+        ("/icub/torso/state:o", "torso"),
+        ("/icub/torso", "torso"),
+        ("/icubSim/left_arm/state:o", "left_arm"),
+        ("/icub/right_arm", "right_arm"),
+        ("/icubSim/skin/left_hand_comp", "left_hand"),
+        ("/icub/skin/left_hand", "left_hand"),
+        ("/icub/skin/left_forearm_comp", "left_forearm"),
+        ("/icubSim/skin/right_hand_comp", "right_hand"),
+        ("/icub/skin/right_forearm", "right_forearm"),
+        ("/icub/skin/torso_comp", None),  # torso skin is not one of the parts
+        ("/icub/head/state:o", None),
+        ("/icub/left_arm/stateExt:o", None),
+        ("/icub/left_leg/state:o", None),
+        ("/icub/skin/left_hand_comp/extra", None),
+        ("icub_skin_left_hand_comp", None),  # a folder name, not a port name
+        ("/left_arm", None),
+    ],
+)
+def test_part_of_port(port: str, part: str | None):
+    assert part_of_port(port) == part
+
+
+def _robot_dump(tmp_path: Path, robot: str, folder_prefix: str) -> dict[str, Path]:
+    """One folder per port, named unlike the ports, identified only by info.log."""
+    ports = [f"/{robot}/torso/state:o", f"/{robot}/left_arm/state:o",
+             f"/{robot}/right_arm/state:o"] + [
+        f"/{robot}/skin/{p}_comp" for p in ("left_hand", "left_forearm", "right_hand",
+                                             "right_forearm")]  # fmt: skip
+    for k, port in enumerate(ports):
+        write_dump(
+            tmp_path / f"{folder_prefix}{k:02d}",
+            "0 1.000000 1.0\n",
+            f"Type: Bottle;\nStamp: tx;\n[0.500000] {port} [connected]\n",
+        )
+    return find_port_dumps(tmp_path, warnings_out=[])
+
+
+@pytest.mark.parametrize("robot", ["icub", "icubSim"])
+def test_map_ports_to_parts_from_info_log_names(tmp_path: Path, robot: str):
+    found = _robot_dump(tmp_path, robot, "dump_")
+    write_dump(
+        tmp_path / "zz_skin", "0 1.000000 1.0\n", f"[0.5] /{robot}/skin/torso_comp [connected]\n"
+    )
+    write_dump(
+        tmp_path / "zz_raw", "0 1.000000 1.0\n", f"[0.5] /{robot}/skin/left_hand [connected]\n"
+    )
+    found = find_port_dumps(tmp_path, warnings_out=[])
+    notes: list[str] = []
+    parts = map_ports_to_parts(found, warnings_out=notes)
+    assert list(parts) == list(PARTS)
+    assert parts["torso"] == found[f"/{robot}/torso/state:o"]
+    assert parts["left_hand"] == found[f"/{robot}/skin/left_hand_comp"]  # _comp beats raw
+    assert all(path.name.startswith("dump_") for path in parts.values())
+    assert len(notes) == 2
+    assert any(
+        f"/{robot}/skin/torso_comp" in n and "not the port of a known part" in n for n in notes
+    )
+    assert any(f"/{robot}/skin/left_hand'" in n and "already streamed" in n for n in notes)
+    with pytest.warns(DumpWarning) as caught:
+        map_ports_to_parts(found)
+    assert sorted(str(w.message) for w in caught) == sorted(notes)
+
+
+def test_explicit_mapping_overrides_and_is_validated(tmp_path: Path):
+    found = _robot_dump(tmp_path, "icub", "d")
+    write_dump(tmp_path / "mine", "0 1.000000 1.0\n", "[0.5] /my/dumper/hand [connected]\n")
+    found = find_port_dumps(tmp_path, warnings_out=[])
+    notes: list[str] = []
+    parts = map_ports_to_parts(found, {"left_hand": "/my/dumper/hand"}, warnings_out=notes)
+    assert parts["left_hand"] == tmp_path / "mine"
+    assert parts["right_hand"] == found["/icub/skin/right_hand_comp"]  # the rest still automatic
+    assert len(notes) == 1 and "/icub/skin/left_hand_comp" in notes[0] and "explicitly" in notes[0]
+    # {port: part} entries and folder names are accepted too.
+    same = map_ports_to_parts(found, {"/my/dumper/hand": "left_hand"}, warnings_out=[])
+    assert same == parts
+    assert map_ports_to_parts(found, {"left_hand": "mine"}, warnings_out=[]) == parts
+    with pytest.raises(PortMappingError, match=r"'left_elbow'.*names no part; parts are torso"):
+        map_ports_to_parts(found, {"left_elbow": "/my/dumper/hand"})
+    with pytest.raises(PortMappingError, match=r"left_hand='/nope': no such port among the dumps"):
+        map_ports_to_parts(found, {"left_hand": "/nope"})
+    with pytest.raises(PortMappingError, match="part left_hand twice"):
+        map_ports_to_parts(
+            found, {"left_hand": "/my/dumper/hand", "/icub/torso/state:o": "left_hand"}
+        )
+    with pytest.raises(PortMappingError, match="to two parts"):
+        map_ports_to_parts(found, {"left_hand": "/my/dumper/hand", "right_hand": "/my/dumper/hand"})
+    with pytest.raises(PortMappingError, match="expected a mapping"):
+        map_ports_to_parts(found, [("left_hand", "/my/dumper/hand")])  # type: ignore[arg-type]
+    assert issubclass(PortMappingError, ValueError)
+
+
+def test_connection_events_from_several_ports_are_noted(tmp_path: Path):
+    info = (
+        "Type: Bottle;\nStamp: tx;\n[1.000000] /icub/torso/state:o [connected]\n"
+        "[2.000000] /icub/torso/state:o [disconnected]\n[3.000000] /other/torso [connected]\n"
+    )
+    dump = read_port_dump(write_dump(tmp_path / "t", "0 1.500000 1.0\n", info))
+    assert dump.port_name == "/icub/torso/state:o" and len(dump.info.events) == 3
+    assert any("2 ports" in w and "/other/torso" in w for w in dump.warnings)

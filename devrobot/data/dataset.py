@@ -1,0 +1,412 @@
+"""Build a dataset from synchronized samples, and describe one (SPEC 5; seed 001 §3.1, §5.4).
+
+`build_dataset` runs the preprocessing of `devrobot.data.preprocess` on a `SyncedSamples`
+table and writes the dataset directory through `devrobot.io.dataset_files`:
+
+1. chips: each skin part's port vectors -> one value per chip (`chip_values`) -> 0/1
+   (`binarize`);
+2. joints: normalized to [0, 1] per joint (`normalize_joints`), clipped values counted;
+3. mirror (optional): the left/right complement of every recorded sample is appended;
+4. duplicates: a configuration is its normalized joints rounded to `duplicate_decimals` plus
+   its binary chips; later copies are flagged (or dropped with `drop_duplicates`);
+5. split: train/test by sample group (a recorded sample, its mirror image and their exact
+   copies stay together, so no copy leaks into test), stratified by touch / no touch, drawn
+   from `devrobot.rng.make_rngs(seed)["split"]`.
+
+The card's `unique_fraction` is measured on the recorded samples only (mirror images
+excluded), the number the thesis reports (75-80%); all other counts describe the rows of
+`data.parquet`. The synchronization step is another module's: its report is passed in.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import platform
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow
+
+import devrobot
+from devrobot.config import to_dict
+from devrobot.data.preprocess import (
+    PreprocessConfig,
+    binarize,
+    chip_values,
+    duplicates,
+    first_occurrence,
+    mirror_samples,
+    normalize_joints,
+    row_keys,
+    sample_groups,
+    touched_part_combinations,
+    touched_part_labels,
+    train_test_split_indices,
+)
+from devrobot.data.samples import SyncedSamples
+from devrobot.icub import ARM_MOTORS, SKIN_PARTS
+from devrobot.io.dataset_files import (
+    CARD_FILE,
+    FIGURE_FILE,
+    JOINT_COLUMNS,
+    NORMALIZED_COLUMNS,
+    SCHEMA_VERSION,
+    TOUCHED_COLUMNS,
+    chip_columns,
+    raw_chip_columns,
+    read_dataset,
+    source_hashes,
+    write_dataset,
+)
+from devrobot.rng import make_rngs
+
+__all__ = [
+    "SYNC_REPORT_KEYS",
+    "PreprocessedTable",
+    "build_dataset",
+    "dataset_info",
+    "format_card",
+    "make_card",
+    "preprocess_samples",
+]
+
+SYNC_REPORT_KEYS: tuple[str, ...] = ("method", "mislabel_rate", "mislabel_rate_thesis")
+THESIS_UNIQUE_FRACTION = (0.75, 0.80)  # seed 001 §3.5
+
+
+@dataclass
+class PreprocessedTable:
+    """The sample table of a dataset and the counts only the preprocessing knows.
+
+    `frame`: the rows of `data.parquet`; `recorded_samples`: rows of the synchronized input;
+    `unique_samples`: distinct configurations among them; `duplicates_dropped`: rows removed
+    by `drop_duplicates`; `clipped`: joint column -> recorded values clipped by normalization;
+    `ranges`: the (16, 2) degrees table used.
+    """
+
+    frame: pd.DataFrame
+    recorded_samples: int
+    unique_samples: int
+    duplicates_dropped: int
+    clipped: dict[str, int]
+    ranges: np.ndarray
+
+
+def preprocess_samples(samples: SyncedSamples, config: PreprocessConfig) -> PreprocessedTable:
+    """Steps 1-5 of the module docstring: `SyncedSamples` -> the dataset's sample table."""
+    n = len(samples)
+    ranges = config.normalization_ranges()
+    raw = {p: chip_values(samples.skin[p], p, config.chip_reduce) for p in SKIN_PARTS}
+    normalized, clipped = normalize_joints(samples.joints, ranges)
+    joints = np.asarray(samples.joints, dtype=np.float64)
+    time = np.asarray(samples.time, dtype=np.float64)
+    time_error = np.asarray(samples.time_error, dtype=np.float64)
+    source_row = np.arange(n, dtype=np.int64)
+    mirrored = np.zeros(n, dtype=bool)
+    if config.mirror:
+        # Both arms share one range table, so normalize(mirror(x)) == mirror(normalize(x)).
+        mirror_joints, mirror_raw = mirror_samples(joints, raw)
+        mirror_normalized, _ = mirror_samples(normalized, raw)
+        joints = np.concatenate([joints, mirror_joints])
+        normalized = np.concatenate([normalized, mirror_normalized])
+        raw = {p: np.concatenate([raw[p], mirror_raw[p]]) for p in SKIN_PARTS}
+        time, time_error = np.tile(time, 2), np.tile(time_error, 2)
+        source_row = np.tile(source_row, 2)
+        mirrored = np.concatenate([mirrored, np.ones(n, dtype=bool)])
+    chips = {p: binarize(raw[p], config.binarize_threshold) for p in SKIN_PARTS}
+    all_chips = np.concatenate([chips[p] for p in SKIN_PARTS], axis=1)
+    keys = row_keys(normalized, all_chips, config.duplicate_decimals)
+    _, unique_recorded = duplicates(keys[:n])  # the recorded rows come first
+    first = first_occurrence(keys)
+    unique = first == np.arange(len(first))
+    links = [(np.flatnonzero(~unique), first[~unique])]
+    if config.mirror:
+        links.append((np.arange(n), np.arange(n, 2 * n)))
+    groups = sample_groups(len(first), links)
+    keep = unique if config.drop_duplicates else np.ones(len(first), dtype=bool)
+    duplicate_of = np.where(unique, -1, first)[keep]
+    labels = touched_part_labels({p: chips[p][keep] for p in SKIN_PARTS})
+    _, test = train_test_split_indices(
+        int(keep.sum()),
+        config.test_fraction,
+        make_rngs(config.seed)["split"],
+        stratify=labels.any(axis=1).astype(np.int64) if config.stratify else None,
+        groups=groups[keep],
+    )
+    split = np.full(int(keep.sum()), "train", dtype=object)
+    split[test] = "test"
+
+    columns: dict[str, Any] = {
+        "time": time[keep],
+        "time_error": time_error[keep],
+        "source_row": source_row[keep],
+    }
+    columns.update(zip(JOINT_COLUMNS, joints[keep].T))
+    columns.update(zip(NORMALIZED_COLUMNS, normalized[keep].T))
+    for part in SKIN_PARTS:
+        columns.update(zip(chip_columns(part), chips[part][keep].T))
+    if config.keep_raw_chips:
+        for part in SKIN_PARTS:
+            columns.update(zip(raw_chip_columns(part), raw[part][keep].T))
+    columns.update(zip(TOUCHED_COLUMNS, labels.T))
+    columns["split"] = pd.array(split, dtype="str")
+    columns["mirrored"] = mirrored[keep]
+    columns["unique"] = unique[keep]
+    columns["duplicate_of"] = duplicate_of.astype(np.int64)
+    frame = pd.DataFrame(columns)
+    return PreprocessedTable(
+        frame=frame,
+        recorded_samples=n,
+        unique_samples=unique_recorded,
+        duplicates_dropped=int((~keep).sum()),
+        clipped={name: int(c) for name, c in zip(JOINT_COLUMNS, clipped)},
+        ranges=ranges,
+    )
+
+
+# --- the card -----------------------------------------------------------------------------------
+def _check_sync_report(sync_report: Mapping[str, Any]) -> dict[str, Any]:
+    missing = [k for k in SYNC_REPORT_KEYS if k not in sync_report]
+    if missing:
+        raise ValueError(f"sync_report is missing {missing}; expected keys {SYNC_REPORT_KEYS}")
+    if not isinstance(sync_report["method"], str) or not sync_report["method"]:
+        raise ValueError(f"sync_report['method'] must be a name, got {sync_report['method']!r}")
+    report: dict[str, Any] = {"method": sync_report["method"]}
+    for key in SYNC_REPORT_KEYS[1:]:
+        rate = sync_report[key]
+        if rate is not None:
+            if isinstance(rate, bool) or not isinstance(rate, (int, float, np.floating)):
+                raise ValueError(f"sync_report[{key!r}] must be a number or None, got {rate!r}")
+            rate = float(rate)
+            if math.isnan(rate):  # a rate over no rows: unknown, like a missing ground truth
+                rate = None
+            elif not 0.0 <= rate <= 1.0:
+                raise ValueError(f"sync_report[{key!r}] must be a rate in [0, 1], got {rate}")
+        report[key] = rate
+    return report
+
+
+def _check_rejected(rejected: Mapping[str, Mapping[str, int]]) -> dict[str, dict[str, int]]:
+    clean: dict[str, dict[str, int]] = {}
+    for file, kinds in sorted(rejected.items()):
+        if not isinstance(kinds, Mapping):
+            raise ValueError(f"rejected[{file!r}] must map kind -> count, got {kinds!r}")
+        clean[str(file)] = {}
+        for kind, count in sorted(kinds.items()):
+            if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+                raise ValueError(f"rejected[{file!r}][{kind!r}] must be a count, got {count!r}")
+            clean[str(file)][str(kind)] = int(count)
+    return clean
+
+
+def make_card(
+    table: PreprocessedTable,
+    config: PreprocessConfig,
+    sync_report: Mapping[str, Any],
+    rejected: Mapping[str, Mapping[str, int]],
+) -> dict[str, Any]:
+    """The `card.json` content (stable keys; counts over the rows of the table unless named
+    `recorded_`/`unique_`)."""
+    frame = table.frame
+    touched = frame[list(TOUCHED_COLUMNS)].to_numpy(dtype=bool)
+    touch = touched.any(axis=1)
+    n_recorded = table.recorded_samples
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "samples": len(frame),
+        "recorded_samples": n_recorded,
+        "mirrored_samples": int(frame["mirrored"].sum()),
+        "touch_samples": int(touch.sum()),
+        "no_touch_samples": int((~touch).sum()),
+        "unique_samples": table.unique_samples,
+        "unique_fraction": table.unique_samples / n_recorded if n_recorded else None,
+        "duplicates_dropped": table.duplicates_dropped,
+        "per_part": {part: int(touched[:, i].sum()) for i, part in enumerate(SKIN_PARTS)},
+        "per_pair": touched_part_combinations(touched),
+        "per_chip": {
+            part: frame[list(chip_columns(part))].to_numpy(dtype=np.int64).sum(axis=0).tolist()
+            for part in SKIN_PARTS
+        },
+        "sync": _check_sync_report(sync_report),
+        "rejected": _check_rejected(rejected),
+        "normalization": {
+            "name": config.normalization,
+            "ranges": table.ranges.tolist(),
+            "clipped": dict(table.clipped),
+            "clipped_total": int(sum(table.clipped.values())),
+        },
+        "splits": {name: int((frame["split"] == name).sum()) for name in ("train", "test")},
+        "seed": config.seed,
+    }
+
+
+def _fmt_rate(rate: float | None) -> str:
+    return "n/a (no ground truth)" if rate is None else f"{100.0 * rate:.2f}%"
+
+
+def format_card(card: Mapping[str, Any], *, figure: bool = False) -> str:
+    """The card as Markdown text (readable as plain text too); `figure` adds the touch map."""
+    sync = card["sync"]
+    unique = card["unique_fraction"]
+    lo, hi = THESIS_UNIQUE_FRACTION
+    lines = [
+        "# Dataset card",
+        "",
+        f"Schema version {card['schema_version']}, split seed {card['seed']}, synchronization "
+        f"method `{sync['method']}`.",
+        "",
+        "| quantity | value |",
+        "| --- | --- |",
+        f"| samples | {card['samples']} |",
+        f"| recorded samples | {card['recorded_samples']} |",
+        f"| mirrored samples | {card['mirrored_samples']} |",
+        f"| touch samples | {card['touch_samples']} |",
+        f"| no-touch samples | {card['no_touch_samples']} |",
+        f"| unique configurations (recorded) | {card['unique_samples']} |",
+        "| unique fraction (recorded; thesis "
+        f"{lo:.0%}-{hi:.0%}) | {'n/a' if unique is None else f'{unique:.1%}'} |",
+        f"| duplicates dropped | {card['duplicates_dropped']} |",
+        f"| train / test | {card['splits']['train']} / {card['splits']['test']} |",
+        f"| mislabel rate ({sync['method']}) | {_fmt_rate(sync['mislabel_rate'])} |",
+        f"| mislabel rate (thesis method) | {_fmt_rate(sync['mislabel_rate_thesis'])} |",
+        "",
+        "## Touches per part",
+        "",
+        "| part | samples |",
+        "| --- | --- |",
+        *(f"| {part} | {count} |" for part, count in card["per_part"].items()),
+        "",
+        "## Touched-part combinations",
+        "",
+        "| parts | samples |",
+        "| --- | --- |",
+        *(
+            f"| {combo.replace('|', ' + ')} | {count} |"
+            for combo, count in card["per_pair"].items()
+        ),
+    ]
+    if not card["per_pair"]:
+        lines.append("| (no touch) | 0 |")
+    norm = card["normalization"]
+    lines += [
+        "",
+        f"## Joint normalization: `{norm['name']}`",
+        "",
+        f"Every joint to [0, 1] with its own range (degrees); {norm['clipped_total']} recorded "
+        "values fell outside their range and were clipped.",
+        "",
+        "| motor | min | max | clipped left | clipped right |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for motor, (low, high) in zip(ARM_MOTORS, norm["ranges"]):
+        left, right = norm["clipped"][f"left_{motor}"], norm["clipped"][f"right_{motor}"]
+        lines.append(f"| {motor} | {low:g} | {high:g} | {left} | {right} |")
+    lines += ["", "## Rejected dump lines", ""]
+    if card["rejected"]:
+        lines += ["| file | kind | lines |", "| --- | --- | --- |"]
+        for file, kinds in card["rejected"].items():
+            lines += [f"| {file} | {kind} | {count} |" for kind, count in kinds.items()]
+            if not kinds:
+                lines.append(f"| {file} | (none) | 0 |")
+    else:
+        lines.append("None reported.")
+    if figure:
+        lines += [
+            "",
+            "## Touches per chip",
+            "",
+            f"![Samples in which each chip is touched, on the skin layout]({FIGURE_FILE})",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def _touch_map_png(per_chip: Mapping[str, list[int]]) -> bytes:
+    from devrobot.viz import FIGURE_DPI
+    from devrobot.viz.skin_map import plot_skin_touch_map
+
+    counts = {part: np.asarray(values, dtype=np.int64) for part, values in per_chip.items()}
+    fig = plot_skin_touch_map(counts, title="Dataset touch map: samples with each chip touched")
+    fig.axes[-1].set_ylabel("samples in which the chip is touched (count)")  # the colour bar
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=FIGURE_DPI)
+    return buffer.getvalue()
+
+
+def _jsonable(value: Any) -> Any:
+    """`value` as plain JSON data (numpy scalars and arrays converted, other objects as text)."""
+
+    def default(obj: Any) -> Any:
+        if isinstance(obj, np.generic):
+            return obj.item()
+        if isinstance(obj, np.ndarray):
+            return obj.tolist()
+        return str(obj)
+
+    return json.loads(json.dumps(value, default=default))
+
+
+def build_dataset(
+    samples: SyncedSamples,
+    *,
+    out: Path,
+    config: PreprocessConfig,
+    sync_report: Mapping[str, Any],
+    rejected: Mapping[str, Mapping[str, int]],
+    sources: Mapping[str, Path],
+    figure: bool = True,
+    overwrite: bool = False,
+) -> Path:
+    """Preprocess `samples` and write the dataset directory `out`; returns `out`.
+
+    `sync_report`: {"method", "mislabel_rate", "mislabel_rate_thesis"} (rates in [0, 1], None
+    without ground truth; `method` must be `samples.method`); `rejected`: dump file -> {kind of
+    rejected line: count}; `sources`: name -> dump port folder (its data.log / info.log are
+    hashed into build.json) or file. `figure`: draw `chip_touch_map.png`. The directory appears
+    complete or not at all (see `devrobot.io.dataset_files.write_dataset`).
+    """
+    if len(samples) == 0:
+        raise ValueError("no samples to build a dataset from (the synchronized table is empty)")
+    report = _check_sync_report(sync_report)
+    if report["method"] != samples.method:
+        raise ValueError(
+            f"sync_report is for method {report['method']!r} but the samples were synchronized "
+            f"by {samples.method!r}"
+        )
+    hashes = source_hashes(sources)
+    table = preprocess_samples(samples, config)
+    card = make_card(table, config, report, rejected)
+    build = {
+        "schema_version": SCHEMA_VERSION,
+        "config": to_dict(config),
+        "seed": config.seed,
+        "sources": hashes,
+        "sync": {"method": samples.method, "info": _jsonable(samples.info)},
+        "software": {
+            "devrobot": devrobot.__version__,
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "pandas": pd.__version__,
+            "pyarrow": pyarrow.__version__,
+        },
+    }
+    return write_dataset(
+        out,
+        table.frame,
+        card=card,
+        build=build,
+        card_markdown=format_card(card, figure=figure),
+        figure_png=_touch_map_png(card["per_chip"]) if figure else None,
+        overwrite=overwrite,
+    )
+
+
+def dataset_info(path: str | Path) -> str:
+    """The card of the dataset at `path` as text (checks the dataset like `read_dataset`)."""
+    dataset = read_dataset(path)
+    return f"{Path(path) / CARD_FILE}\n\n" + format_card(dataset.card)

@@ -1,0 +1,353 @@
+"""The dataset directory: writing it crash-safely and reading it back with clear errors.
+
+A dataset is a directory holding
+
+- `data.parquet`: one row per sample (columns below);
+- `schema_version`: the integer `SCHEMA_VERSION` as text;
+- `build.json`: how it was built (preprocess config, seed, sha256 of every source dump file,
+  software versions);
+- `card.json`: the counts (samples, touches per part and per touched-part combination, unique
+  fraction, synchronization mislabel rates, rejected dump lines, normalization and clipping,
+  split sizes);
+- `card.md`: the card for people, with `chip_touch_map.png`, the touch count per chip drawn on
+  the skin layout.
+
+Columns of `data.parquet` (`frame_columns`):
+
+| column | dtype | meaning |
+| --- | --- | --- |
+| `time` | float64 | s, the instant the row describes (epoch included) |
+| `time_error` | float64 | s, the sync method's joint/skin time mismatch estimate (NaN unknown) |
+| `source_row` | int64 | row of the synchronized table the sample comes from |
+| `left_shoulder_pitch` ... `right_pinky` | float64 | 32 joint angles, degrees, as recorded |
+| `n_left_shoulder_pitch` ... | float64 | the same joints normalized to [0, 1] |
+| `left_hand:0` ... `right_forearm:22` | uint8 | 64 binary chips (9 + 23 per side) |
+| `raw_left_hand:0` ... | float64 | optional: the chip values before binarization (port units) |
+| `touched_left_hand` ... | bool | 4 columns: any chip of that part touched |
+| `split` | str | "train" or "test" |
+| `mirrored` | bool | a left/right mirror image of a recorded sample |
+| `unique` | bool | first row of its configuration |
+| `duplicate_of` | int64 | row of the first identical configuration, -1 for unique rows |
+
+The directory is written into a hidden temp directory beside the target (each file atomically),
+fsynced, then renamed into place, so a build that fails or is killed never leaves a partial
+dataset under the target name (a killed one may leave the hidden `.<name>.building-<pid>`
+directory, which is not a dataset and can be deleted). No pybullet, no plotting here.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import shutil
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from devrobot.icub import ARM_MOTORS, CHIP_SLOTS, SIDES, SKIN_PARTS, part_kind
+from devrobot.io.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text, fsync_dir
+
+__all__ = [
+    "BUILD_FILE",
+    "CARD_FILE",
+    "CARD_MARKDOWN_FILE",
+    "CHIP_COLUMNS",
+    "DATA_FILE",
+    "FIGURE_FILE",
+    "JOINT_COLUMNS",
+    "NORMALIZED_COLUMNS",
+    "SCHEMA_FILE",
+    "SCHEMA_VERSION",
+    "TOUCHED_COLUMNS",
+    "Dataset",
+    "DatasetError",
+    "chip_columns",
+    "frame_columns",
+    "raw_chip_columns",
+    "read_dataset",
+    "sha256_file",
+    "source_hashes",
+    "validate_frame",
+    "write_dataset",
+]
+
+SCHEMA_VERSION = 1
+DATA_FILE = "data.parquet"
+SCHEMA_FILE = "schema_version"
+BUILD_FILE = "build.json"
+CARD_FILE = "card.json"
+CARD_MARKDOWN_FILE = "card.md"
+FIGURE_FILE = "chip_touch_map.png"
+
+JOINT_COLUMNS: tuple[str, ...] = tuple(f"{side}_{motor}" for side in SIDES for motor in ARM_MOTORS)
+"""The 32 joints of a row: left arm motors 0-15 (iCub order), then the right arm's."""
+NORMALIZED_COLUMNS: tuple[str, ...] = tuple(f"n_{name}" for name in JOINT_COLUMNS)
+TOUCHED_COLUMNS: tuple[str, ...] = tuple(f"touched_{part}" for part in SKIN_PARTS)
+
+
+def chip_columns(part: str) -> tuple[str, ...]:
+    """'left_hand' -> ('left_hand:0', ..., 'left_hand:8'), in `CHIP_SLOTS` order."""
+    return tuple(f"{part}:{i}" for i in range(len(CHIP_SLOTS[part_kind(part)])))
+
+
+def raw_chip_columns(part: str) -> tuple[str, ...]:
+    """'left_hand' -> ('raw_left_hand:0', ...): chip values before binarization."""
+    return tuple(f"raw_{name}" for name in chip_columns(part))
+
+
+CHIP_COLUMNS: tuple[str, ...] = tuple(c for part in SKIN_PARTS for c in chip_columns(part))
+"""The 64 binary chip columns, parts in `SKIN_PARTS` order."""
+
+_RAW_CHIP_COLUMNS: tuple[str, ...] = tuple(c for p in SKIN_PARTS for c in raw_chip_columns(p))
+SPLITS: tuple[str, ...] = ("train", "test")
+
+
+def frame_columns(raw_chips: bool) -> dict[str, str]:
+    """Column -> dtype kind ('float64', 'int64', 'uint8', 'bool', 'str') of `data.parquet`."""
+    columns = {"time": "float64", "time_error": "float64", "source_row": "int64"}
+    columns.update({c: "float64" for c in JOINT_COLUMNS + NORMALIZED_COLUMNS})
+    columns.update({c: "uint8" for c in CHIP_COLUMNS})
+    if raw_chips:
+        columns.update({c: "float64" for c in _RAW_CHIP_COLUMNS})
+    columns.update({c: "bool" for c in TOUCHED_COLUMNS})
+    columns.update({"split": "str", "mirrored": "bool", "unique": "bool", "duplicate_of": "int64"})
+    return columns
+
+
+class DatasetError(ValueError):
+    """A dataset directory or one of its files is missing, corrupt or of another schema; the
+    message names the file."""
+
+
+@dataclass
+class Dataset:
+    """A dataset read back: the sample table, its card and its build record.
+
+    `frame`: the rows of `data.parquet`; `card`: `card.json`; `build`: `build.json`;
+    `path`: the directory.
+    """
+
+    path: Path
+    frame: pd.DataFrame
+    card: dict
+    build: dict
+    schema_version: int = SCHEMA_VERSION
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    @property
+    def joints(self) -> np.ndarray:
+        """(n, 32) degrees, left arm then right."""
+        return self.frame[list(JOINT_COLUMNS)].to_numpy(dtype=np.float64)
+
+    @property
+    def normalized_joints(self) -> np.ndarray:
+        """(n, 32) in [0, 1], left arm then right."""
+        return self.frame[list(NORMALIZED_COLUMNS)].to_numpy(dtype=np.float64)
+
+    def chips(self, part: str) -> np.ndarray:
+        """(n, 9 | 23) uint8 binary chips of one skin part."""
+        return self.frame[list(chip_columns(part))].to_numpy(dtype=np.uint8)
+
+    def split(self, name: str) -> pd.DataFrame:
+        """The rows of the 'train' or 'test' split."""
+        if name not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {name!r}")
+        return self.frame[self.frame["split"] == name]
+
+
+# --- hashing sources ----------------------------------------------------------------------------
+def sha256_file(path: str | os.PathLike[str], chunk_size: int = 1 << 20) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(chunk_size):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def source_hashes(sources: Mapping[str, str | os.PathLike[str]]) -> dict[str, dict[str, Any]]:
+    """name -> {"path", "files": {file name: sha256 or None}} for each source.
+
+    A source is a yarpdatadumper port folder (its `data.log` must exist; `info.log` is hashed
+    when present, else recorded as None) or a single file (hashed itself).
+    """
+    record: dict[str, dict[str, Any]] = {}
+    for name, source in sorted(sources.items()):
+        path = Path(source)
+        if path.is_dir():
+            if not (path / "data.log").is_file():
+                raise FileNotFoundError(f"source {name!r}: {path / 'data.log'} does not exist")
+            files = {
+                log: sha256_file(path / log) if (path / log).is_file() else None
+                for log in ("data.log", "info.log")
+            }
+        elif path.is_file():
+            files = {path.name: sha256_file(path)}
+        else:
+            raise FileNotFoundError(f"source {name!r}: {path} does not exist")
+        record[name] = {"path": os.fspath(path), "files": files}
+    return record
+
+
+# --- validation ---------------------------------------------------------------------------------
+def _dtype_kind(series: pd.Series) -> str:
+    if pd.api.types.is_bool_dtype(series.dtype):
+        return "bool"
+    if pd.api.types.is_string_dtype(series.dtype) and not pd.api.types.is_object_dtype(
+        series.dtype
+    ):
+        return "str"
+    return str(series.dtype)
+
+
+def validate_frame(frame: pd.DataFrame, where: str) -> None:
+    """Check a sample table against the schema; raise DatasetError naming `where`."""
+    raw = any(c in frame.columns for c in _RAW_CHIP_COLUMNS)
+    expected = frame_columns(raw)
+    missing = [c for c in expected if c not in frame.columns]
+    if missing:
+        shown = ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else "")
+        raise DatasetError(f"{where}: missing {len(missing)} column(s): {shown}")
+    extra = [c for c in frame.columns if c not in expected]
+    if extra:
+        raise DatasetError(f"{where}: unexpected column(s) {extra[:5]}")
+    wrong = {c: _dtype_kind(frame[c]) for c in expected if _dtype_kind(frame[c]) != expected[c]}
+    if wrong:
+        details = ", ".join(
+            f"{c}: {got} (want {expected[c]})" for c, got in list(wrong.items())[:5]
+        )
+        raise DatasetError(f"{where}: wrong column dtype(s): {details}")
+    bad_split = sorted(set(frame["split"].unique()) - set(SPLITS))
+    if bad_split:
+        raise DatasetError(f"{where}: column 'split' holds {bad_split}; expected {SPLITS}")
+    if len(frame) and int(frame[list(CHIP_COLUMNS)].to_numpy().max()) > 1:
+        raise DatasetError(f"{where}: chip columns must be 0/1")
+
+
+# --- writing ------------------------------------------------------------------------------------
+def _parquet_bytes(frame: pd.DataFrame) -> bytes:
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, engine="pyarrow", index=False)
+    return buffer.getvalue()
+
+
+def write_dataset(
+    out: str | os.PathLike[str],
+    frame: pd.DataFrame,
+    *,
+    card: Mapping[str, Any],
+    build: Mapping[str, Any],
+    card_markdown: str,
+    figure_png: bytes | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write a dataset directory at `out` crash-safely; returns `out`.
+
+    The files go into a hidden temp directory next to `out`, which is renamed to `out` only
+    once every file is written and fsynced; on any error the temp directory is removed and
+    `out` is untouched. An existing `out` is an error unless `overwrite`, in which case it is
+    replaced only after the new dataset is complete. `figure_png`: the chip touch map (PNG
+    bytes) that `card.md` shows, or None to leave it out.
+    """
+    out = Path(out)
+    validate_frame(frame, f"{out / DATA_FILE} (about to be written)")
+    if out.exists() and not overwrite:
+        raise FileExistsError(f"{out} already exists; pass overwrite=True to replace it")
+    if out.exists() and not (out / SCHEMA_FILE).is_file():
+        raise FileExistsError(f"{out} exists and is not a dataset directory; not replacing it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    building = out.with_name(f".{out.name}.building-{os.getpid()}")
+    old = out.with_name(f".{out.name}.old-{os.getpid()}")
+    shutil.rmtree(building, ignore_errors=True)
+    building.mkdir()
+    try:
+        atomic_write_bytes(building / DATA_FILE, _parquet_bytes(frame))
+        atomic_write_json(building / BUILD_FILE, dict(build))
+        atomic_write_json(building / CARD_FILE, dict(card))
+        if figure_png is not None:
+            atomic_write_bytes(building / FIGURE_FILE, figure_png)
+        atomic_write_text(building / CARD_MARKDOWN_FILE, card_markdown)
+        atomic_write_text(building / SCHEMA_FILE, f"{SCHEMA_VERSION}\n")
+        fsync_dir(building)
+        if out.exists():
+            os.replace(out, old)
+            try:
+                os.replace(building, out)
+            except BaseException:
+                os.replace(old, out)
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(building, out)
+        fsync_dir(out.parent)
+    finally:
+        shutil.rmtree(building, ignore_errors=True)
+    return out
+
+
+# --- reading ------------------------------------------------------------------------------------
+def _read_json(path: Path) -> dict:
+    if not path.is_file():
+        raise DatasetError(f"{path}: missing")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise DatasetError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
+def _read_schema_version(path: Path) -> int:
+    if not path.is_file():
+        raise DatasetError(f"{path}: missing (is this a dataset directory?)")
+    text = path.read_text(encoding="utf-8", errors="replace").strip()
+    try:
+        version = int(text)
+    except ValueError:
+        raise DatasetError(f"{path}: expected an integer schema version, got {text!r}") from None
+    if version != SCHEMA_VERSION:
+        raise DatasetError(
+            f"{path}: dataset schema version {version}, this devrobot reads version "
+            f"{SCHEMA_VERSION}; rebuild the dataset from its dumps"
+        )
+    return version
+
+
+def read_dataset(path: str | os.PathLike[str]) -> Dataset:
+    """Read a dataset directory; every check names the file that failed it.
+
+    Checks: the directory exists, `schema_version` matches `SCHEMA_VERSION`, `data.parquet`
+    is readable with the expected columns and dtypes, `card.json` and `build.json` are JSON
+    objects, and the card's sample count matches the table.
+    """
+    root = Path(path)
+    if not root.is_dir():
+        raise DatasetError(f"{root}: no dataset directory here")
+    version = _read_schema_version(root / SCHEMA_FILE)
+    data_path = root / DATA_FILE
+    if not data_path.is_file():
+        raise DatasetError(f"{data_path}: missing")
+    try:
+        frame = pd.read_parquet(data_path, engine="pyarrow")
+    except Exception as exc:  # pyarrow raises several types for damaged files
+        raise DatasetError(
+            f"{data_path}: cannot read Parquet ({type(exc).__name__}: {exc})"
+        ) from None
+    validate_frame(frame, str(data_path))
+    card = _read_json(root / CARD_FILE)
+    build = _read_json(root / BUILD_FILE)
+    if card.get("samples") != len(frame):
+        raise DatasetError(
+            f"{root / CARD_FILE}: card says {card.get('samples')!r} samples, "
+            f"{data_path} has {len(frame)} rows"
+        )
+    return Dataset(root, frame, card, build, version)
