@@ -99,12 +99,99 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    if args.what != "sim":
-        raise ConfigError(f"unknown benchmark {args.what!r}; available: sim")
-    from devrobot.bench.sim import format_bench, run_sim_bench
+    if args.what == "sim":
+        from devrobot.bench.sim import format_bench, run_sim_bench
 
-    result = run_sim_bench(quick=args.quick)
-    print(json.dumps(result, indent=2, sort_keys=True) if args.json else format_bench(result))
+        result = run_sim_bench(quick=args.quick)
+        text = format_bench(result)
+    else:
+        from devrobot.bench.parse import format_parse_bench, run_parse_bench
+
+        result = run_parse_bench(n_lines=5000 if args.quick else 20000)
+        text = format_parse_bench(result)
+    print(json.dumps(result, indent=2, sort_keys=True) if args.json else text)
+    return 0
+
+
+def _mapping(pairs: list[str] | None) -> dict[str, str] | None:
+    if not pairs:
+        return None
+    out = {}
+    for pair in pairs:
+        part, sep, port = pair.partition("=")
+        if not sep or not part or not port:
+            raise ConfigError(
+                f"--map takes PART=PORT (e.g. left_hand=/icub/skin/left_hand), not {pair!r}"
+            )
+        out[part] = port
+    return out
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    from devrobot.data.preprocess import PreprocessConfig
+
+    if args.action == "build":
+        from devrobot.pipeline.datasets import build_from_dumps
+
+        if not args.out:
+            raise ConfigError("dataset build needs --out DIR")
+        config = PreprocessConfig(
+            normalization=args.normalization, mirror=not args.no_mirror,
+            drop_duplicates=args.drop_duplicates, seed=args.seed,
+        )  # fmt: skip
+        result = build_from_dumps(
+            args.path, args.out, method=args.sync, preprocess=config,
+            mapping=_mapping(args.map), strict=args.strict, overwrite=args.overwrite,
+        )  # fmt: skip
+        print(result.line())
+    elif args.action == "info":
+        from devrobot.data.dataset import dataset_info
+
+        print(dataset_info(args.path))
+    elif args.action == "export":
+        from devrobot.pipeline.datasets import export_thesis_json
+
+        out = Path(args.out) if args.out else Path(args.path) / "thesis.json"
+        path = export_thesis_json(args.path, out)
+        print(f"export: thesis-json -> {path}")
+    else:
+        return _validate(args)
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from devrobot.io.dataset_files import read_dataset
+
+    dataset = read_dataset(args.path)
+    print(f"{args.path}: schema and card consistent, {len(dataset):,} samples")
+    if not args.replay:
+        return 0
+    import numpy as np
+
+    from devrobot.icub import SKIN_PARTS
+    from devrobot.io.atomic import atomic_write_text
+    from devrobot.sim.replay import replay_labels
+
+    rows = np.arange(len(dataset))
+    if args.limit and args.limit < len(rows):
+        rows = np.sort(np.random.default_rng(0).choice(rows, size=args.limit, replace=False))
+    chips = np.hstack([dataset.chips(p) for p in SKIN_PARTS])[rows]
+    result = replay_labels(dataset.joints[rows], chips, rows=rows)
+    worst = result.worst(args.worst)
+    lines = ["row,time,label_touch,replay_touch,chips_disagreeing"]
+    for k in worst:
+        row = int(result.rows[k])
+        lines.append(
+            f"{row},{dataset.frame['time'].iat[row]:.6f},{int(result.label_touch[k])},"
+            f"{int(result.replay_touch[k])},{int(result.chip_disagreements[k])}"
+        )
+    out = Path(args.path) / "replay_worst.csv"
+    atomic_write_text(out, "\n".join(lines) + "\n")
+    print(
+        f"replay: {len(rows):,} samples; disagreement: touch {result.touch_disagreement_rate:.2%}"
+        f", touched parts {result.part_disagreement_rate:.2%}, some chip "
+        f"{result.chip_disagreement_rate:.2%}; worst {len(worst)} -> {out}"
+    )
     return 0
 
 
@@ -141,8 +228,26 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--no-progress", action="store_true")
     d.set_defaults(func=cmd_demo)
 
+    ds = sub.add_parser("dataset", help="build, describe, validate or export a dataset")
+    ds.add_argument("action", choices=["build", "info", "validate", "export"])
+    ds.add_argument("path", help="build: a run folder with dumps; else: a dataset folder")
+    ds.add_argument("--out", help="build: dataset folder; export: output file")
+    ds.add_argument("--sync", choices=["interpolate", "thesis"], default="interpolate")
+    ds.add_argument("--normalization", choices=["thesis", "icubsim"], default="thesis")
+    ds.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrors")
+    ds.add_argument("--drop-duplicates", action="store_true")
+    ds.add_argument("--seed", type=int, default=0, help="train/test split seed")
+    ds.add_argument("--map", action="append", metavar="PART=PORT", help="explicit port of a part")
+    ds.add_argument("--strict", action="store_true", help="any bad dump line is an error")
+    ds.add_argument("--overwrite", action="store_true")
+    ds.add_argument("--replay", action="store_true", help="validate: re-check labels in sim")
+    ds.add_argument("--limit", type=int, help="validate --replay: at most this many samples")
+    ds.add_argument("--worst", type=int, default=20, help="validate: offenders to write")
+    ds.add_argument("--format", choices=["thesis-json"], default="thesis-json")
+    ds.set_defaults(func=cmd_dataset)
+
     be = sub.add_parser("bench", help="measure the performance figures")
-    be.add_argument("what", choices=["sim"])
+    be.add_argument("what", choices=["sim", "parse"])
     be.add_argument("--json", action="store_true", help="machine-readable output")
     be.add_argument("--quick", action="store_true", help="smaller sizes (seconds, not a minute)")
     be.set_defaults(func=cmd_bench)
@@ -154,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, FileExistsError, FileNotFoundError) as exc:
+    except (ConfigError, FileExistsError, FileNotFoundError, ValueError) as exc:
         print(f"devrobot: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

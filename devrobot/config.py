@@ -101,6 +101,7 @@ class SkinConfig:
     touch_threshold: float = 1.0
     cos_max_angle: float = 0.0  # taxels facing more than 90 degrees away feel nothing
     positions_dir: str = ""  # skinGui positions/*.txt to load ('' = the built-in layout)
+    contact_margin: float = 0.0  # m: surfaces this close press as if touching (kinematic replay)
 
     def __post_init__(self) -> None:
         if self.mode not in ("pressure", "icubsim"):
@@ -110,6 +111,8 @@ class SkinConfig:
                 raise ConfigError(f"skin.{name} must be > 0, got {getattr(self, name)}")
         if self.noise_std < 0:
             raise ConfigError(f"skin.noise_std must be >= 0, got {self.noise_std}")
+        if self.contact_margin < 0:
+            raise ConfigError(f"skin.contact_margin must be >= 0, got {self.contact_margin}")
 
 
 @dataclass(frozen=True)

@@ -88,10 +88,11 @@ class Skin:
 
     # -- readout ---------------------------------------------------------------------------------
     def effective_forces(self, contacts: ContactArrays) -> np.ndarray:
-        """F per contact point (N): solver force, or stiffness x penetration if larger."""
-        return np.maximum(
-            contacts.force, self.config.stiffness * np.maximum(0.0, -contacts.distance)
-        )
+        """F per contact point (N): solver force, or stiffness x (penetration + contact_margin)
+        if larger (the margin lets a kinematic replay feel contacts the dynamic solver held at
+        zero penetration)."""
+        depth = self.config.contact_margin - contacts.distance
+        return np.maximum(contacts.force, self.config.stiffness * np.maximum(0.0, depth))
 
     def taxel_forces(self, contacts: ContactArrays) -> np.ndarray:
         """Spread contact forces onto taxels: (n_taxels,) kernel-weighted force sum (N)."""

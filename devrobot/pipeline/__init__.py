@@ -1,0 +1,1 @@
+"""Stages wired together: dumps -> datasets (and later models, evaluation)."""

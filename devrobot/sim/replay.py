@@ -1,0 +1,106 @@
+"""Replay a dataset in simulation: put the robot into each sample's configuration (kinematic,
+no dynamics) and check that the skin agrees with the sample's touch labels.
+
+This is `devrobot dataset validate --replay`: a label is trusted when the simulated skin in the
+sample's joint configuration feels the same chips. Disagreements come from mislabelled pairs
+(a touch paired with the wrong joint sample), from contacts the dynamic recording held with
+almost no penetration (the kinematic skin feels penetration, not solver forces), or from a
+different robot model (dumps of a real iCub). The replay skin counts surfaces within
+`REPLAY_MARGIN` as pressing, since the dynamic solver holds resting contacts at ~0 penetration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devrobot.config import PhysicsConfig, SkinConfig, TorsoConfig
+from devrobot.icub import CHIP_SLOTS, SKIN_PARTS, part_kind
+from devrobot.sim.scene import SelfTouchScene
+
+_SIZES = [len(CHIP_SLOTS[part_kind(p)]) for p in SKIN_PARTS]
+_PART_COLUMNS = [(sum(_SIZES[:k]), sum(_SIZES[: k + 1])) for k in range(len(SKIN_PARTS))]
+REPLAY_MARGIN = 0.0005  # m: dynamic resting contacts sit within ~0.1 mm of zero distance
+
+
+@dataclass
+class ReplayResult:
+    """Per-sample agreement between the dataset labels and the replayed skin."""
+
+    rows: np.ndarray  # (n,) dataset row indices replayed
+    label_chips: np.ndarray  # (n, 64) bool, parts in SKIN_PARTS order
+    replay_chips: np.ndarray  # (n, 64) bool: what the simulated skin feels
+
+    @property
+    def label_touch(self) -> np.ndarray:
+        return self.label_chips.any(axis=1)
+
+    @property
+    def replay_touch(self) -> np.ndarray:
+        return self.replay_chips.any(axis=1)
+
+    @property
+    def chip_disagreements(self) -> np.ndarray:
+        """(n,) number of chips that disagree."""
+        return (self.label_chips != self.replay_chips).sum(axis=1)
+
+    def _parts(self, chips: np.ndarray) -> np.ndarray:
+        return np.stack([chips[:, a:b].any(axis=1) for a, b in _PART_COLUMNS], axis=1)
+
+    @property
+    def touch_disagreement_rate(self) -> float:
+        """Samples whose touch / no-touch label differs from the replay."""
+        return float(np.mean(self.label_touch != self.replay_touch)) if len(self.rows) else 0.0
+
+    @property
+    def part_disagreement_rate(self) -> float:
+        """Samples where the set of touched skin parts differs."""
+        if not len(self.rows):
+            return 0.0
+        differ = self._parts(self.label_chips) != self._parts(self.replay_chips)
+        return float(np.mean(differ.any(axis=1)))
+
+    @property
+    def chip_disagreement_rate(self) -> float:
+        """Samples where some chip differs. The footprint grows with force, and the dynamic
+        solver presses harder than the replay's compliance model, so neighbour chips differ
+        far more often than touched parts do."""
+        return float(np.mean(self.chip_disagreements > 0)) if len(self.rows) else 0.0
+
+    def worst(self, k: int = 20) -> np.ndarray:
+        """Indices into `rows` of the k samples with the most disagreeing chips."""
+        order = np.argsort(-self.chip_disagreements, kind="stable")
+        return order[: min(k, int((self.chip_disagreements > 0).sum()))]
+
+
+def replay_labels(
+    joints_deg: np.ndarray,
+    chips: np.ndarray,
+    *,
+    torso: TorsoConfig | None = None,
+    skin: SkinConfig | None = None,
+    rows: np.ndarray | None = None,
+) -> ReplayResult:
+    """Replay (n, 32) arm configurations (degrees) and compare with (n, 64) binary chips
+    (parts in SKIN_PARTS order). The torso and frozen motors take the rest pose."""
+    scene = SelfTouchScene(
+        PhysicsConfig(), torso or TorsoConfig(), skin or SkinConfig(contact_margin=REPLAY_MARGIN)
+    )
+    try:
+        base = scene.torso.rest_motors_deg.copy()
+        n = len(joints_deg)
+        replayed = np.zeros((n, chips.shape[1]), dtype=bool)
+        for i in range(n):
+            motors = base.copy()
+            motors[3:35] = joints_deg[i]
+            scene.set_configuration(scene.torso.clip_motors(motors))
+            felt = scene.chips_touched()
+            replayed[i] = np.concatenate([felt[p] for p in SKIN_PARTS])
+    finally:
+        scene.close()
+    return ReplayResult(
+        rows=np.arange(n) if rows is None else np.asarray(rows),
+        label_chips=chips.astype(bool),
+        replay_chips=replayed,
+    )
