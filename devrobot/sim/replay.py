@@ -22,6 +22,7 @@ from devrobot.sim.scene import SelfTouchScene
 _SIZES = [len(CHIP_SLOTS[part_kind(p)]) for p in SKIN_PARTS]
 _PART_COLUMNS = [(sum(_SIZES[:k]), sum(_SIZES[: k + 1])) for k in range(len(SKIN_PARTS))]
 REPLAY_MARGIN = 0.0005  # m: dynamic resting contacts sit within ~0.1 mm of zero distance
+REPLAY_QUERY_THRESHOLD = 0.08  # contact breaking threshold: near pairs are reported too
 
 
 @dataclass
@@ -63,9 +64,10 @@ class ReplayResult:
 
     @property
     def chip_disagreement_rate(self) -> float:
-        """Samples where some chip differs. The footprint grows with force, and the dynamic
-        solver presses harder than the replay's compliance model, so neighbour chips differ
-        far more often than touched parts do."""
+        """Samples where some chip differs. The footprint grows with force and the replay
+        knows no force (only the geometry: compliance x penetration), while the dynamic solver
+        presses harder, so neighbour chips differ far more often than touched parts do; use the
+        touch and part rates to validate labels."""
         return float(np.mean(self.chip_disagreements > 0)) if len(self.rows) else 0.0
 
     def worst(self, k: int = 20) -> np.ndarray:
@@ -85,7 +87,9 @@ def replay_labels(
     """Replay (n, 32) arm configurations (degrees) and compare with (n, 64) binary chips
     (parts in SKIN_PARTS order). The torso and frozen motors take the rest pose."""
     scene = SelfTouchScene(
-        PhysicsConfig(), torso or TorsoConfig(), skin or SkinConfig(contact_margin=REPLAY_MARGIN)
+        PhysicsConfig(contact_breaking_threshold=REPLAY_QUERY_THRESHOLD),
+        torso or TorsoConfig(),
+        skin or SkinConfig(contact_margin=REPLAY_MARGIN),
     )
     try:
         base = scene.torso.rest_motors_deg.copy()
