@@ -96,12 +96,12 @@ class SkinConfig:
     spread_sigma: float = 0.006
     saturation_force: float = 1.0
     stiffness: float = 500.0  # N/m, compliance used when there is no solver force
-    thickness: float = 0.002  # a contact this deep or deeper is always felt
+    thickness: float = 0.002  # m: the skin's depth (contacts this deep are within the margin)
     noise_std: float = 1.0
     touch_threshold: float = 1.0
     cos_max_angle: float = 0.0  # taxels facing more than 90 degrees away feel nothing
     positions_dir: str = ""  # skinGui positions/*.txt to load ('' = the built-in layout)
-    contact_margin: float = 0.0  # m: surfaces this close press as if touching (kinematic replay)
+    contact_margin: float = 0.0005  # m: surfaces this close (or closer) touch
 
     def __post_init__(self) -> None:
         if self.mode not in ("pressure", "icubsim"):

@@ -5,8 +5,8 @@ This is `devrobot dataset validate --replay`: a label is trusted when the simula
 sample's joint configuration feels the same chips. Disagreements come from mislabelled pairs
 (a touch paired with the wrong joint sample), from contacts the dynamic recording held with
 almost no penetration (the kinematic skin feels penetration, not solver forces), or from a
-different robot model (dumps of a real iCub). The replay skin counts surfaces within
-`REPLAY_MARGIN` as pressing, since the dynamic solver holds resting contacts at ~0 penetration.
+different robot model (dumps of a real iCub). Touch means surfaces within
+`SkinConfig.contact_margin` in both the recording and the replay.
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ from devrobot.sim.scene import SelfTouchScene
 
 _SIZES = [len(CHIP_SLOTS[part_kind(p)]) for p in SKIN_PARTS]
 _PART_COLUMNS = [(sum(_SIZES[:k]), sum(_SIZES[: k + 1])) for k in range(len(SKIN_PARTS))]
-REPLAY_MARGIN = 0.0005  # m: dynamic resting contacts sit within ~0.1 mm of zero distance
 REPLAY_QUERY_THRESHOLD = 0.08  # contact breaking threshold: near pairs are reported too
 
 
@@ -89,7 +88,7 @@ def replay_labels(
     scene = SelfTouchScene(
         PhysicsConfig(contact_breaking_threshold=REPLAY_QUERY_THRESHOLD),
         torso or TorsoConfig(),
-        skin or SkinConfig(contact_margin=REPLAY_MARGIN),
+        skin or SkinConfig(),
     )
     try:
         base = scene.torso.rest_motors_deg.copy()

@@ -10,8 +10,10 @@ of radius `spread_sigma`, gated by the taxel normal facing the contact:
     f_t = sum_c F_c exp(-|p_t - p_c|^2 / (2 sigma^2)) [n_t . n_c >= cos_max_angle]   (kernel)
     v_t = 255 (1 - exp(-f_t / saturation_force))                                    (sensor)
 
-A contact at least `thickness` deep presses at least hard enough for its nearest facing taxel
-to reach `touch_threshold` (so softer or more saturating skins never miss a real contact).
+Touch means surfaces within `contact_margin` (0.5 mm): such a contact is always felt by its
+nearest facing taxel, whatever the force (so softer or more saturating skins never miss a real
+contact, and a kinematic replay feels the resting contacts of a dynamic run); solver forces at
+larger gaps (Bullet's speculative contacts) are not touch.
 `pressure` mode adds Gaussian noise to active taxels and quantizes to 8 bits (0..255);
 `icubsim` mode reads 255 on every taxel of a chip with any active taxel, 0 elsewhere, as
 iCub_SIM does. A taxel is active when its noise-free value reaches `touch_threshold`.
@@ -88,11 +90,16 @@ class Skin:
 
     # -- readout ---------------------------------------------------------------------------------
     def effective_forces(self, contacts: ContactArrays) -> np.ndarray:
-        """F per contact point (N): solver force, or stiffness x (penetration + contact_margin)
-        if larger (the margin lets a kinematic replay feel contacts the dynamic solver held at
-        zero penetration)."""
-        depth = self.config.contact_margin - contacts.distance
-        return np.maximum(contacts.force, self.config.stiffness * np.maximum(0.0, depth))
+        """F per contact point (N): 0 for surfaces farther apart than `contact_margin`; else
+        the solver force or stiffness x penetration, whichever is larger, and at least the
+        force that is just felt. One definition of touch for dynamic runs, kinematic sampling
+        and replay: the solver holds resting contacts at ~0 penetration (a kinematic pose of
+        the same configuration has no solver force) and pushes speculatively at gaps up to the
+        breaking threshold (not touch)."""
+        gate = contacts.distance <= self.config.contact_margin
+        pressed = self.config.stiffness * np.maximum(0.0, -contacts.distance)
+        force = np.maximum(np.maximum(contacts.force, pressed), self._felt_force)
+        return np.where(gate, force, 0.0)
 
     def taxel_forces(self, contacts: ContactArrays) -> np.ndarray:
         """Spread contact forces onto taxels: (n_taxels,) kernel-weighted force sum (N)."""
@@ -113,7 +120,7 @@ class Skin:
         normal = np.concatenate([-contacts.normal_on_b[ia], contacts.normal_on_b[ib]])
         index = np.concatenate([ia, ib])
         force = f_eff[index]
-        deep = -contacts.distance[index] >= cfg.thickness
+        close = contacts.distance[index] <= cfg.contact_margin
         links = np.unique(link)
         origins, rotations = self.torso.link_world_poses(links.tolist())
         inv_two_sigma2 = 1.0 / (2.0 * cfg.spread_sigma**2)
@@ -129,8 +136,8 @@ class Skin:
             weights = np.exp(-d2 * inv_two_sigma2) * facing  # kernel
             f = force[sel]
             w_max = weights.max(axis=0)
-            # Deeper than the skin: always felt by the nearest facing taxel.
-            weak = deep[sel] & (w_max > 0) & (f * w_max < self._felt_force)
+            # A touch is always felt by the nearest facing taxel.
+            weak = close[sel] & (w_max > 0) & (f * w_max < self._felt_force)
             if weak.any():
                 f = np.where(weak, self._felt_force / np.maximum(w_max, 1e-300), f)
             forces[sl] += weights @ f

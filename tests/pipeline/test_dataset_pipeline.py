@@ -138,3 +138,11 @@ def test_ten_minute_session_to_a_validated_dataset(tmp_path):
     assert card["sync"]["mislabel_rate_thesis"] is not None
     assert all(card["per_part"][part] > 0 for part in SKIN_PARTS)
     assert main(["dataset", "validate", str(out), "--replay", "--limit", "2000"]) == 0
+    from devrobot.sim.replay import replay_labels
+
+    dataset = read_dataset(out)
+    rows = np.random.default_rng(1).choice(len(dataset), size=2000, replace=False)
+    chips = np.hstack([dataset.chips(p) for p in SKIN_PARTS])[rows]
+    result = replay_labels(dataset.joints[rows], chips, rows=rows)
+    assert result.touch_disagreement_rate < 0.01  # measured 0.4 %
+    assert result.part_disagreement_rate < 0.03  # measured 0.9 %
