@@ -80,8 +80,14 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _percent(rate: float | None) -> str:
+    return "not measured" if rate is None else f"{rate:.3%}"
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on defaults: a short self-touch babbling session, then its report."""
+    """The main job on defaults: a short self-touch babbling session, its dataset, a report."""
+    from devrobot.io.atomic import atomic_write_text
+    from devrobot.pipeline.datasets import build_from_dumps
     from devrobot.report import write_report
     from devrobot.session import BabbleSession
 
@@ -93,8 +99,20 @@ def cmd_demo(args: argparse.Namespace) -> int:
         session = BabbleSession(config, out, progress=not args.no_progress)
     summary = session.run()
     print(summary.line())
+    built = build_from_dumps(out, out / "dataset", overwrite=True)
+    print(built.line())
     report = write_report(out)
-    print(f"demo: {summary.sim_time:.0f} s of self-touch babbling in {out}, report {report}")
+    card = built.card
+    sync = card["sync"]
+    section = (
+        "\n## Dataset\n\n"
+        f"`devrobot dataset build` wrote [`dataset/`](../dataset/card.md): {card['samples']:,} "
+        f"samples ({card['touch_samples']:,} with touch), synchronization `{sync['method']}`; "
+        f"mislabel rate against the ground truth {_percent(sync['mislabel_rate'])} "
+        f"(thesis method {_percent(sync['mislabel_rate_thesis'])}).\n"
+    )
+    atomic_write_text(report, report.read_text() + section)
+    print(f"demo: {summary.sim_time:.0f} s of babbling, dataset {built.path}, report {report}")
     return 0
 
 

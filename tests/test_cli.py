@@ -1,0 +1,36 @@
+"""The `devrobot` command as a user runs it: the main job, and clear errors for bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from devrobot.cli import main
+
+
+@pytest.mark.physics
+def test_demo_runs_babbling_dataset_and_report(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--duration", "6", "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.strip().splitlines()[-1].startswith("demo: 6 s of babbling")
+    report = (out / "report" / "report.md").read_text()
+    assert "## Dataset" in report and "mislabel rate" in report
+    card = json.loads((out / "dataset" / "card.json").read_text())
+    assert card["samples"] > 0
+    # running it again resumes the finished session instead of failing
+    assert main(["demo", "--out", str(out), "--duration", "6", "--no-progress"]) == 0
+
+
+def test_bad_input_gives_a_clear_error_and_exit_code_2(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[skin]\nmode = "icubsim"\nbogus = 1\n')
+    assert main(["babble", "--config", str(bad), "--out", str(tmp_path / "x")]) == 2
+    assert "bogus" in capsys.readouterr().err
+    assert main(["babble", "--config", str(tmp_path / "none.toml"), "--out", "x"]) == 2
+    assert "config file not found" in capsys.readouterr().err
+    assert main(["babble", "--mode", "sinusoidal", "--arm", "both", "--out", "x"]) == 2
+    assert "left or right" in capsys.readouterr().err
+    assert main(["dataset", "build", str(tmp_path), "--out", str(tmp_path / "d")]) == 2
+    assert "no dump found" in capsys.readouterr().err
