@@ -211,6 +211,10 @@ class BabbleSession:
                 self.touch_samples[part] += 1
         for row in rows:
             self.groundtruth.add(*row)
+            _, _, _, chip_vector, _, settled, move = row
+            if settled and move != self._last_counted_move and chip_vector.any():
+                self.settled_touch_moves += 1  # a move that ended in touch
+                self._last_counted_move = move
         samples.clear()
         rows.clear()
 
@@ -218,9 +222,6 @@ class BabbleSession:
         chips = self.scene.chips_touched()
         pairs = self.scene.touched_part_pairs()
         chip_vector = np.concatenate([chips[p] for p in SKIN_PARTS])
-        if settled and move != self._last_counted_move and chip_vector.any():
-            self.settled_touch_moves += 1
-            self._last_counted_move = move
         step = self.scene.backend.step_count
         return (step, self.scene.time, motors, chip_vector, pair_vector(pairs), settled, move)
 
@@ -317,8 +318,6 @@ class BabbleSession:
                 chip_vector = np.concatenate([reading.chips_touched[p] for p in SKIN_PARTS])
                 row = (k, t, motors.copy(), chip_vector, pair_vector(reading.touched_part_pairs),
                        True, k)  # fmt: skip
-                if chip_vector.any():
-                    self.settled_touch_moves += 1
                 self._commit(samples, [row])
                 self.configurations += 1
                 if self.configurations % KINEMATIC_FLUSH_EVERY == 0:
