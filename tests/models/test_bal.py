@@ -1,0 +1,242 @@
+"""Tests for the BAL associator (devrobot.models.bal; SPEC 6.3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+
+from devrobot.models.bal import BAL, HISTORY_KEYS, VALIDATION_HISTORY_KEYS, enhance
+
+INPUT_GROUPS = (4, 4, 3, 3)  # four "SOM" maps, one winner each
+OUTPUT_GROUPS = (4, 3)  # touching part, touched part
+
+
+def one_hot_groups(winners: np.ndarray, sizes: tuple[int, ...]) -> np.ndarray:
+    """Concatenate one one-hot block per group; winners has shape (n_samples, n_groups)."""
+    blocks = [np.eye(size)[winners[:, g]] for g, size in enumerate(sizes)]
+    return np.hstack(blocks)
+
+
+def touch_task() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """12 distinct SOM-winner patterns, each mapped to its own (touching, touched) pair."""
+    k = np.arange(12)
+    input_winners = np.stack([k % 4, (k // 4 + k) % 4, k // 4, (k + k // 4) % 3], axis=1)
+    assert len({tuple(row) for row in input_winners}) == 12
+    target_winners = np.stack([k % 4, k // 4], axis=1)
+    X = one_hot_groups(input_winners, INPUT_GROUPS)
+    Y = one_hot_groups(target_winners, OUTPUT_GROUPS)
+    return X, Y, input_winners
+
+
+def reference_bal(X, Y, hidden, alpha, alpha_b, epochs, scale, seed, boost=None):
+    """Plain per-sample BAL loop (the thesis' online rule), for checking the fast version."""
+    rng = np.random.default_rng(seed)
+    n_in, n_out = X.shape[1], Y.shape[1]
+    w_ih = rng.normal(0.0, scale, (n_in + 1, hidden))
+    w_ho = rng.normal(0.0, scale, (hidden + 1, n_out))
+    m_oh = rng.normal(0.0, scale, (n_out + 1, hidden))
+    m_hi = rng.normal(0.0, scale, (hidden + 1, n_in))
+    keep = boost if boost is not None else (lambda v: v)
+
+    def sig(v):
+        return 1.0 / (1.0 + np.exp(-v))
+
+    for _ in range(epochs):
+        for s in rng.permutation(len(X)):
+            x = np.append(X[s], 1.0)
+            y = np.append(Y[s], 1.0)
+            h_f = np.append(keep(sig(x @ w_ih)), 1.0)
+            y_f = keep(sig(h_f @ w_ho))
+            h_b = np.append(keep(sig(y @ m_oh)), 1.0)
+            x_b = keep(sig(h_b @ m_hi))
+            w_ih += alpha * np.outer(x, h_b[:-1] - h_f[:-1])
+            w_ho += alpha * np.outer(h_f, Y[s] - y_f)
+            m_oh += alpha_b * np.outer(y, h_f[:-1] - h_b[:-1])
+            m_hi += alpha_b * np.outer(h_b, X[s] - x_b)
+    return w_ih, w_ho, m_oh, m_hi
+
+
+# ------------------------------------------------------------------ enhancement
+def test_enhance_raises_high_lowers_low_and_clips():
+    values = np.array([0.0, 0.2, 0.35, 0.36, 0.5, 0.64, 0.65, 0.8, 0.95, 1.0])
+    got = enhance(values, sigma=0.15, high=0.65, low=0.35)
+    expected = np.array([0.0, 0.05, 0.2, 0.36, 0.5, 0.64, 0.8, 0.95, 1.0, 1.0])
+    np.testing.assert_allclose(got, expected)
+    assert got.min() >= 0.0 and got.max() <= 1.0
+    np.testing.assert_array_equal(values[4], 0.5)  # input untouched
+
+
+def test_enhance_other_parameters():
+    got = enhance(np.array([0.1, 0.5, 0.9]), sigma=0.3, high=0.9, low=0.1)
+    np.testing.assert_allclose(got, [0.0, 0.5, 1.0])
+
+
+# ------------------------------------------------------------------ exactness of the fast loop
+@pytest.mark.parametrize("enhancement", [None, (0.15, 0.65, 0.35)])
+def test_matches_plain_per_sample_loop(enhancement):
+    rng = np.random.default_rng(3)
+    X = (rng.random((70, 9)) < 0.3).astype(float)  # 70 samples: more than one block
+    Y = (rng.random((70, 5)) < 0.4).astype(float)
+    model = BAL(
+        hidden=6,
+        learning_rate=0.3,
+        learning_rate_backward=0.1,
+        epochs=3,
+        weight_scale=0.5,
+        enhancement=enhancement,
+        random_state=11,
+    ).fit(X, Y)
+    boost = None if enhancement is None else (lambda v: enhance(v, *enhancement))
+    expected = reference_bal(X, Y, 6, 0.3, 0.1, 3, 0.5, 11, boost)
+    got = (
+        model.weights_input_hidden_,
+        model.weights_hidden_output_,
+        model.weights_output_hidden_,
+        model.weights_hidden_input_,
+    )
+    for g, e in zip(got, expected):
+        np.testing.assert_allclose(g, e, rtol=1e-9, atol=1e-9)
+
+
+def test_backward_rate_zero_keeps_backward_weights():
+    X, Y, _ = touch_task()
+    init = BAL(hidden=5, epochs=1, learning_rate=0.0, random_state=0).fit(X, Y)
+    model = BAL(hidden=5, epochs=5, learning_rate_backward=0.0, random_state=0).fit(X, Y)
+    np.testing.assert_array_equal(model.weights_output_hidden_, init.weights_output_hidden_)
+    np.testing.assert_array_equal(model.weights_hidden_input_, init.weights_hidden_input_)
+    assert not np.array_equal(model.weights_hidden_output_, init.weights_hidden_output_)
+
+
+# ------------------------------------------------------------------ learning
+@pytest.mark.parametrize("seed", range(5))
+def test_touch_association_both_directions(seed):
+    X, Y, input_winners = touch_task()
+    model = BAL(hidden=60, epochs=800, learning_rate=0.5, weight_scale=1.0, random_state=seed)
+    model.fit(X, Y)
+    assert model.score(X, Y) == 1.0
+    np.testing.assert_array_equal(model.predict(X), Y.astype(int))
+    reconstruction = model.inverse_transform(Y)
+    assert reconstruction.shape == X.shape
+    edges = np.cumsum((0,) + INPUT_GROUPS)
+    for g in range(len(INPUT_GROUPS)):
+        winners = reconstruction[:, edges[g] : edges[g + 1]].argmax(axis=1)
+        np.testing.assert_array_equal(winners, input_winners[:, g])
+    assert model.history_["train_error_forward"][-1] == 0.0
+
+
+def test_encoder_424_success_rate():
+    """4-2-4 encoder, counted as in the BAL papers: a run succeeds when all four patterns are
+    reproduced in the forward direction (threshold 0.5) after training."""
+    X = np.eye(4)
+    seeds = range(50)
+    successes = [
+        BAL(
+            hidden=2,
+            learning_rate=0.9,
+            weight_scale=2.3,
+            epochs=1000,
+            threshold=0.5,
+            random_state=seed,
+        )
+        .fit(X, X)
+        .score(X, X)
+        == 1.0
+        for seed in seeds
+    ]
+    rate = float(np.mean(successes))
+    print(f"BAL 4-2-4 encoder success rate: {rate:.0%} of {len(successes)} runs")
+    assert 0.05 <= rate <= 1.0
+
+
+# ------------------------------------------------------------------ prediction options
+def test_threshold_rule():
+    X, Y, _ = touch_task()
+    model = BAL(hidden=8, epochs=20, random_state=1).fit(X, Y)
+    activations = model.predict_proba(X)
+    np.testing.assert_array_equal(activations, model.forward(X))
+    assert activations.min() >= 0.0 and activations.max() <= 1.0
+    for threshold in (0.2, 0.4, 0.6):
+        model.set_params(threshold=threshold)
+        np.testing.assert_array_equal(model.predict(X), (activations > threshold).astype(int))
+    model.set_params(threshold=-1.0)
+    assert model.predict(X).all()
+    model.set_params(threshold=1.0)
+    assert not model.predict(X).any()
+
+
+def test_enhancement_changes_training():
+    X, Y, _ = touch_task()
+    plain = BAL(hidden=8, epochs=30, random_state=2).fit(X, Y)
+    enhanced = BAL(hidden=8, epochs=30, enhancement=(0.15, 0.65, 0.35), random_state=2)
+    enhanced.fit(X, Y)
+    assert not np.allclose(plain.weights_hidden_output_, enhanced.weights_hidden_output_)
+    with pytest.raises(ValueError):
+        BAL(enhancement=(0.15, 0.3, 0.6)).fit(X, Y)
+
+
+# ------------------------------------------------------------------ bookkeeping
+def test_deterministic_for_fixed_seed():
+    X, Y, _ = touch_task()
+    a = BAL(hidden=10, epochs=15, random_state=7).fit(X, Y)
+    b = BAL(hidden=10, epochs=15, random_state=7).fit(X, Y)
+    c = BAL(hidden=10, epochs=15, random_state=8).fit(X, Y)
+    np.testing.assert_array_equal(a.weights_input_hidden_, b.weights_input_hidden_)
+    np.testing.assert_array_equal(a.weights_hidden_input_, b.weights_hidden_input_)
+    assert a.history_ == b.history_
+    assert not np.array_equal(a.weights_input_hidden_, c.weights_input_hidden_)
+
+
+def test_early_stopping_after_half_the_epochs():
+    X, Y, _ = touch_task()
+    stops = BAL(hidden=8, epochs=21, early_stopping=True, early_stopping_target=0.0)
+    stops.fit(X, Y, validation=(X, Y))
+    assert stops.stopped_early_
+    assert stops.n_epochs_ == math.ceil(21 / 2)
+    runs_on = BAL(hidden=8, epochs=21, early_stopping=True, early_stopping_target=1.01)
+    runs_on.fit(X, Y, validation=(X, Y))
+    assert not runs_on.stopped_early_ and runs_on.n_epochs_ == 21
+    # learns the task, stops at the first epoch >= 200 with validation accuracy >= 80 %
+    learner = BAL(hidden=40, epochs=400, weight_scale=0.5, early_stopping=True, random_state=0)
+    learner.fit(X, Y, validation=(X, Y))
+    accuracy = 1.0 - np.array(learner.history_["validation_error_forward"])
+    assert learner.stopped_early_ and learner.n_epochs_ >= 200
+    assert accuracy[-1] >= 0.8
+    assert not np.any(accuracy[199 : learner.n_epochs_ - 1] >= 0.8)
+    with pytest.raises(ValueError, match="validation"):
+        BAL(early_stopping=True).fit(X, Y)
+
+
+def test_history_keys_and_lengths():
+    X, Y, _ = touch_task()
+    model = BAL(hidden=6, epochs=12, random_state=0).fit(X, Y)
+    assert set(model.history_) == set(HISTORY_KEYS)
+    assert all(len(v) == 12 for v in model.history_.values())
+    model.fit(X, Y, validation=(X[:5], Y[:5]))
+    assert set(model.history_) == set(HISTORY_KEYS) | set(VALIDATION_HISTORY_KEYS)
+    assert all(len(v) == model.n_epochs_ == 12 for v in model.history_.values())
+    for key, values in model.history_.items():
+        assert all(0.0 <= v <= 1.0 for v in values), key
+
+
+def test_clone_and_not_fitted():
+    model = BAL(hidden=7, learning_rate=0.3, enhancement=(0.1, 0.7, 0.3), random_state=4)
+    copy = clone(model)
+    assert copy.get_params() == model.get_params()
+    with pytest.raises(NotFittedError):
+        copy.predict(np.zeros((1, 3)))
+    with pytest.raises(NotFittedError):
+        copy.inverse_transform(np.zeros((1, 2)))
+    X, Y, _ = touch_task()
+    model.fit(X, Y)
+    assert not hasattr(clone(model), "weights_input_hidden_")
+    assert model.n_features_in_ == X.shape[1] and model.n_outputs_ == Y.shape[1]
+
+
+def test_rejects_non_binary_targets():
+    X, Y, _ = touch_task()
+    with pytest.raises(ValueError, match="binary"):
+        BAL(epochs=1).fit(X, Y * 0.5)
