@@ -1,0 +1,342 @@
+"""Touch filter (SPEC 6.4, seed 001 section 6.2): a Keras MLP that says touch / no touch.
+
+The thesis filter is a multi-layer perceptron 32 -> 64 -> 70 -> 1 on both arms' 16 normalized
+joints (left arm then right), trained on the binary label "any skin chip touched" with an 80:20
+train/test split for 250 epochs (thesis: train 98-99 %, test about 90 %). The seed does not name
+the hidden activation, so the hidden layers use ReLU; the output is one sigmoid unit
+p(touch | x), trained with binary cross-entropy and Adam.
+
+Determinism: with an int ``random_state``, ``fit`` calls ``keras.utils.set_random_seed`` (Python,
+numpy and TensorFlow seeds: weight init, shuffling, the validation split) and
+``tf.config.experimental.enable_op_determinism()``. Seeding alone fixes the random numbers;
+bitwise-identical weights across runs also need deterministic kernels, which only
+``enable_op_determinism`` guarantees (it is process-wide and stays on, so it also applies to any
+other TensorFlow model trained later in the same process). ``random_state=None`` seeds nothing.
+
+Inference is batched: ``predict_proba`` calls the model once per block of up to
+``INFERENCE_BLOCK`` rows (``model_(X, training=False)``), never once per sample.
+
+Files (``save`` / ``TouchFilter.load``): ``<name>.keras``, the native Keras archive (weights,
+architecture, compiled optimizer), plus the JSON sidecar ``<name>.keras.json``::
+
+    {"format": "devrobot-touch-filter", "format_version": 1,
+     "class": "devrobot.models.touch_filter.TouchFilter", "params": {...get_params()...},
+     "classes": [...], "n_features_in": 32, "history": {...}, "keras_version": "...",
+     "metadata": {...}}
+
+No pickle: the archive is loaded with Keras' ``safe_mode=True`` (no lambda deserialization).
+"""
+
+from __future__ import annotations
+
+import json
+import numbers
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from devrobot.icub import SKIN_PARTS
+from devrobot.io.atomic import atomic_write_json, fsync_dir
+from devrobot.models.persist import ModelFileError
+
+__all__ = [
+    "FORMAT_VERSION",
+    "INFERENCE_BLOCK",
+    "TouchFilter",
+    "sidecar_path",
+    "touch_labels_from_dataset",
+]
+
+FORMAT_NAME = "devrobot-touch-filter"
+FORMAT_VERSION = 1
+INFERENCE_BLOCK = 65536
+"""Rows per model call in ``predict_proba``."""
+HIDDEN_ACTIVATION = "relu"
+_KERAS_SUFFIX = ".keras"
+
+
+def _keras():
+    """Import Keras lazily, so importing devrobot.models stays cheap."""
+    import keras
+
+    return keras
+
+
+def sidecar_path(path: str | os.PathLike[str]) -> Path:
+    """The JSON sidecar beside a ``.keras`` file: ``filter.keras`` -> ``filter.keras.json``."""
+    path = Path(path)
+    return path.with_name(path.name + ".json")
+
+
+def touch_labels_from_dataset(dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(X, y, split)`` for the filter from a ``devrobot.io.dataset_files.Dataset``.
+
+    X: (n, 32) float64 normalized joints, left arm then right (``dataset.normalized_joints``);
+    y: (n,) int64, 1 where any chip of any skin part is touched, else 0; split: (n,) str, the
+    dataset's ``split`` column ("train" / "test"). All three come from the same rows of the same
+    frame, so a label is never paired with another row's joints.
+    """
+    X = np.asarray(dataset.normalized_joints, dtype=np.float64)
+    touched = np.zeros(len(dataset.frame), dtype=bool)
+    for part in SKIN_PARTS:
+        touched |= np.asarray(dataset.chips(part)).any(axis=1)
+    split = dataset.frame["split"].to_numpy(dtype=str)
+    if not (X.shape[0] == touched.shape[0] == split.shape[0]):
+        raise ValueError(
+            f"dataset rows disagree: {X.shape[0]} joint rows, {touched.shape[0]} chip rows, "
+            f"{split.shape[0]} split values"
+        )
+    return X, touched.astype(np.int64), split
+
+
+class TouchFilter(ClassifierMixin, BaseEstimator):
+    """Keras MLP touch / no-touch classifier (SPEC 6.4).
+
+    Parameters
+    ----------
+    hidden : widths of the hidden layers (ReLU), default (64, 70) as in the thesis.
+    epochs : training epochs (thesis: 250).
+    batch_size : mini-batch size for Adam.
+    learning_rate : Adam learning rate.
+    validation_fraction : in [0, 1); this fraction of the training rows, drawn at random
+        (seeded by ``random_state``), is held out and reported per epoch in ``history_``
+        ("val_loss", "val_accuracy"). 0 trains on everything.
+    random_state : int or None; see the module docstring on determinism.
+    verbose : Keras verbosity during ``fit`` (0 silent).
+
+    Attributes
+    ----------
+    model_ : the compiled ``keras.Model`` (input n_features_in_, one sigmoid output).
+    history_ : dict of per-epoch lists of floats: "loss", "accuracy" (and "val_loss",
+        "val_accuracy" with a validation fraction).
+    classes_ : (2,) the sorted labels; the sigmoid output is p(classes_[1]).
+    n_features_in_ : input width (32 for the thesis filter).
+    """
+
+    def __init__(
+        self,
+        hidden=(64, 70),
+        epochs=250,
+        batch_size=32,
+        learning_rate=1e-3,
+        validation_fraction=0.0,
+        random_state=None,
+        verbose=0,
+    ):
+        self.hidden = hidden
+        self.epochs = epochs
+        self.batch_size = batch_size
+        self.learning_rate = learning_rate
+        self.validation_fraction = validation_fraction
+        self.random_state = random_state
+        self.verbose = verbose
+
+    # ------------------------------------------------------------------ validation
+    def _check_params(self) -> tuple[int, ...]:
+        if isinstance(self.hidden, str | bytes) or not hasattr(self.hidden, "__iter__"):
+            raise ValueError(f"hidden must be a sequence of positive ints, got {self.hidden!r}")
+        hidden = tuple(self.hidden)
+        if not all(
+            isinstance(h, numbers.Integral) and not isinstance(h, bool) and h >= 1 for h in hidden
+        ):
+            raise ValueError(f"hidden must be a sequence of positive ints, got {self.hidden!r}")
+        for name in ("epochs", "batch_size"):
+            value = getattr(self, name)
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if not isinstance(self.learning_rate, numbers.Real) or not self.learning_rate > 0:
+            raise ValueError(f"learning_rate must be a positive number, got {self.learning_rate!r}")
+        fraction = self.validation_fraction
+        if not isinstance(fraction, numbers.Real) or not 0.0 <= fraction < 1.0:
+            raise ValueError(f"validation_fraction must be in [0, 1), got {fraction!r}")
+        if self.random_state is not None and (
+            not isinstance(self.random_state, numbers.Integral)
+            or isinstance(self.random_state, bool)
+            or self.random_state < 0
+        ):
+            raise ValueError(
+                f"random_state must be None or a non-negative int, got {self.random_state!r}"
+            )
+        return tuple(int(h) for h in hidden)
+
+    def _build_model(self, n_features: int, hidden: tuple[int, ...]):
+        keras = _keras()
+        layers = [keras.Input(shape=(n_features,), name="joints")]
+        for index, width in enumerate(hidden):
+            layers.append(
+                keras.layers.Dense(width, activation=HIDDEN_ACTIVATION, name=f"hidden_{index}")
+            )
+        layers.append(keras.layers.Dense(1, activation="sigmoid", name="touch"))
+        model = keras.Sequential(layers, name="touch_filter")
+        model.compile(
+            optimizer=keras.optimizers.Adam(learning_rate=float(self.learning_rate)),
+            loss="binary_crossentropy",
+            metrics=["accuracy"],
+        )
+        return model
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, X, y):
+        """Train the MLP on (X, y) with two classes; returns self."""
+        hidden = self._check_params()
+        X, y = validate_data(self, X, y, dtype=np.float64, ensure_min_samples=2)
+        check_classification_targets(y)
+        classes, y_index = np.unique(y, return_inverse=True)
+        if classes.shape[0] != 2:
+            raise ValueError(
+                f"TouchFilter is a binary classifier; y holds {classes.shape[0]} class(es): "
+                f"{classes.tolist()!r}"
+            )
+        keras = _keras()
+        if self.random_state is not None:
+            import tensorflow as tf
+
+            keras.utils.set_random_seed(int(self.random_state))
+            tf.config.experimental.enable_op_determinism()
+        X32 = X.astype(np.float32)
+        y32 = y_index.astype(np.float32)
+        validation = None
+        if self.validation_fraction > 0:
+            n_val = int(round(self.validation_fraction * X.shape[0]))
+            if not 1 <= n_val < X.shape[0]:
+                raise ValueError(
+                    f"validation_fraction={self.validation_fraction} of {X.shape[0]} samples "
+                    f"leaves no training or no validation rows"
+                )
+            order = np.random.default_rng(self.random_state).permutation(X.shape[0])
+            held, kept = order[:n_val], order[n_val:]
+            validation = (X32[held], y32[held])
+            X32, y32 = X32[kept], y32[kept]
+        model = self._build_model(X.shape[1], hidden)
+        history = model.fit(
+            X32,
+            y32,
+            epochs=int(self.epochs),
+            batch_size=int(self.batch_size),
+            validation_data=validation,
+            shuffle=True,
+            verbose=self.verbose,
+        )
+        self.model_ = model
+        self.history_ = {key: [float(v) for v in values] for key, values in history.history.items()}
+        self.classes_ = classes
+        return self
+
+    # ------------------------------------------------------------------ inference
+    def predict_proba(self, X):
+        """(n, 2) probabilities of classes_[0] (no touch) and classes_[1] (touch)."""
+        check_is_fitted(self, "model_")
+        X = validate_data(self, X, dtype=np.float64, reset=False).astype(np.float32)
+        touch = np.empty(X.shape[0], dtype=np.float64)
+        for start in range(0, X.shape[0], INFERENCE_BLOCK):
+            block = X[start : start + INFERENCE_BLOCK]
+            out = self.model_(block, training=False)
+            touch[start : start + block.shape[0]] = np.asarray(out, dtype=np.float64)[:, 0]
+        return np.column_stack([1.0 - touch, touch])
+
+    def predict(self, X):
+        """classes_[1] where p(touch) > 0.5, else classes_[0]."""
+        proba = self.predict_proba(X)
+        return self.classes_[(proba[:, 1] > 0.5).astype(np.intp)]
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path, metadata: dict[str, Any] | None = None) -> Path:
+        """Write ``path`` (must end in ``.keras``) and its JSON sidecar; returns ``path``.
+
+        Both files are written to temp names and renamed into place.
+        """
+        check_is_fitted(self, "model_")
+        path = Path(path)
+        if path.suffix != _KERAS_SUFFIX:
+            raise ValueError(f"{path}: a touch filter file must end in {_KERAS_SUFFIX}")
+        params = self.get_params(deep=False)
+        params["hidden"] = [int(h) for h in params["hidden"]]
+        header = {
+            "format": FORMAT_NAME,
+            "format_version": FORMAT_VERSION,
+            "class": f"{type(self).__module__}.{type(self).__qualname__}",
+            "params": params,
+            "classes": self.classes_.tolist(),
+            "n_features_in": int(self.n_features_in_),
+            "history": self.history_,
+            "keras_version": _keras().__version__,
+            "metadata": metadata or {},
+        }
+        try:
+            json.dumps(header)
+        except TypeError as exc:
+            raise ModelFileError(f"{path}: parameters or metadata are not JSON: {exc}") from exc
+        # Keras insists on the .keras suffix, so the temp name keeps it
+        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{_KERAS_SUFFIX}")
+        try:
+            self.model_.save(tmp)
+            with open(tmp, "rb") as handle:
+                os.fsync(handle.fileno())
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        atomic_write_json(sidecar_path(path), header)
+        fsync_dir(path.parent)
+        return path
+
+    @classmethod
+    def load(cls, path) -> TouchFilter:
+        """Read a filter written by ``save``.
+
+        Raises ``ModelFileError`` naming the file if the ``.keras`` file or its sidecar is
+        missing, corrupt, of another format version, or if the two do not match.
+        """
+        path = Path(path)
+        side = sidecar_path(path)
+        if not path.is_file():
+            raise ModelFileError(f"{path}: touch filter model file is missing")
+        if not side.is_file():
+            raise ModelFileError(f"{side}: touch filter sidecar is missing")
+        try:
+            header = json.loads(side.read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError) as exc:
+            raise ModelFileError(f"{side}: corrupt touch filter sidecar: {exc}") from exc
+        if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
+            raise ModelFileError(f"{side}: not a devrobot touch filter sidecar")
+        if header.get("format_version") != FORMAT_VERSION:
+            raise ModelFileError(
+                f"{side}: touch filter format version {header.get('format_version')!r} is not "
+                f"supported (this devrobot reads version {FORMAT_VERSION})"
+            )
+        try:
+            params = dict(header["params"])
+            params["hidden"] = tuple(params["hidden"])
+            estimator = cls(**params)
+            hidden = estimator._check_params()
+            classes = np.asarray(header["classes"])
+            n_features = int(header["n_features_in"])
+            history = {str(k): [float(v) for v in vals] for k, vals in header["history"].items()}
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise ModelFileError(f"{side}: invalid touch filter sidecar: {exc}") from exc
+        if classes.shape != (2,):
+            raise ModelFileError(f"{side}: expected 2 classes, found {header['classes']!r}")
+        keras = _keras()
+        try:
+            model = keras.saving.load_model(path, compile=True, safe_mode=True)
+        except Exception as exc:  # Keras raises many types for damaged archives
+            raise ModelFileError(
+                f"{path}: cannot read touch filter model ({type(exc).__name__}: {exc})"
+            ) from None
+        widths = [layer.units for layer in model.layers if hasattr(layer, "units")]
+        input_shape = tuple(model.inputs[0].shape) if model.inputs else ()
+        if widths != [*hidden, 1] or input_shape[-1:] != (n_features,):
+            raise ModelFileError(
+                f"{path}: model layers {widths} with input {input_shape} do not match the "
+                f"sidecar {side.name} (hidden {list(hidden)}, {n_features} features)"
+            )
+        estimator.model_ = model
+        estimator.history_ = history
+        estimator.classes_ = classes
+        estimator.n_features_in_ = n_features
+        return estimator
