@@ -78,6 +78,20 @@ def save_model(path, estimator, metadata: dict[str, Any] | None = None) -> Path:
     return path
 
 
+def check_header(
+    header: Any, source: Path, format_name: str, version: int, what: str
+) -> dict[str, Any]:
+    """Check a model file's JSON header names `format_name` at `version`; errors name `source`."""
+    if not isinstance(header, dict) or header.get("format") != format_name:
+        raise ModelFileError(f"{source}: not a devrobot {what} file")
+    if header.get("format_version") != version:
+        raise ModelFileError(
+            f"{source}: {what} format version {header.get('format_version')!r} is not supported "
+            f"(this devrobot reads version {version})"
+        )
+    return header
+
+
 def _read_header(archive, path: Path) -> dict[str, Any]:
     if _METADATA_KEY not in archive.files:
         raise ModelFileError(f"{path}: not a devrobot model file (no {_METADATA_KEY} entry)")
@@ -85,14 +99,7 @@ def _read_header(archive, path: Path) -> dict[str, Any]:
         header = json.loads(bytes(archive[_METADATA_KEY]).decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:
         raise ModelFileError(f"{path}: corrupt model metadata: {exc}") from exc
-    if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
-        raise ModelFileError(f"{path}: not a devrobot model file")
-    if header.get("format_version") != FORMAT_VERSION:
-        raise ModelFileError(
-            f"{path}: model format version {header.get('format_version')!r} is not supported "
-            f"(this devrobot reads version {FORMAT_VERSION})"
-        )
-    return header
+    return check_header(header, path, FORMAT_NAME, FORMAT_VERSION, "model")
 
 
 def _resolve_class(qualified: str, path: Path):

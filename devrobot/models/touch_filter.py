@@ -42,7 +42,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from devrobot.icub import SKIN_PARTS
 from devrobot.io.atomic import atomic_write_json, fsync_dir
-from devrobot.models.persist import ModelFileError
+from devrobot.models.persist import ModelFileError, check_header
 
 __all__ = [
     "FORMAT_VERSION",
@@ -302,13 +302,7 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
             header = json.loads(side.read_text(encoding="utf-8"))
         except (OSError, ValueError, UnicodeDecodeError) as exc:
             raise ModelFileError(f"{side}: corrupt touch filter sidecar: {exc}") from exc
-        if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
-            raise ModelFileError(f"{side}: not a devrobot touch filter sidecar")
-        if header.get("format_version") != FORMAT_VERSION:
-            raise ModelFileError(
-                f"{side}: touch filter format version {header.get('format_version')!r} is not "
-                f"supported (this devrobot reads version {FORMAT_VERSION})"
-            )
+        check_header(header, side, FORMAT_NAME, FORMAT_VERSION, "touch filter")
         try:
             params = dict(header["params"])
             params["hidden"] = tuple(params["hidden"])
