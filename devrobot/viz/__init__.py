@@ -5,6 +5,8 @@
   pybullet;
 - `render`: PyBullet offscreen renders of robot configurations (the only module here that
   imports pybullet; import it lazily).
+- `model_plots`: SOM planes, MRF-SOM touch maps, BAL curves, result tables, no pybullet;
+- `model_renders`: SOM neurons and BAL backward predictions as robot renders (pybullet, lazily).
 
 Figures are built on `matplotlib.figure.Figure` with an explicit Agg canvas (`new_figure`), so
 nothing here touches pyplot or the process-wide matplotlib backend; `save_figure` writes a PNG
