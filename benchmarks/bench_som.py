@@ -1,12 +1,21 @@
-"""Online and batch SOM training speed against minisom 2.3.6 (the peer), same result.
+"""SOM training speed side by side with the peers (minisom 2.3.6, somoclu 1.7.6), as ratios.
 
-Run: ``python benchmarks/bench_som.py [--json] [--samples N] [--epochs E] [--no-peer]``.
+Run: ``python benchmarks/bench_som.py [--json] [--quick] [--no-peer]``.
 
-Online: 5000 x 16 uniform data, 9 x 12 map, 100 epochs (500,000 updates), ours in
-``minisom_compatible`` mode from the same initial weights and sample order as
-``MiniSom.train(data[order], epochs, use_epochs=True)``; the weights must agree to 1e-10.
-Target: ours >= 20x faster. Batch: our batch SOM, 100 epochs, next to somoclu's figure
-(recorded, not re-measured: somoclu does not install easily).
+A thin wrapper: the measurement is `devrobot.bench.som.run_som_bench` (the same figures as
+``devrobot bench som``), the table `format_som_bench`; the whole result is written to
+``benchmarks/results/som.json``. Pinned to one core, BLAS on one thread, best of 3:
+
+- online: 5000 x 16 uniform data, 9 x 12 map, 100 epochs (500,000 updates), ours in
+  ``minisom_compatible`` mode against ``MiniSom.train`` (in this process) from the same
+  initial weights and sample order; the weights must agree to 1e-10. Target: >= 20x faster.
+- batch: ``SOM(algorithm="batch")`` against somoclu's batch training on the same data, map,
+  epochs, initial codebook and radius schedule, somoclu on 1 OpenMP thread in a subprocess
+  (``--somoclu-python``, else $DEVROBOT_SOMOCLU_PYTHON, else this interpreter if it has
+  somoclu, else ``.venv-peer-som/bin/python``; see benchmarks/README.md for that venv).
+  Same result: comparable quantization errors. Target: >= 10x faster.
+
+A peer that cannot run is replaced by its recorded figure, labelled "recorded, not measured".
 """
 
 from __future__ import annotations
@@ -14,100 +23,43 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = ROOT / "benchmarks" / "results" / "som.json"
 
 try:
-    from devrobot.models.som import HAVE_NUMBA, SOM
+    from devrobot.bench.som import format_som_bench, run_som_bench
 except ImportError:  # run from a checkout without installing the package
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from devrobot.models.som import HAVE_NUMBA, SOM
-
-SOMOCLU_BATCH_RECORDED_S = 1.8
-GRID = (9, 12)
-
-
-def run_som_bench(
-    n_samples: int = 5000, n_features: int = 16, epochs: int = 100, peer: bool = True
-) -> dict:
-    rng = np.random.default_rng(0)
-    data = rng.random((n_samples, n_features))
-    initial = data[rng.choice(n_samples, GRID[0] * GRID[1], replace=False)].copy()
-    order = rng.permutation(n_samples)
-    sigma = max(GRID) / 2.0
-
-    def ours_online() -> SOM:
-        return SOM(grid=GRID, sigma_start=sigma, epochs=epochs, minisom_compatible=True).fit_with(
-            data, initial, order
-        )
-
-    # warm-up on a tiny problem so numba's (cached) compilation is not timed
-    SOM(grid=(2, 2), epochs=1, random_state=0).fit(data[:10])
-    start = time.perf_counter()
-    ours = ours_online()
-    ours_s = time.perf_counter() - start
-    result = {
-        "updates": n_samples * epochs,
-        "numba": HAVE_NUMBA,
-        "online_ours_s": ours_s,
-        "updates_per_s": n_samples * epochs / ours_s,
-    }
-    if peer:
-        from minisom import MiniSom
-
-        reference = MiniSom(*GRID, n_features, sigma=sigma, learning_rate=0.5)
-        reference._weights = initial.reshape(*GRID, n_features).copy()
-        start = time.perf_counter()
-        reference.train(data[order], epochs, use_epochs=True)
-        peer_s = time.perf_counter() - start
-        difference = float(
-            np.abs(reference.get_weights().reshape(-1, n_features) - ours.weights_).max()
-        )
-        result.update(
-            online_minisom_s=peer_s,
-            speedup=peer_s / ours_s,
-            max_weight_difference=difference,
-            same_result=difference <= 1e-10,
-        )
-    start = time.perf_counter()
-    SOM(grid=GRID, epochs=epochs, algorithm="batch", random_state=0).fit(data)
-    result["batch_ours_s"] = time.perf_counter() - start
-    result["batch_somoclu_recorded_s"] = SOMOCLU_BATCH_RECORDED_S
-    return result
-
-
-def format_som_bench(result: dict) -> str:
-    lines = [
-        f"online SOM, {result['updates']:,} updates (numba: {result['numba']})",
-        f"  ours      {result['online_ours_s']:8.3f} s  ({result['updates_per_s']:,.0f} updates/s)",
-    ]
-    if "online_minisom_s" in result:
-        lines += [
-            f"  minisom   {result['online_minisom_s']:8.3f} s",
-            f"  ratio     {result['speedup']:8.1f} x  (target >= 20 x)",
-            f"  same result: {result['same_result']} "
-            f"(max |w_ours - w_minisom| = {result['max_weight_difference']:.2e})",
-        ]
-    lines += [
-        "batch SOM",
-        f"  ours      {result['batch_ours_s']:8.3f} s",
-        f"  somoclu   {result['batch_somoclu_recorded_s']:8.3f} s  (recorded, not re-measured)",
-    ]
-    return "\n".join(lines)
+    sys.path.insert(0, str(ROOT))
+    from devrobot.bench.som import format_som_bench, run_som_bench
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--samples", type=int, default=5000)
-    parser.add_argument("--epochs", type=int, default=100)
-    parser.add_argument("--no-peer", action="store_true", help="skip minisom")
+    parser.add_argument("--quick", action="store_true", help="1000 samples, 10/20 epochs, 1 run")
+    parser.add_argument("--no-peer", action="store_true", help="skip minisom and somoclu")
+    parser.add_argument("--cpu", type=int, default=0, help="core to pin to (-1: do not pin)")
+    parser.add_argument("--repeats", type=int, default=None, help="runs per figure (best counts)")
+    parser.add_argument("--somoclu-python", type=Path, default=None,
+                        help="interpreter that has somoclu (default: see above)")  # fmt: skip
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="JSON result file")
     args = parser.parse_args(argv)
-    result = run_som_bench(n_samples=args.samples, epochs=args.epochs, peer=not args.no_peer)
+    result = run_som_bench(
+        quick=args.quick,
+        peer=not args.no_peer,
+        cpu=None if args.cpu < 0 else args.cpu,
+        repeats=args.repeats,
+        somoclu_python=args.somoclu_python,
+    )
     print(json.dumps(result, indent=2) if args.json else format_som_bench(result))
-    return 0 if result.get("same_result", True) else 1
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    if not args.json:
+        print(f"\nwrote {args.out}")
+    # a different result from minisom is a failure; missed speed targets are only reported
+    return 1 if result["online"]["same_result"] is False else 0
 
 
 if __name__ == "__main__":

@@ -71,6 +71,14 @@ def grid_positions(grid: tuple[int, int], topology: str = "rectangular") -> np.n
     return np.column_stack([x.ravel(), y.ravel()])
 
 
+def grid_adjacency(positions: np.ndarray, topology: str = "rectangular") -> np.ndarray:
+    """(n_units, n_units) bool map neighbours of units at `positions` (rectangular: the 8
+    around, hexagonal: the 6 at distance 1)."""
+    distance = np.sqrt(np.sum((positions[:, None] - positions[None]) ** 2, axis=-1))
+    limit = np.sqrt(2.0) if topology == "rectangular" else 1.0
+    return (distance > 0) & (distance <= limit + 1e-9)
+
+
 def _online_epoch_numpy(weights, data, order, alpha, neighbourhood):
     """One online epoch in numpy, in place; same arithmetic order as ``_online_epoch_kernel``.
 
@@ -342,40 +350,74 @@ class SOM(TransformerMixin, BaseEstimator):
         )
         self.alphas_ = self._decay(float(self.alpha_start), float(self.alpha_end))
         self.sigmas_ = self._decay(sigma_start, float(self.sigma_end))
-        errors = np.empty(self.epochs)
         X = np.ascontiguousarray(X)
-        for epoch in range(self.epochs):
-            table = self._neighbourhood_table(self.sigmas_[epoch])
-            if self.algorithm == "online":
+        if self.algorithm == "batch":
+            weights, errors = self._train_batch(X, weights)
+        else:
+            errors = np.empty(self.epochs)
+            for epoch in range(self.epochs):
+                table = self._neighbourhood_table(self.sigmas_[epoch])
                 epoch_order = rng.permutation(X.shape[0]) if order is None else order[epoch]
                 error_sum = _online_epoch(
                     weights, X, epoch_order, float(self.alphas_[epoch]), table
                 )
                 errors[epoch] = error_sum / max(len(epoch_order), 1)
-            else:
-                weights, errors[epoch] = self._batch_epoch(X, weights, table)
         self.weights_ = weights
         self.quantization_errors_ = errors
         return self
 
-    @staticmethod
-    def _batch_epoch(X, weights, table):
-        # c_j = argmin_i ||x_j - w_i||^2 = argmin_i (||w_i||^2 - 2 x_j.w_i)
-        partial = np.einsum("uk,uk->u", weights, weights) - 2.0 * X @ weights.T
-        winners = np.argmin(partial, axis=1)
-        squared = partial[np.arange(X.shape[0]), winners] + np.einsum("nk,nk->n", X, X)
-        error = float(np.mean(np.sqrt(np.maximum(squared, 0.0))))
+    def _train_batch(self, X, weights):
+        """All batch epochs; returns the final weights and the per-epoch errors.
+
+        Per epoch, with the weights w the epoch starts from:
+
+            c_j = argmin_i ||x_j - w_i||^2 = argmin_i (||w_i||^2 - 2 x_j.w_i)
+            w_i = sum_j h(c_j, i) x_j / sum_j h(c_j, i)
+                = sum_u h(u, i) S_u / sum_u h(u, i) n_u
+
+        with S_u the sum and n_u the number of the samples won by unit u. The winner search is
+        one matrix product of [x_j, 1] with [-2 w_i, ||w_i||^2] (no temporaries of the size of
+        the distance matrix besides the product itself); S_u is one weighted bincount over the
+        flattened (unit, feature) index; the neighbourhood is applied on the (units x units)
+        level. The squared map distances between units are computed once per fit.
+        """
+        n_samples, n_features = X.shape
         n_units = weights.shape[0]
-        counts = np.bincount(winners, minlength=n_units).astype(float)
-        sums = np.zeros_like(weights)
-        np.add.at(sums, winners, X)
-        # w_i = sum_j h(c_j, i) x_j / sum_j h(c_j, i)
-        numerator = table.T @ sums
-        denominator = table.T @ counts
-        updated = weights.copy()
-        covered = denominator > 0
-        updated[covered] = numerator[covered] / denominator[covered, None]
-        return updated, error
+        positions = self.grid_positions_
+        map_squared = np.sum((positions[:, None, :] - positions[None, :, :]) ** 2, axis=-1)
+        x_squared = np.einsum("nk,nk->n", X, X)
+        augmented = np.empty((n_samples, n_features + 1))
+        augmented[:, :n_features] = X
+        augmented[:, n_features] = 1.0
+        codebook = np.empty((n_units, n_features + 1))
+        rows = np.arange(n_samples)
+        cell = np.arange(n_features)
+        flat_X = X.ravel()
+        errors = np.empty(self.epochs)
+        for epoch in range(self.epochs):
+            sigma = float(self.sigmas_[epoch])
+            if self.neighborhood == "gaussian":
+                # h = exp(-d^2(i*, i) / lambda^2)   (SPEC 6.1, no factor 2)
+                table = np.exp(-map_squared / (sigma * sigma))
+            else:  # discrete: h = 1 for d(i*, i) <= lambda
+                table = (map_squared <= sigma * sigma + 1e-12).astype(float)
+            np.multiply(weights, -2.0, out=codebook[:, :n_features])
+            codebook[:, n_features] = np.einsum("uk,uk->u", weights, weights)
+            partial = augmented @ codebook.T  # ||w_i||^2 - 2 x_j.w_i
+            winners = np.argmin(partial, axis=1)
+            squared = partial[rows, winners] + x_squared
+            errors[epoch] = float(np.mean(np.sqrt(np.maximum(squared, 0.0))))
+            counts = np.bincount(winners, minlength=n_units).astype(float)
+            index = (winners[:, None] * n_features + cell).ravel()
+            sums = np.bincount(index, weights=flat_X, minlength=n_units * n_features)
+            sums = sums.reshape(n_units, n_features)
+            numerator = table.T @ sums
+            denominator = table.T @ counts
+            covered = denominator > 0
+            updated = weights.copy()
+            updated[covered] = numerator[covered] / denominator[covered, None]
+            weights = updated
+        return weights, errors
 
     def _restore_after_load(self) -> None:
         """Called by ``load_model`` once the fitted attributes are set."""
@@ -406,10 +448,7 @@ class SOM(TransformerMixin, BaseEstimator):
     def adjacency(self) -> np.ndarray:
         """(n_units, n_units) bool: map neighbours (rectangular: 8 around, hexagonal: 6)."""
         check_is_fitted(self)
-        positions = self.grid_positions_
-        distance = np.sqrt(np.sum((positions[:, None] - positions[None]) ** 2, axis=-1))
-        limit = np.sqrt(2.0) if self.topology == "rectangular" else 1.0
-        return (distance > 0) & (distance <= limit + 1e-9)
+        return grid_adjacency(self.grid_positions_, self.topology)
 
     def topographic_error(self, X) -> float:
         """Fraction of samples whose first and second winners are not map neighbours."""
