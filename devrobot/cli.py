@@ -6,7 +6,10 @@
     devrobot babble --resume runs/babble1
     devrobot report runs/babble1
     devrobot demo --out runs/demo            # short babbling session + report (the main job)
-    devrobot bench sim [--json] [--quick]
+    devrobot train som|mrfsom|bal|filter ...   # one self-touch model from a dataset
+    devrobot evaluate selftouch DATASET --models DIR --out DIR
+    devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
+    devrobot bench sim|parse|som [--json] [--quick]
 
 Every long command shows progress and ends with a one-line summary of what it wrote.
 """
@@ -122,12 +125,144 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         result = run_sim_bench(quick=args.quick)
         text = format_bench(result)
+    elif args.what == "som":
+        from devrobot.bench.som import format_som_bench, run_som_bench
+
+        result = run_som_bench(quick=args.quick)
+        text = format_som_bench(result)
     else:
         from devrobot.bench.parse import format_parse_bench, run_parse_bench
 
         result = run_parse_bench(n_lines=5000 if args.quick else 20000)
         text = format_parse_bench(result)
     print(json.dumps(result, indent=2, sort_keys=True) if args.json else text)
+    return 0
+
+
+def _grid(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    rows, sep, cols = text.lower().partition("x")
+    if not sep or not rows.isdigit() or not cols.isdigit() or min(int(rows), int(cols)) < 1:
+        raise ConfigError(f"--grid takes ROWSxCOLS (e.g. 9x12), not {text!r}")
+    return int(rows), int(cols)
+
+
+def _model_path(out: str | None, suffix: str) -> Path:
+    if not out:
+        raise ConfigError("train needs --out PATH")
+    path = Path(out)
+    path = path if path.suffix == suffix else path.with_name(path.name + suffix)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _settings_changes(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
+    return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train one self-touch model and write it (SPEC 6.1-6.4)."""
+    from devrobot.config import BALSettings, FilterSettings, MRFSOMSettings, SOMSettings
+    from devrobot.io.dataset_files import read_dataset
+    from devrobot.pipeline import selftouch as st
+
+    seed = args.seed
+    if args.model == "mrfsom":
+        kind = args.part or "forearm"
+        if kind not in st.MRF_REGIONS:
+            raise ConfigError(f"train mrfsom --part must be forearm or hand, not {kind!r}")
+        if args.mask and args.mask != st.MRF_REGIONS[kind]:
+            raise ConfigError(
+                f"--mask for the {kind} is {st.MRF_REGIONS[kind]!r}, not {args.mask!r}"
+            )
+        settings = replace(MRFSOMSettings(), **_settings_changes(args, ("epochs",)))
+        model = st.train_mrfsom(kind, settings, seed, grid=_grid(args.grid))
+        path = st.save_mrfsom(_model_path(args.out, ".npz"), model, kind)
+        print(f"train mrfsom: {kind} {model.grid[0]}x{model.grid[1]}, {settings.epochs} epochs "
+              f"on every synthetic touch of sizes {list(getattr(settings, kind + '_sizes'))} "
+              f"-> {path}")  # fmt: skip
+        return 0
+    if not args.dataset:
+        raise ConfigError(f"train {args.model} needs a DATASET folder")
+    data = st.touch_data(read_dataset(args.dataset))
+    if args.model == "som":
+        chain = args.part or "left_forearm"
+        settings = replace(
+            SOMSettings(), **_settings_changes(args, ("epochs", "topology", "algorithm"))
+        )
+        model = st.train_som(data, chain, settings, seed, grid=_grid(args.grid))
+        path = st.save_som(_model_path(args.out, ".npz"), model, chain)
+        test = data.rows("test", touch_only=settings.train_rows == "touch")
+        qe = model.quantization_error(data.joints[test][:, list(st.CHAINS[chain])])
+        print(f"train som: {chain} {model.grid[0]}x{model.grid[1]}, {settings.epochs} epochs, "
+              f"quantization error test {qe:.5f} -> {path}")  # fmt: skip
+    elif args.model == "bal":
+        part = args.touched or "right_hand"
+        path = _model_path(args.out, ".npz")
+        models = st.load_models(args.models or path.parent)
+        needed = [n for n in models.missing() if n.startswith(("som", "mrfsom"))]
+        if needed:
+            raise ConfigError(
+                f"train bal needs the SOMs and MRF-SOMs in --models "
+                f"({args.models or path.parent}); missing: {', '.join(needed)}"
+            )
+        settings = replace(BALSettings(), **_settings_changes(args, ("hidden", "epochs")))
+        model = st.train_bal(data, models.soms, models.mrfsoms, part, settings, seed)
+        st.save_bal(path, model, part)
+        history = model.history_
+        test_error = history.get("validation_error_forward", [float("nan")])[-1]
+        print(f"train bal: {part}, hidden {settings.hidden}, {model.n_epochs_} epochs, "
+              f"test accuracy {1 - test_error:.1%} -> {path}")  # fmt: skip
+    else:
+        settings = replace(FilterSettings(), **_settings_changes(args, ("epochs",)))
+        model = st.train_filter(data, settings, seed)
+        path = model.save(_model_path(args.out, ".keras"), {"role": "filter"})
+        test = data.rows("test")
+        accuracy = float((model.predict(data.joints[test]) == data.touched[test]).mean())
+        print(f"train filter: {settings.epochs} epochs, test accuracy {accuracy:.1%} -> {path}")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Score a directory of self-touch models on a dataset; tables, figures, results.json."""
+    from devrobot.config import SOMSettings
+    from devrobot.io.atomic import atomic_write_json
+    from devrobot.io.dataset_files import read_dataset
+    from devrobot.pipeline import selftouch as st
+    from devrobot.pipeline.selftouch_report import write_evaluation_report
+
+    models = st.load_models(args.models)
+    data = st.touch_data(read_dataset(args.dataset))
+    metrics = st.evaluate_models(models, data, SOMSettings())
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    record = {"dataset": str(args.dataset), "models": str(args.models), "metrics": metrics}
+    atomic_write_json(out / "results.json", record)
+    report = write_evaluation_report(models, data, metrics, out, renders=not args.no_renders)
+    missing = models.missing()
+    success = metrics.get("complete.success_strict")
+    summary = (f"complete model {success:.1%} strict" if success is not None
+               else f"complete model not scored (missing {', '.join(missing)})")  # fmt: skip
+    print(f"evaluate selftouch: {summary}; {out / 'results.json'}, {report}")
+    return 0
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    """Run a self-touch experiment config (babble -> dataset -> models -> report)."""
+    from devrobot.config import SelfTouchConfig
+    from devrobot.pipeline.experiment import run_experiment
+
+    config = load_config(args.config, SelfTouchConfig)
+    if args.seeds:
+        try:
+            seeds = tuple(int(s) for s in args.seeds.split(","))
+        except ValueError:
+            raise ConfigError(f"--seeds takes a comma-separated list, not {args.seeds!r}") from None
+        config = replace(config, seeds=seeds)
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    result = run_experiment(config, out, figures=not args.no_figures)
+    print(result.line())
     return 0
 
 
@@ -264,8 +399,41 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--format", choices=["thesis-json"], default="thesis-json")
     ds.set_defaults(func=cmd_dataset)
 
+    t = sub.add_parser("train", help="train one self-touch model (SOM, MRF-SOM, BAL, filter)")
+    t.add_argument("model", choices=["som", "mrfsom", "bal", "filter"])
+    t.add_argument("dataset", nargs="?", help="dataset folder (not needed for mrfsom)")
+    t.add_argument("--part", help="som: left_forearm|left_hand|right_forearm|right_hand; "
+                   "mrfsom: forearm|hand")  # fmt: skip
+    t.add_argument("--touched", help="bal: the touched skin part it predicts")
+    t.add_argument("--grid", help="map size ROWSxCOLS (som, mrfsom)")
+    t.add_argument("--mask", choices=["quadrants", "fingers_palm"], help="mrfsom regions")
+    t.add_argument("--topology", choices=["rectangular", "hexagonal"])
+    t.add_argument("--algorithm", choices=["online", "batch"])
+    t.add_argument("--epochs", type=int)
+    t.add_argument("--hidden", type=int, help="bal: hidden units")
+    t.add_argument("--models", help="bal: folder with the SOMs and MRF-SOMs (default: --out's)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", help="model file (.npz; filter: .keras)")
+    t.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="score trained models on a dataset, with figures")
+    ev.add_argument("what", choices=["selftouch"])
+    ev.add_argument("dataset")
+    ev.add_argument("--models", required=True, help="folder with every model file")
+    ev.add_argument("--out", required=True, help="report folder")
+    ev.add_argument("--no-renders", action="store_true", help="skip the PyBullet renders")
+    ev.set_defaults(func=cmd_evaluate)
+
+    ex = sub.add_parser("experiment", help="run an experiment config end to end")
+    ex.add_argument("action", choices=["run"])
+    ex.add_argument("config", help="TOML file (see experiments/selftouch.toml)")
+    ex.add_argument("--out", help="output folder (default runs/<name>); a killed run resumes")
+    ex.add_argument("--seeds", help="comma-separated seeds replacing the config's")
+    ex.add_argument("--no-figures", action="store_true", help="results.json only, no report")
+    ex.set_defaults(func=cmd_experiment)
+
     be = sub.add_parser("bench", help="measure the performance figures")
-    be.add_argument("what", choices=["sim", "parse"])
+    be.add_argument("what", choices=["sim", "parse", "som"])
     be.add_argument("--json", action="store_true", help="machine-readable output")
     be.add_argument("--quick", action="store_true", help="smaller sizes (seconds, not a minute)")
     be.set_defaults(func=cmd_bench)

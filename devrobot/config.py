@@ -289,6 +289,127 @@ class SessionConfig:
             raise ConfigError("flush_interval and snapshot_interval must be > 0")
 
 
+# --- self-touch learning (issue 4; seed 001 chapters 4-6) --------------------------------------
+@dataclass(frozen=True)
+class SOMSettings:
+    """The four proprioceptive SOMs (SPEC 6.1): a "forearm" map takes one arm's normalized
+    joints 0-4, a "hand" map its joints 5-15. Grids are (rows, cols); thesis: 8x8 hands, 9x12
+    forearms, 500 epochs, alpha 0.5 -> 0.01 (exponential decay per epoch). `train_rows`:
+    "touch" (the training rows with a touch: what the BAL associators see) or "all"."""
+
+    hand_grid: tuple[int, int] = (8, 8)
+    forearm_grid: tuple[int, int] = (9, 12)
+    topology: str = "rectangular"
+    epochs: int = 500
+    alpha_start: float = 0.5
+    alpha_end: float = 0.01
+    sigma_end: float = 0.5
+    algorithm: str = "online"
+    train_rows: str = "touch"
+
+    def __post_init__(self) -> None:
+        if min(self.hand_grid + self.forearm_grid) < 1 or self.epochs < 1:
+            raise ConfigError("som: grids need >= 1 unit per side and epochs >= 1")
+        if self.train_rows not in ("touch", "all"):
+            raise ConfigError(f"som.train_rows must be 'touch' or 'all', got {self.train_rows!r}")
+        if self.algorithm not in ("online", "batch"):
+            raise ConfigError(f"som.algorithm must be 'online' or 'batch', got {self.algorithm!r}")
+
+
+@dataclass(frozen=True)
+class MRFSOMSettings:
+    """The two touch MRF-SOMs (SPEC 6.2), one per skin kind, shared by the left and right
+    part (their chips are numbered alike). Trained on synthetic touches: every connected chip
+    patch of the listed sizes (`devrobot.data.synthetic_touch`). Thesis: forearm 12x9 with 4
+    quadrant masks, hand 7x7 with fingers / palm masks."""
+
+    forearm_grid: tuple[int, int] = (12, 9)
+    hand_grid: tuple[int, int] = (7, 7)
+    forearm_sizes: tuple[int, ...] = (1, 2, 3, 4, 5, 6, 7)
+    hand_sizes: tuple[int, ...] = (1, 2, 3, 4)
+    overlap: int = 1
+    epochs: int = 50
+    alpha_start: float = 0.5
+    alpha_end: float = 0.01
+
+    def __post_init__(self) -> None:
+        if min(self.forearm_grid + self.hand_grid) < 1 or self.epochs < 1:
+            raise ConfigError("mrfsom: grids need >= 1 unit per side and epochs >= 1")
+        if not self.forearm_sizes or not self.hand_sizes:
+            raise ConfigError("mrfsom: forearm_sizes and hand_sizes must not be empty")
+        if min(self.forearm_sizes + self.hand_sizes) < 1:
+            raise ConfigError("mrfsom: patch sizes must be >= 1")
+
+
+@dataclass(frozen=True)
+class BALSettings:
+    """The four BAL associators (SPEC 6.3), one per touched skin part. Thesis: 300-350 hidden
+    units, 800 epochs, threshold 0.4, enhancement (0.15, 0.65, 0.35), early stop once the test
+    accuracy is >= 0.8 after half the epochs. Here early stopping watches a validation share of
+    the *training* rows (`validation_fraction`), never the test split. `unique_pairs`: learn
+    each distinct (SOM code, MRF-SOM code) pair of the training rows once, as the thesis' data
+    held one sample per babbled configuration; our rows repeat a held configuration many
+    times (the thesis' 200-400 samples per associator vs thousands of rows)."""
+
+    hidden: int = 350
+    epochs: int = 800
+    learning_rate: float = 0.2
+    learning_rate_backward: float | None = None
+    weight_scale: float = 0.1
+    threshold: float = 0.4
+    enhancement: tuple[float, float, float] | None = (0.15, 0.65, 0.35)
+    early_stopping: bool = False
+    early_stopping_target: float = 0.8
+    validation_fraction: float = 0.0
+    unique_pairs: bool = True
+
+    def __post_init__(self) -> None:
+        if self.hidden < 1 or self.epochs < 1:
+            raise ConfigError("bal: hidden and epochs must be >= 1")
+        if not 0.0 <= self.validation_fraction < 1.0:
+            raise ConfigError("bal.validation_fraction must be in [0, 1)")
+        if self.early_stopping and self.validation_fraction == 0.0:
+            raise ConfigError("bal.early_stopping needs bal.validation_fraction > 0")
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    """The touch filter MLP (SPEC 6.4): 32 -> hidden -> 1, Adam; thesis 250 epochs."""
+
+    hidden: tuple[int, ...] = (64, 70)
+    epochs: int = 250
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if not self.hidden or min(self.hidden) < 1 or self.epochs < 1 or self.batch_size < 1:
+            raise ConfigError("filter: hidden widths, epochs and batch_size must be >= 1")
+
+
+@dataclass(frozen=True)
+class SelfTouchConfig:
+    """A self-touch experiment (`devrobot experiment run`): for every seed, babble
+    `duration` simulated seconds with `session` (its seed replaced by the experiment seed),
+    build the dataset, train every model, evaluate the complete model on the test split.
+    `samples`, if > 0, caps the dataset rows used per seed (the first rows in time order)."""
+
+    name: str = "selftouch"
+    seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    duration: float = 80.0
+    samples: int = 0
+    session: SessionConfig = SessionConfig()
+    som: SOMSettings = SOMSettings()
+    mrfsom: MRFSOMSettings = MRFSOMSettings()
+    bal: BALSettings = BALSettings()
+    filter: FilterSettings = FilterSettings()
+
+    def __post_init__(self) -> None:
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds):
+            raise ConfigError("seeds must be a non-empty list of distinct integers")
+        if self.duration <= 0 or self.samples < 0:
+            raise ConfigError("duration must be > 0 and samples >= 0")
+
+
 # --- loading and saving -------------------------------------------------------------------------
 def to_dict(config: Any) -> dict:
     """A JSON-ready dict of a (nested) config dataclass."""
@@ -383,11 +504,16 @@ def replace(config: Any, **changes: Any) -> Any:
 
 
 __all__ = [
+    "BALSettings",
     "ConfigError",
+    "FilterSettings",
     "KinematicConfig",
+    "MRFSOMSettings",
     "PhysicsConfig",
     "PortsConfig",
     "RandomStepConfig",
+    "SOMSettings",
+    "SelfTouchConfig",
     "SessionConfig",
     "SinusoidalConfig",
     "SkinConfig",

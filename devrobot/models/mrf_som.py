@@ -55,7 +55,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from devrobot.data.synthetic_touch import chip_adjacency, region_of_chip
-from devrobot.models.som import SOM, grid_positions
+from devrobot.models.som import SOM, grid_adjacency, grid_positions
 
 __all__ = ["MRFSOM", "active_scores", "border_adjacency", "touches_to_csr", "winner_scores"]
 
@@ -357,6 +357,14 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         self.weights_ = weights
         return self
 
+    def _restore_after_load(self) -> None:
+        """Called by ``load_model``: the region names and inputs (lists, not stored in the
+        file) follow from the parameters; the input graph they need is not used here."""
+        n_features = int(self.n_features_in_)
+        names, inputs, _ = self._region_inputs(n_features, _as_csr(np.eye(n_features)))
+        self.region_names_ = names
+        self.region_inputs_ = inputs
+
     # ------------------------------------------------------------------ inference
     def transform(self, X):
         """(n_samples, n_units) scores (w_i * m_i) . x (active inputs only)."""
@@ -387,6 +395,12 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         onehot = np.zeros((winners.shape[0], self.weights_.shape[0]))
         onehot[np.arange(winners.shape[0]), winners] = 1.0
         return onehot
+
+    def map_adjacency(self) -> np.ndarray:
+        """(n_units, n_units) bool: map neighbours (rectangular: 8 around, hexagonal: 6); named
+        apart from the ``adjacency`` parameter, which is the graph of the *inputs*."""
+        check_is_fitted(self)
+        return grid_adjacency(self.grid_positions_, self.topology)
 
     def covers(self, X) -> np.ndarray:
         """(n_samples,) bool: the winner's mask covers every active input of the sample."""

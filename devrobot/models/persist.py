@@ -1,11 +1,16 @@
 """Save and load fitted estimators as one NPZ file (no pickle) with JSON metadata inside.
 
 Layout: every fitted attribute (name ending in ``_``) that is a number or a numeric array is an
-NPZ entry ``attr/<name>``; the entry ``__metadata__`` holds UTF-8 JSON bytes::
+NPZ entry ``attr/<name>``; fitted attributes that are JSON values (a training history dict, a
+list of names, a bool) go into the header's ``json_attributes``; anything else (e.g. a list of
+arrays) is not stored and must be rebuilt by the estimator's ``_restore_after_load``. The entry
+``__metadata__`` holds UTF-8 JSON bytes::
 
     {"format": "devrobot-model", "format_version": 1, "class": "devrobot.models.som.SOM",
      "params": {...get_params()...}, "tuple_params": [...], "attributes": [...],
-     "metadata": {...caller's metadata, e.g. the seed...}}
+     "json_attributes": {...}, "metadata": {...caller's metadata, e.g. the seed...}}
+
+Files are written atomically (a temp file renamed into place).
 
 Only classes under ``devrobot.`` are rebuilt on load, so a file cannot import arbitrary code.
 """
@@ -13,6 +18,7 @@ Only classes under ``devrobot.`` are rebuilt on load, so a file cannot import ar
 from __future__ import annotations
 
 import importlib
+import io
 import json
 import numbers
 import zipfile
@@ -20,6 +26,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from devrobot.io.atomic import atomic_write_bytes
 
 __all__ = ["FORMAT_VERSION", "ModelFileError", "load_model", "save_model"]
 
@@ -50,6 +58,7 @@ def save_model(path, estimator, metadata: dict[str, Any] | None = None) -> Path:
     path = Path(path)
     params, tuple_params = _json_params(estimator.get_params(deep=False), path)
     arrays: dict[str, np.ndarray] = {}
+    json_attributes: dict[str, Any] = {}
     for name, value in vars(estimator).items():
         if not name.endswith("_") or name.startswith("_"):
             continue
@@ -57,6 +66,11 @@ def save_model(path, estimator, metadata: dict[str, Any] | None = None) -> Path:
             arrays[_ATTRIBUTE_PREFIX + name] = value
         elif isinstance(value, numbers.Number) and not isinstance(value, complex):
             arrays[_ATTRIBUTE_PREFIX + name] = np.asarray(value)
+        elif isinstance(value, (dict, list, str)):
+            try:
+                json_attributes[name] = json.loads(json.dumps(value))
+            except (TypeError, ValueError):
+                pass  # not a JSON value: rebuilt by _restore_after_load
     if not arrays:
         raise ModelFileError(f"{path}: {type(estimator).__name__} has no fitted attributes")
     header = {
@@ -66,6 +80,7 @@ def save_model(path, estimator, metadata: dict[str, Any] | None = None) -> Path:
         "params": params,
         "tuple_params": tuple_params,
         "attributes": sorted(name[len(_ATTRIBUTE_PREFIX) :] for name in arrays),
+        "json_attributes": json_attributes,
         "metadata": metadata or {},
     }
     try:
@@ -73,9 +88,9 @@ def save_model(path, estimator, metadata: dict[str, Any] | None = None) -> Path:
     except TypeError as exc:
         raise ModelFileError(f"{path}: metadata is not JSON-serializable: {exc}") from exc
     arrays[_METADATA_KEY] = np.frombuffer(encoded, dtype=np.uint8)
-    with open(path, "wb") as handle:
-        np.savez(handle, **arrays)
-    return path
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return atomic_write_bytes(path, buffer.getvalue())
 
 
 def check_header(
@@ -150,6 +165,8 @@ def load_model(path, expected_class: type | None = None):
     except TypeError as exc:
         raise ModelFileError(f"{path}: parameters do not match {cls.__qualname__}: {exc}") from exc
     for name, value in attributes.items():
+        setattr(estimator, name, value)
+    for name, value in header.get("json_attributes", {}).items():
         setattr(estimator, name, value)
     if hasattr(estimator, "_restore_after_load"):
         estimator._restore_after_load()
