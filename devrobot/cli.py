@@ -83,39 +83,42 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def _percent(rate: float | None) -> str:
-    return "not measured" if rate is None else f"{rate:.3%}"
+DEMO_MODELS = {  # the main job's model settings: the thesis' maps, fewer epochs (minutes)
+    "som": {"epochs": 100},
+    "mrfsom": {"forearm_sizes": (1, 2, 3, 4), "epochs": 20},
+    "bal": {"hidden": 200, "epochs": 150},
+    "filter": {"epochs": 60},
+}
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on defaults: a short self-touch babbling session, its dataset, a report."""
+    """The main job on defaults: a short self-touch babbling session, its dataset, every model
+    of the self-touch pipeline trained and evaluated, and a report."""
+    from devrobot.config import SelfTouchConfig
     from devrobot.io.atomic import atomic_write_text
-    from devrobot.pipeline.datasets import build_from_dumps
+    from devrobot.pipeline.experiment import print_progress, run_experiment
     from devrobot.report import write_report
-    from devrobot.session import BabbleSession
 
     out = Path(args.out)
-    config = replace(SessionConfig(), duration=args.duration, seed=args.seed)
-    if (out / "checkpoint.json").exists():
-        session = BabbleSession.resume(out, duration=args.duration, progress=not args.no_progress)
-    else:
-        session = BabbleSession(config, out, progress=not args.no_progress)
-    summary = session.run()
-    print(summary.line())
-    built = build_from_dumps(out, out / "dataset", overwrite=True)
-    print(built.line())
-    report = write_report(out)
-    card = built.card
-    sync = card["sync"]
-    section = (
-        "\n## Dataset\n\n"
-        f"`devrobot dataset build` wrote [`dataset/`](../dataset/card.md): {card['samples']:,} "
-        f"samples ({card['touch_samples']:,} with touch), synchronization `{sync['method']}`; "
-        f"mislabel rate against the ground truth {_percent(sync['mislabel_rate'])} "
-        f"(thesis method {_percent(sync['mislabel_rate_thesis'])}).\n"
-    )
-    atomic_write_text(report, report.read_text() + section)
-    print(f"demo: {summary.sim_time:.0f} s of babbling, dataset {built.path}, report {report}")
+    base = SelfTouchConfig()
+    changes = {f"{stage}.{key}": value for stage, keys in DEMO_MODELS.items()
+               for key, value in keys.items()}  # fmt: skip
+    config = replace(base, name="demo", seeds=(args.seed,), duration=args.duration, **changes)
+    progress = (lambda line: None) if args.no_progress else print_progress
+    result = run_experiment(config, out, progress=progress)
+    babble = out / f"seed-{args.seed}" / "babble"
+    session_report = write_report(babble)
+    report = result.report or out / "results.json"
+    if result.report is not None:
+        link = session_report.relative_to(out)
+        text = result.report.read_text()
+        atomic_write_text(result.report, text.replace(
+            "\n## Targets", f"\nThe babbling session itself: [{link}]({link}) (skin touch map, "
+            "joint trajectories, touch timeline, renders).\n\n## Targets", 1,
+        ))  # fmt: skip
+    print(result.line())
+    print(f"demo: {args.duration:g} s of babbling, dataset {babble.parent / 'dataset'}, "
+          f"models {babble.parent / 'models'}, report {report}")  # fmt: skip
     return 0
 
 
@@ -234,7 +237,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     models = st.load_models(args.models)
     data = st.touch_data(read_dataset(args.dataset))
-    metrics = st.evaluate_models(models, data, SOMSettings())
+    metrics = st.evaluate_models(models, data, SOMSettings(), args.readout)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     record = {"dataset": str(args.dataset), "models": str(args.models), "metrics": metrics}
@@ -374,7 +377,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="report folder (default RUN/report)")
     r.set_defaults(func=cmd_report)
 
-    d = sub.add_parser("demo", help="main job: short self-touch babbling session + report")
+    d = sub.add_parser(
+        "demo", help="main job: short babbling session -> dataset -> every model -> report"
+    )
     d.add_argument("--out", default="runs/demo")
     d.add_argument("--duration", type=float, default=120.0)
     d.add_argument("--seed", type=int, default=1)
@@ -422,6 +427,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--models", required=True, help="folder with every model file")
     ev.add_argument("--out", required=True, help="report folder")
     ev.add_argument("--no-renders", action="store_true", help="skip the PyBullet renders")
+    ev.add_argument(
+        "--readout", choices=["winner", "threshold"], default="winner",
+        help="BAL output rule; threshold = the thesis' (every unit above 0.4)",
+    )  # fmt: skip
     ev.set_defaults(func=cmd_evaluate)
 
     ex = sub.add_parser("experiment", help="run an experiment config end to end")

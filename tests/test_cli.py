@@ -15,10 +15,14 @@ def test_demo_runs_babbling_dataset_and_report(tmp_path, capsys):
     assert main(["demo", "--out", str(out), "--duration", "6", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert printed.strip().splitlines()[-1].startswith("demo: 6 s of babbling")
-    report = (out / "report" / "report.md").read_text()
-    assert "## Dataset" in report and "mislabel rate" in report
-    card = json.loads((out / "dataset" / "card.json").read_text())
+    session = (out / "seed-1" / "babble" / "report" / "report.md").read_text()
+    assert "skin" in session.lower()
+    card = json.loads((out / "seed-1" / "dataset" / "card.json").read_text())
     assert card["samples"] > 0
+    report = (out / "report.md").read_text()
+    assert "Table 5.1" in report and "seed-1/babble/report/report.md" in report
+    results = json.loads((out / "results.json").read_text())
+    assert results["seeds"] == [1] and "som.left_forearm.qe_train" in results["metrics"]
     # running it again resumes the finished session instead of failing
     assert main(["demo", "--out", str(out), "--duration", "6", "--no-progress"]) == 0
 

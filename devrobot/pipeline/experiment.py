@@ -84,7 +84,8 @@ RESULT_KEYS = (
 Progress = Callable[[str], None]
 
 
-def _print(message: str) -> None:
+def print_progress(message: str) -> None:
+    """Progress lines go to stderr, so that stdout holds only the summary lines."""
     print(message, file=sys.stderr, flush=True)
 
 
@@ -114,7 +115,7 @@ class ExperimentResult:
 
 
 def run_seed(
-    config: SelfTouchConfig, seed: int, seed_dir: Path, progress: Progress = _print
+    config: SelfTouchConfig, seed: int, seed_dir: Path, progress: Progress = print_progress
 ) -> dict:
     """One seed: babble, dataset, models, numbers. Resumes whatever a killed run left."""
     from devrobot.pipeline.datasets import build_from_dumps
@@ -144,14 +145,17 @@ def run_seed(
         progress=lambda line: progress(f"seed {seed}:{line}"),
     )  # fmt: skip
     models.save(seed_dir / "models")
-    metrics = evaluate_models(models, data, config.som)
+    metrics = evaluate_models(models, data, config.som, config.bal.readout)
     metrics["seconds.seed"] = time.perf_counter() - started
     atomic_write_json(metrics_path, metrics)
-    progress(
-        f"seed {seed}: complete model {metrics['complete.success_strict']:.1%} strict, "
-        f"{metrics['complete.success_neighbors']:.1%} with neighbours "
-        f"({metrics['seconds.seed']:.0f} s) -> {metrics_path}"
-    )
+    if "complete.success_strict" in metrics:
+        scored = (
+            f"complete model {metrics['complete.success_strict']:.1%} strict, "
+            f"{metrics['complete.success_neighbors']:.1%} with neighbours"
+        )
+    else:
+        scored = f"complete model not scored (missing {', '.join(models.missing())})"
+    progress(f"seed {seed}: {scored} ({metrics['seconds.seed']:.0f} s) -> {metrics_path}")
     return metrics
 
 
@@ -192,7 +196,7 @@ def run_experiment(
     out: str | Path,
     *,
     figures: bool = True,
-    progress: Progress = _print,
+    progress: Progress = print_progress,
 ) -> ExperimentResult:
     """Run every seed (resuming), aggregate into `results.json`, write the report."""
     out = Path(out)
@@ -220,7 +224,7 @@ def run_experiment(
     results = {
         "name": config.name,
         "seeds": list(config.seeds),
-        "config": to_dict(config),
+        "config": config_record["config"],
         "metrics": metrics,
         "targets": check_targets(metrics),
         "thesis": THESIS,

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from devrobot.config import BALSettings, FilterSettings, MRFSOMSettings, SOMSettings
+from devrobot.config import BALSettings, FilterSettings, MRFSOMSettings, SOMSettings, replace
 from devrobot.data.synthetic_touch import synthetic_touches
 from devrobot.icub import SKIN_PARTS, part_kind
 from devrobot.io.dataset_files import Dataset
@@ -58,6 +58,7 @@ __all__ = [
     "evaluate_complete",
     "evaluate_models",
     "load_models",
+    "read_out",
     "touch_data",
     "train_bal",
     "train_filter",
@@ -351,6 +352,9 @@ def train_models(
         progress(f"  {name}: {models.seconds[name]:.1f} s")
         return model
 
+    if som.train_rows == "touch" and not len(data.rows("train", touch_only=True)):
+        progress("  no touch in the training split: SOMs trained on every training row")
+        som = replace(som, train_rows="all")
     for k, chain in enumerate(CHAINS):
         models.soms[chain] = timed(
             f"som {chain}", lambda c=chain, k=k: train_som(data, c, som, int(seeds[k]))
@@ -359,7 +363,9 @@ def train_models(
         models.mrfsoms[kind] = timed(
             f"mrfsom {kind}", lambda kd=kind, k=k: train_mrfsom(kd, mrfsom, int(seeds[4 + k]))
         )
-    for k, part in enumerate(SKIN_PARTS):
+    if not len(data.rows("train", touch_only=True)):
+        progress("  no touch in the training split: no BAL associators")
+    for k, part in enumerate(SKIN_PARTS if len(data.rows("train", touch_only=True)) else ()):
         models.bals[part] = timed(
             f"bal {part}",
             lambda p=part, k=k: train_bal(
@@ -413,7 +419,10 @@ def _block_matches(
 
 
 def evaluate_complete(
-    models: SelfTouchModels, joints: np.ndarray, chips: Mapping[str, np.ndarray]
+    models: SelfTouchModels,
+    joints: np.ndarray,
+    chips: Mapping[str, np.ndarray],
+    readout: str = "winner",
 ) -> CompleteResult:
     """Run filter -> SOMs -> BALs on `joints` (n, 32) and score against the MRF-SOM code of
     the real touch `chips` (part -> (n, n_chips)); see the module docstring."""
@@ -437,7 +446,7 @@ def evaluate_complete(
         for part in SKIN_PARTS:
             mrf = models.mrfsoms[part_kind(part)]
             winners = mrf_winners(models.mrfsoms, part, np.asarray(chips[part])[rows])
-            predicted = models.bals[part].predict(code).astype(bool)
+            predicted = read_out(models.bals[part], code, readout)
             ok, ok_near = _block_matches(predicted, winners, mrf.map_adjacency())
             all_strict &= ok
             all_near &= ok_near
@@ -446,14 +455,41 @@ def evaluate_complete(
     return CompleteResult(strict, neighbours, filter_touch, truth_touch)
 
 
-def _accuracy(bal: BAL, X: np.ndarray, Y: np.ndarray) -> float:
+def read_out(bal: BAL, X: np.ndarray, readout: str = "winner") -> np.ndarray:
+    """(n, units) bool touch code an associator predicts for the proprioceptive code `X`.
+
+    "threshold": the thesis rule, every output above ``bal.threshold`` is 1 (``bal.predict``);
+    "winner": the output is one MRF-SOM's one-hot block, so only its strongest unit can be the
+    winner: 1 there if above ``bal.threshold``, all zeros (part not touched) otherwise.
+    """
+    if readout == "threshold":
+        return bal.predict(X).astype(bool)
+    if readout != "winner":
+        raise ValueError(f"readout must be 'threshold' or 'winner', got {readout!r}")
+    activations = bal.forward(X)
+    code = np.zeros(activations.shape, dtype=bool)
+    strongest = np.argmax(activations, axis=1)
+    rows = np.flatnonzero(activations[np.arange(len(X)), strongest] > bal.threshold)
+    code[rows, strongest[rows]] = True
+    return code
+
+
+def _accuracy(bal: BAL, X: np.ndarray, Y: np.ndarray, readout: str) -> float:
     if len(X) == 0:
         return float("nan")
-    return float(np.mean(np.all(bal.predict(X) == (Y > 0.5), axis=1)))
+    return float(np.mean(np.all(read_out(bal, X, readout) == (Y > 0.5), axis=1)))
 
 
-def evaluate_models(models: SelfTouchModels, data: TouchData, som_settings: SOMSettings) -> dict:
-    """Every table's numbers for one run, flat keys (`som.<chain>.qe_train`, ...)."""
+def evaluate_models(
+    models: SelfTouchModels,
+    data: TouchData,
+    som_settings: SOMSettings | None = None,
+    readout: str = "winner",
+) -> dict:
+    """Every table's numbers for one run, flat keys (`som.<chain>.qe_train`, ...); the SOMs'
+    errors are measured on the rows `som_settings.train_rows` names, the associators are read
+    out with `readout` (see `read_out`)."""
+    som_settings = som_settings or SOMSettings()
     metrics: dict[str, Any] = {}
     som_train = data.rows("train", touch_only=som_settings.train_rows == "touch")
     som_test = data.rows("test", touch_only=som_settings.train_rows == "touch")
@@ -479,9 +515,11 @@ def evaluate_models(models: SelfTouchModels, data: TouchData, som_settings: SOMS
             for part, bal in models.bals.items():
                 chips = data.chips[part][rows]
                 Y = encode_touch(models.mrfsoms, part, chips)
-                metrics[f"bal.{part}.acc_{split}"] = _accuracy(bal, X, Y)
+                metrics[f"bal.{part}.acc_{split}"] = _accuracy(bal, X, Y, readout)
                 on_part = chips.any(axis=1)
-                metrics[f"bal.{part}.acc_{split}_touched"] = _accuracy(bal, X[on_part], Y[on_part])
+                metrics[f"bal.{part}.acc_{split}_touched"] = _accuracy(
+                    bal, X[on_part], Y[on_part], readout
+                )
         for part, bal in models.bals.items():
             metrics[f"bal.{part}.epochs"] = int(bal.n_epochs_)
     if models.filter is not None:
@@ -492,7 +530,7 @@ def evaluate_models(models: SelfTouchModels, data: TouchData, som_settings: SOMS
     if not models.missing():
         rows = data.rows("test")
         result = evaluate_complete(
-            models, data.joints[rows], {p: c[rows] for p, c in data.chips.items()}
+            models, data.joints[rows], {p: c[rows] for p, c in data.chips.items()}, readout
         )
         metrics["complete.success_strict"] = result.success()
         metrics["complete.success_neighbors"] = result.success(neighbours=True)
@@ -506,4 +544,7 @@ def evaluate_models(models: SelfTouchModels, data: TouchData, som_settings: SOMS
     metrics["data.test_rows"] = int(len(data.rows("test")))
     for name, seconds in models.seconds.items():
         metrics[f"seconds.{name.replace(' ', '.')}"] = seconds
-    return metrics
+    # an empty set (no test row touching a part) has no accuracy: None, which JSON can hold
+    return {
+        k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in metrics.items()
+    }

@@ -300,19 +300,10 @@ def _targets_section(targets: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_experiment_report(
-    config: SelfTouchConfig, out: Path, results: dict, *, progress: Progress = _noop
-) -> Path:
-    """`out/report.md` + `out/figures/`: the tables over seeds and the first seed's figures."""
+def _complete_model_figure(results: dict, figures_dir: Path) -> Path:
+    """Tables 6.1 / 6.2 layout: one row per seed and the mean."""
     from devrobot.viz.model_plots import plot_complete_model_counts
 
-    first = config.seeds[0]
-    seed_dir = out / f"seed-{first}"
-    data = touch_data(read_dataset(seed_dir / "dataset"), config.samples)
-    models = load_models(seed_dir / "models")
-    figures_dir = out / "figures"
-    progress(f"report: figures of seed {first} -> {figures_dir}")
-    figures = write_run_figures(models, data, config.session, figures_dir, progress=progress)
     metrics = results["metrics"]
     rows = []
     for k, seed in enumerate(results["seeds"]):
@@ -324,16 +315,32 @@ def write_experiment_report(
     mean_row = {"label": "mean", "success": metrics["complete.success_strict"]["mean"],
                 "success_std": metrics["complete.success_strict"]["std"]}  # fmt: skip
     mean_row.update({n: metrics[f"complete.counts.{n}"]["mean"] for n in OUTCOMES})
-    figures["complete_model"] = save_figure(
+    return save_figure(
         plot_complete_model_counts(rows + [mean_row], title="Complete model, strict, per seed"),
         figures_dir / "complete_model.png",
     )
+
+
+def write_experiment_report(
+    config: SelfTouchConfig, out: Path, results: dict, *, progress: Progress = _noop
+) -> Path:
+    """`out/report.md` + `out/figures/`: the tables over seeds and the first seed's figures."""
+    first = config.seeds[0]
+    seed_dir = out / f"seed-{first}"
+    data = touch_data(read_dataset(seed_dir / "dataset"), config.samples)
+    models = load_models(seed_dir / "models")
+    figures_dir = out / "figures"
+    progress(f"report: figures of seed {first} -> {figures_dir}")
+    figures = write_run_figures(models, data, config.session, figures_dir, progress=progress)
+    metrics = results["metrics"]
+    if "complete.success_strict" in metrics:
+        figures["complete_model"] = _complete_model_figure(results, figures_dir)
     seconds = metrics.get("seconds.seed", {})
     text = "\n".join([
         f"# Self-touch experiment `{results['name']}`",
         "",
         f"Seeds {results['seeds']}; per seed {config.duration:g} s of random-step babbling, "
-        f"dataset {_cell(metrics, 'data.rows', False).split(' ')[0]} rows on average "
+        f"dataset {metrics.get('data.rows', {}).get('mean', 0):,.0f} rows on average "
         f"({metrics.get('data.touch_rows', {}).get('mean', 0):,.0f} with touch), all models "
         "trained from scratch; numbers are mean ± std over the seeds (population std). "
         f"Whole run {results['wall_s']:.0f} s (mean {seconds.get('mean', 0):.0f} s per seed "
