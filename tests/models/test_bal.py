@@ -9,16 +9,71 @@ import pytest
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
+import devrobot.models.bal as bal_module
 from devrobot.models.bal import BAL, HISTORY_KEYS, VALIDATION_HISTORY_KEYS, enhance
 
 INPUT_GROUPS = (4, 4, 3, 3)  # four "SOM" maps, one winner each
 OUTPUT_GROUPS = (4, 3)  # touching part, touched part
+THESIS_ENHANCEMENT = (0.15, 0.65, 0.35)
+WEIGHT_NAMES = (
+    "weights_input_hidden_",
+    "weights_hidden_output_",
+    "weights_output_hidden_",
+    "weights_hidden_input_",
+)
+# how fit can run the online rule: the numba kernel (outer layers chosen per block, always the
+# float64 Gram kernel, always the float32 screen) and the numpy blocks used without numba
+PATHS = ("kernel", "kernel-gram", "kernel-screen", "numpy")
+needs_numba = pytest.mark.skipif(not bal_module.HAVE_NUMBA, reason="numba is not installed")
+
+
+def use_path(monkeypatch, path: str, block: int) -> None:
+    """Make ``BAL.fit`` run the online rule on ``path`` with blocks of ``block`` samples."""
+    if path == "numpy":
+        monkeypatch.setattr(bal_module, "_epoch_runner", bal_module._NumpyEpochs)
+        monkeypatch.setattr(bal_module, "_BLOCK", block)
+        return
+    if not bal_module.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    monkeypatch.setattr(bal_module, "_epoch_runner", bal_module._KernelEpochs)
+    monkeypatch.setattr(bal_module, "_KERNEL_BLOCK", block)
+    screen = {"kernel": -1, "kernel-gram": 0, "kernel-screen": 1}[path]
+    monkeypatch.setattr(bal_module, "_SCREEN", screen)
+
+
+def thesis_boost(values: np.ndarray) -> np.ndarray:
+    return enhance(values, *THESIS_ENHANCEMENT)
+
+
+def weights_of(model: BAL) -> tuple[np.ndarray, ...]:
+    return tuple(getattr(model, name) for name in WEIGHT_NAMES)
+
+
+def assert_weights_close(got, expected, tol=1e-9):
+    for g, e in zip(got, expected, strict=True):
+        np.testing.assert_allclose(g, e, rtol=tol, atol=tol)
 
 
 def one_hot_groups(winners: np.ndarray, sizes: tuple[int, ...]) -> np.ndarray:
     """Concatenate one one-hot block per group; winners has shape (n_samples, n_groups)."""
     blocks = [np.eye(size)[winners[:, g]] for g, size in enumerate(sizes)]
     return np.hstack(blocks)
+
+
+def one_hot_task(
+    n: int, seed: int, input_groups=(6, 8, 6, 8), n_out: int = 10, zero_share: float = 0.2
+) -> tuple[np.ndarray, np.ndarray]:
+    """Self-touch-like data: X = one winner per input map, Y = one-hot output or all zero.
+
+    The output is a fixed function of two winners; ``zero_share`` of the rows are "not touched"
+    (no output unit on).
+    """
+    rng = np.random.default_rng(seed)
+    winners = np.stack([rng.integers(0, size, n) for size in input_groups], axis=1)
+    X = one_hot_groups(winners, input_groups)
+    Y = np.eye(n_out)[(winners[:, 0] + 2 * winners[:, 1]) % n_out]
+    Y[rng.random(n) < zero_share] = 0.0
+    return X, Y
 
 
 def touch_task() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,10 +131,12 @@ def test_enhance_other_parameters():
 
 
 # ------------------------------------------------------------------ exactness of the fast loop
-@pytest.mark.parametrize("enhancement", [None, (0.15, 0.65, 0.35)])
-def test_matches_plain_per_sample_loop(enhancement):
+@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("enhancement", [None, THESIS_ENHANCEMENT])
+def test_matches_plain_per_sample_loop(enhancement, path, monkeypatch):
+    use_path(monkeypatch, path, block=16)  # 70 samples: five blocks, the last one short
     rng = np.random.default_rng(3)
-    X = (rng.random((70, 9)) < 0.3).astype(float)  # 70 samples: more than one block
+    X = (rng.random((70, 9)) < 0.3).astype(float)
     Y = (rng.random((70, 5)) < 0.4).astype(float)
     model = BAL(
         hidden=6,
@@ -92,14 +149,94 @@ def test_matches_plain_per_sample_loop(enhancement):
     ).fit(X, Y)
     boost = None if enhancement is None else (lambda v: enhance(v, *enhancement))
     expected = reference_bal(X, Y, 6, 0.3, 0.1, 3, 0.5, 11, boost)
-    got = (
-        model.weights_input_hidden_,
-        model.weights_hidden_output_,
-        model.weights_output_hidden_,
-        model.weights_hidden_input_,
+    assert_weights_close(weights_of(model), expected)
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_one_hot_inputs_zero_targets_match_plain_loop(path, monkeypatch):
+    """The sparse case of the self-touch experiment: four one-hot input maps, a one-hot target
+    or an all-zero row, thesis enhancement (activations clipped to exactly 0 or 1)."""
+    use_path(monkeypatch, path, block=32)
+    X, Y = one_hot_task(150, 0)
+    assert np.all(X.sum(axis=1) == 4) and np.any(Y.sum(axis=1) == 0)
+    model = BAL(
+        hidden=12,
+        learning_rate=0.3,
+        learning_rate_backward=0.2,
+        epochs=4,
+        weight_scale=1.5,
+        enhancement=THESIS_ENHANCEMENT,
+        random_state=5,
+    ).fit(X, Y)
+    expected = reference_bal(X, Y, 12, 0.3, 0.2, 4, 1.5, 5, thesis_boost)
+    assert_weights_close(weights_of(model), expected)
+    # units in the region the kernel skips (σ <= 0.15 on a 0 target: error exactly 0) are there
+    reconstruction, predicted = model.inverse_transform(Y), model.forward(X)
+    assert np.mean(reconstruction[X == 0] < 0.15) > 0.1
+    assert np.mean(predicted[Y == 0] < 0.15) > 0.1
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_real_valued_dense_inputs_match_plain_loop(path, monkeypatch):
+    """A dense, non-binary X goes through the same code (as input and as backward target)."""
+    use_path(monkeypatch, path, block=16)
+    rng = np.random.default_rng(8)
+    X = rng.random((50, 7))
+    X[:, 0] = 1.0  # a column of exact ones next to the real values
+    Y = (rng.random((50, 3)) < 0.5).astype(float)
+    model = BAL(
+        hidden=5,
+        learning_rate=0.4,
+        epochs=3,
+        weight_scale=1.0,
+        enhancement=THESIS_ENHANCEMENT,
+        random_state=2,
+    ).fit(X, Y)
+    expected = reference_bal(X, Y, 5, 0.4, 0.4, 3, 1.0, 2, thesis_boost)
+    assert_weights_close(weights_of(model), expected)
+
+
+@needs_numba
+def test_kernel_screens_saturated_layers_on_experiment_sizes(monkeypatch):
+    """On the experiment's input layout the kernel soon runs both outer layers through the
+    float32 screen; the result stays that of the float64 Gram kernel."""
+    X, Y = one_hot_task(400, 1, input_groups=(64, 108, 64, 108), n_out=49)
+    rng = np.random.default_rng(0)
+    hidden = 100  # the saturation comes with enough hidden units
+    weights = (
+        rng.normal(0.0, 0.3, (X.shape[1] + 1, hidden)),
+        rng.normal(0.0, 0.3, (hidden + 1, Y.shape[1])),
+        rng.normal(0.0, 0.3, (Y.shape[1] + 1, hidden)),
+        rng.normal(0.0, 0.3, (hidden + 1, X.shape[1])),
     )
-    for g, e in zip(got, expected):
-        np.testing.assert_allclose(g, e, rtol=1e-9, atol=1e-9)
+    orders = [rng.permutation(len(X)) for _ in range(4)]
+    runs = {}
+    for screen in (-1, 0):
+        monkeypatch.setattr(bal_module, "_SCREEN", screen)
+        runner = bal_module._KernelEpochs(
+            X, Y, [w.copy() for w in weights], (0.2, 0.2), THESIS_ENHANCEMENT
+        )
+        for order in orders:
+            runner.run(order)
+        runs[screen] = runner
+    assert list(runs[-1].modes) == [1, 1]
+    assert_weights_close(runs[-1].weights(), runs[0].weights())
+
+
+def test_without_numba_same_fit(monkeypatch):
+    """The numpy fallback (online blocks, history) gives the kernel's fit up to rounding."""
+    X, Y = one_hot_task(120, 4)
+    X_val, Y_val = one_hot_task(30, 5)
+    params = dict(hidden=10, epochs=4, enhancement=THESIS_ENHANCEMENT, random_state=6)
+    fast = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    monkeypatch.setattr(bal_module, "HAVE_NUMBA", False)
+    monkeypatch.setattr(bal_module, "_epoch_runner", bal_module._NumpyEpochs)
+    monkeypatch.setattr(bal_module, "_HISTORY_THREAD", False)
+    plain = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    assert_weights_close(weights_of(plain), weights_of(fast))
+    for key, values in fast.history_.items():
+        np.testing.assert_allclose(plain.history_[key], values, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(plain.forward(X), fast.forward(X), rtol=1e-12)
 
 
 def test_backward_rate_zero_keeps_backward_weights():
@@ -190,7 +327,85 @@ def test_deterministic_for_fixed_seed():
     assert not np.array_equal(a.weights_input_hidden_, c.weights_input_hidden_)
 
 
-def test_early_stopping_after_half_the_epochs():
+def test_deterministic_on_one_hot_data_with_validation(monkeypatch):
+    X, Y = one_hot_task(300, 2)
+    X_val, Y_val = one_hot_task(80, 3)
+    params = dict(hidden=20, epochs=6, enhancement=THESIS_ENHANCEMENT, random_state=3)
+    monkeypatch.setattr(bal_module, "_HISTORY_THREAD_MIN_SIZE", 0)  # history in the thread
+    first = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    second = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    # the history thread only moves work in time: the same numbers without it
+    monkeypatch.setattr(bal_module, "_HISTORY_THREAD", False)
+    inline = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    for other in (second, inline):
+        for a, b in zip(weights_of(first), weights_of(other), strict=True):
+            np.testing.assert_array_equal(a, b)
+        assert other.history_ == first.history_
+    reseeded = BAL(**{**params, "random_state": 4}).fit(X, Y)
+    assert not np.array_equal(reseeded.weights_hidden_input_, first.weights_hidden_input_)
+
+
+def test_history_matches_final_weights():
+    """The last history entry is what the fitted model gives, also with repeated input rows
+    (the history works on distinct rows) and all-zero target rows."""
+    X, Y = one_hot_task(150, 6)
+    X, Y = np.vstack([X, X[:60]]), np.vstack([Y, Y[:60]])
+    X_val, Y_val = one_hot_task(40, 7)
+    model = BAL(hidden=15, epochs=5, enhancement=THESIS_ENHANCEMENT, random_state=1)
+    model.fit(X, Y, validation=(X_val, Y_val))
+    for split, (inputs, targets) in {"train": (X, Y), "validation": (X_val, Y_val)}.items():
+        y_fwd, x_bwd = model.forward(inputs), model.inverse_transform(targets)
+        last = {key: values[-1] for key, values in model.history_.items()}
+        assert last[f"{split}_mse_forward"] == pytest.approx(np.mean((targets - y_fwd) ** 2))
+        assert last[f"{split}_error_forward"] == pytest.approx(1.0 - model.score(inputs, targets))
+        assert last[f"{split}_mse_backward"] == pytest.approx(np.mean((inputs - x_bwd) ** 2))
+        wrong = np.any((x_bwd > model.threshold) != (inputs > 0.5), axis=1)
+        assert last[f"{split}_error_backward"] == pytest.approx(np.mean(wrong))
+
+
+def test_hidden_activations():
+    X, Y, _ = touch_task()
+    model = BAL(hidden=9, epochs=30, enhancement=THESIS_ENHANCEMENT, random_state=3).fit(X, Y)
+    w_ih, w_ho = model.weights_input_hidden_, model.weights_hidden_output_
+    m_oh, m_hi = model.weights_output_hidden_, model.weights_hidden_input_
+
+    def sigmoid(v):
+        return 1.0 / (1.0 + np.exp(-v))
+
+    h_fwd = model.hidden_forward(X)
+    h_bwd = model.hidden_backward(Y)
+    assert h_fwd.shape == h_bwd.shape == (len(X), 9)
+    np.testing.assert_allclose(h_fwd, sigmoid(X @ w_ih[:-1] + w_ih[-1]), rtol=1e-13)
+    np.testing.assert_allclose(h_bwd, sigmoid(Y @ m_oh[:-1] + m_oh[-1]), rtol=1e-13)
+    # the layers the predictions are made of
+    np.testing.assert_allclose(model.forward(X), sigmoid(h_fwd @ w_ho[:-1] + w_ho[-1]), rtol=1e-13)
+    np.testing.assert_allclose(
+        model.inverse_transform(Y), sigmoid(h_bwd @ m_hi[:-1] + m_hi[-1]), rtol=1e-13
+    )
+    # a dense real-valued X and a single target vector work too; an all-zero target gives
+    # the bias activations σ(b)
+    dense = np.random.default_rng(0).random((3, X.shape[1]))
+    np.testing.assert_allclose(
+        model.hidden_forward(dense), sigmoid(dense @ w_ih[:-1] + w_ih[-1]), rtol=1e-13
+    )
+    np.testing.assert_allclose(model.hidden_backward(Y[0]), h_bwd[:1], rtol=1e-15)
+    np.testing.assert_allclose(
+        model.hidden_backward(np.zeros(Y.shape[1])), sigmoid(m_oh[-1])[None], rtol=1e-13
+    )
+    with pytest.raises(ValueError):
+        model.hidden_backward(np.zeros((2, Y.shape[1] + 1)))
+    with pytest.raises(ValueError):
+        model.hidden_forward(np.zeros((2, X.shape[1] + 1)))
+    with pytest.raises(NotFittedError):
+        BAL().hidden_forward(X)
+    with pytest.raises(NotFittedError):
+        BAL().hidden_backward(Y)
+
+
+@pytest.mark.parametrize("thread", [False, True])
+def test_early_stopping_after_half_the_epochs(thread, monkeypatch):
+    # with the history thread the epoch after the stop has already run: it must be dropped
+    monkeypatch.setattr(bal_module, "_HISTORY_THREAD_MIN_SIZE", 0 if thread else math.inf)
     X, Y, _ = touch_task()
     stops = BAL(hidden=8, epochs=21, early_stopping=True, early_stopping_target=0.0)
     stops.fit(X, Y, validation=(X, Y))
@@ -206,6 +421,12 @@ def test_early_stopping_after_half_the_epochs():
     assert learner.stopped_early_ and learner.n_epochs_ >= 200
     assert accuracy[-1] >= 0.8
     assert not np.any(accuracy[199 : learner.n_epochs_ - 1] >= 0.8)
+    # the weights are those of the epoch it stopped after (and that the history describes)
+    assert len(accuracy) == learner.n_epochs_
+    assert accuracy[-1] == pytest.approx(learner.score(X, Y))
+    again = BAL(hidden=40, epochs=learner.n_epochs_, weight_scale=0.5, random_state=0).fit(X, Y)
+    for a, b in zip(weights_of(learner), weights_of(again), strict=True):
+        np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="validation"):
         BAL(early_stopping=True).fit(X, Y)
 
