@@ -43,7 +43,8 @@ KINEMATIC_QUERY_THRESHOLD = 0.08  # contact breaking threshold: near pairs repor
 KINEMATIC_SAMPLE_PERIOD = 0.05  # s of virtual time between kinematic samples on the ports
 KINEMATIC_FLUSH_EVERY = 5000  # samples between checkpoints in kinematic mode
 _RNG_NAMES = ("controller", "skin_noise", "ports")
-MAX_CONSECUTIVE_BLOWUPS = 50  # restoring the same snapshot this often means a broken config
+RESET_AFTER_BLOWUPS = 5  # consecutive blow-ups after which the arms restart from the rest pose
+MAX_CONSECUTIVE_BLOWUPS = 50  # blow-ups from the same snapshot that mean a broken config
 
 
 @dataclass
@@ -261,9 +262,14 @@ class BabbleSession:
                     pending.clear()
                     rows.clear()
                     self._restore_snapshot(snapshot)
+                    if consecutive >= RESET_AFTER_BLOWUPS:
+                        # every new move from this snapshot blows up again (e.g. a joint pressed
+                        # to the edge of its tolerance): start over from the rest pose
+                        scene.set_configuration(scene.torso.rest_motors_deg)
+                        scene.backend.remove_state(snapshot["state"][0])
+                        snapshot = self._snapshot()
                     self.controller.recover(scene)
                     continue
-                consecutive = 0
                 motors = scene.motor_state()[0]
                 rows.append(self._ground_truth_row(motors, self.controller.settled,
                                                    self.controller.moves))  # fmt: skip
@@ -271,12 +277,14 @@ class BabbleSession:
                     self._commit(pending, rows)
                     scene.backend.remove_state(snapshot["state"][0])
                     snapshot = self._snapshot()
+                    consecutive = 0  # blow-ups count per snapshot: restores of the same state
                     next_snapshot += cfg.snapshot_interval
                 if scene.time >= next_flush - 1e-9:
                     self._commit(pending, rows)
                     self._checkpoint()
                     scene.backend.remove_state(snapshot["state"][0])
                     snapshot = self._snapshot()
+                    consecutive = 0
                     next_flush += cfg.flush_interval
                     bar.update_to(scene.time)
                 if self.gui:  # pace the window at real time

@@ -197,6 +197,38 @@ def test_blowup_is_recovered_and_nothing_broken_is_recorded(tmp_path, monkeypatc
     assert Health("x").reason == "x"
 
 
+def test_a_snapshot_that_keeps_blowing_up_restarts_from_the_rest_pose(tmp_path, monkeypatch):
+    from devrobot.session import RESET_AFTER_BLOWUPS
+    from devrobot.sim.scene import Health, SelfTouchScene
+    from devrobot.sim.torso import rest_motors_deg
+
+    original_health = SelfTouchScene.check_health
+    original_teleport = SelfTouchScene.set_configuration
+    failures, teleports = [], []
+    n_failures = RESET_AFTER_BLOWUPS + 2
+
+    def stuck(self, *args):  # the first checks after 2.3 s all fail, whatever the new move
+        if self.time > 2.3 and len(failures) < n_failures:
+            failures.append(self.time)
+            return Health("stuck at a joint limit")
+        return original_health(self, *args)
+
+    def teleport(self, motor_deg):
+        teleports.append((len(failures), np.array(motor_deg)))
+        return original_teleport(self, motor_deg)
+
+    monkeypatch.setattr(SelfTouchScene, "check_health", stuck)
+    monkeypatch.setattr(SelfTouchScene, "set_configuration", teleport)
+    session = run(replace(SHORT, duration=4.0), tmp_path / "stuck")
+    assert session.blowups == n_failures
+    # from the RESET_AFTER_BLOWUPS-th failure of one snapshot on, each restarts at rest
+    assert [k for k, _ in teleports] == list(range(RESET_AFTER_BLOWUPS, n_failures + 1))
+    for _, motors in teleports:
+        np.testing.assert_allclose(motors, rest_motors_deg(SHORT.torso))
+    gt = read_groundtruth(tmp_path / "stuck")
+    assert gt["time"][-1] > 3.9 and (np.diff(gt["step"]) > 0).all()
+
+
 def test_kinematic_session_labels_match_skin(tmp_path):
     out = tmp_path / "kin"
     config = SessionConfig(mode="kinematic", samples=300, seed=2)
