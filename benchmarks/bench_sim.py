@@ -28,6 +28,10 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run from a checkout without installing the package
+    sys.path.insert(0, str(ROOT))
+from devrobot.bench.peer import PEER_PREAMBLE  # noqa: E402
+
 DEFAULT_PEER_PYTHON = ROOT / ".venv-peer" / "bin" / "python"
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "sim.json"
 RECORDED_PEER = {
@@ -40,26 +44,9 @@ PEER_MARK = "PEER_JSON "
 
 # Runs inside the peer's venv. Our own driver: it only uses pyCub's public constructor, config
 # file format and update_simulation().
-PEER_SCRIPT = r'''
-import json, os, sys, time
-
-args = json.loads(sys.argv[1])
-
-
-def pin(cpu):
-    if cpu is None or not hasattr(os, "sched_setaffinity"):
-        return 0
-    tids = [int(t) for t in os.listdir("/proc/self/task")]
-    for tid in tids:
-        try:
-            os.sched_setaffinity(tid, {cpu})
-        except OSError:
-            pass
-    return len(tids)
-
-
-pin(args["cpu"])  # before the imports: threads they start inherit the core
-import platform
+PEER_SCRIPT = (
+    PEER_PREAMBLE
+    + r'''import platform
 from importlib import metadata
 
 import numpy as np
@@ -133,15 +120,7 @@ out = {
 }
 print("PEER_JSON " + json.dumps(out), flush=True)
 '''
-
-
-def _import_bench():
-    try:
-        from devrobot.bench.sim import format_bench, run_sim_bench
-    except ImportError:  # run from a checkout without installing the package
-        sys.path.insert(0, str(ROOT))
-        from devrobot.bench.sim import format_bench, run_sim_bench
-    return format_bench, run_sim_bench
+)
 
 
 def run_peer(
@@ -230,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = parser.parse_args(argv)
 
-    format_bench, run_sim_bench = _import_bench()
+    from devrobot.bench.sim import format_bench, run_sim_bench
     ours = run_sim_bench(quick=args.quick, cpu=args.cpu)
     print(format_bench(ours))
     print()

@@ -96,6 +96,13 @@ THERMAL_PAD_OFFSETS: tuple[int, ...] = (6, 10)
 TAXEL_OFFSETS: tuple[int, ...] = tuple(o for o in range(SLOTS_PER_CHIP) if o not in (6, 10))
 CENTRE_TAXEL_OFFSET = 3
 
+CHAIN_JOINTS: dict[str, tuple[int, ...]] = {
+    "forearm": tuple(range(0, 5)),
+    "hand": tuple(range(5, 16)),
+}
+"""Arm joints (indices into `ARM_MOTORS`) of each proprioceptive chain (seed 001 §5.2): a
+"forearm" SOM learns shoulder and elbow (0-4), a "hand" SOM wrist and fingers (5-15)."""
+
 SKIN_PARTS: tuple[str, ...] = ("left_hand", "left_forearm", "right_hand", "right_forearm")
 HAND_PORT_SIZE = 192
 FOREARM_PORT_SIZE = 384

@@ -38,3 +38,10 @@ def test_bad_input_gives_a_clear_error_and_exit_code_2(tmp_path, capsys):
     assert "left or right" in capsys.readouterr().err
     assert main(["dataset", "build", str(tmp_path), "--out", str(tmp_path / "d")]) == 2
     assert "no dump found" in capsys.readouterr().err
+
+
+def test_bench_som_prints_both_comparisons_as_json(capsys):
+    assert main(["bench", "som", "--quick", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["online"]["speedup"] > 0 and result["batch"]["speedup"] > 0
+    assert "somoclu_measured" in result["batch"]

@@ -56,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from devrobot.bench.peer import PEER_PREAMBLE
 from devrobot.bench.sim import machine_info, pinned_to_cpu
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -81,26 +82,9 @@ RECORDED = {
 PEER_MARK = "SOMOCLU_JSON "
 
 # Runs in the interpreter that has somoclu. Our own driver around somoclu's public API.
-SOMOCLU_SCRIPT = r"""
-import json, os, sys, time
-
-args = json.loads(sys.argv[1])
-
-
-def pin(cpu):
-    if cpu is None or not hasattr(os, "sched_setaffinity"):
-        return 0
-    tids = [int(t) for t in os.listdir("/proc/self/task")]
-    for tid in tids:
-        try:
-            os.sched_setaffinity(tid, {cpu})
-        except OSError:
-            pass
-    return len(tids)
-
-
-pin(args["cpu"])  # before the imports: threads they start inherit the core
-import platform
+SOMOCLU_SCRIPT = (
+    PEER_PREAMBLE
+    + r"""import platform
 from importlib import metadata
 
 import numpy as np
@@ -158,6 +142,7 @@ out = {
 }
 print("SOMOCLU_JSON " + json.dumps(out), flush=True)
 """
+)
 
 
 # -- helpers -------------------------------------------------------------------------------------

@@ -234,7 +234,9 @@ def run_experiment(
             "numpy": np.__version__,
             "machine": platform.machine(),
         },
-        "wall_s": time.perf_counter() - started,
+        # the seeds' own wall times (also those computed by an earlier, resumed invocation)
+        "seconds_seeds": float(sum(m.get("seconds.seed", 0.0) for m in per_seed.values())),
+        "wall_s": time.perf_counter() - started,  # this invocation, before the report
     }
     atomic_write_json(out / "results.json", results)
     report = None

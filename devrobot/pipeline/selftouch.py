@@ -43,7 +43,7 @@ import numpy as np
 
 from devrobot.config import BALSettings, FilterSettings, MRFSOMSettings, SOMSettings, replace
 from devrobot.data.synthetic_touch import synthetic_touches
-from devrobot.icub import SKIN_PARTS, part_kind
+from devrobot.icub import ARM_MOTORS, CHAIN_JOINTS, SIDES, SKIN_PARTS, part_kind
 from devrobot.io.dataset_files import Dataset
 from devrobot.models import BAL, MRFSOM, SOM, ModelFileError, load_model, save_model
 
@@ -68,12 +68,12 @@ __all__ = [
 ]
 
 CHAINS: dict[str, tuple[int, ...]] = {
-    "left_forearm": tuple(range(0, 5)),
-    "left_hand": tuple(range(5, 16)),
-    "right_forearm": tuple(range(16, 21)),
-    "right_hand": tuple(range(21, 32)),
+    f"{side}_{kind}": tuple(s * len(ARM_MOTORS) + j for j in joints)
+    for s, side in enumerate(SIDES)
+    for kind, joints in CHAIN_JOINTS.items()
 }
-"""SOM chain -> columns of the 32 normalized joints (left arm 0-15, right arm 16-31)."""
+"""SOM chain -> columns of the 32 normalized joints (left arm 0-15, right arm 16-31):
+left_forearm 0-4, left_hand 5-15, right_forearm 16-20, right_hand 21-31."""
 
 MRF_REGIONS = {"forearm": "quadrants", "hand": "fingers_palm"}
 OUTCOMES = ("correct", "ghost", "missed", "other")

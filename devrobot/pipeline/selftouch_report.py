@@ -343,8 +343,8 @@ def write_experiment_report(
         f"dataset {metrics.get('data.rows', {}).get('mean', 0):,.0f} rows on average "
         f"({metrics.get('data.touch_rows', {}).get('mean', 0):,.0f} with touch), all models "
         "trained from scratch; numbers are mean ± std over the seeds (population std). "
-        f"Whole run {results['wall_s']:.0f} s (mean {seconds.get('mean', 0):.0f} s per seed "
-        "when computed in this run).",
+        f"Seeds took {results['seconds_seeds']:.0f} s of wall time in all (mean "
+        f"{seconds.get('mean', 0):.0f} s per seed: babbling, dataset, training, evaluation).",
         "",
         "Complete model: filter → SOMs → BAL associators, scored against the MRF-SOM code of "
         "the real touch (see `devrobot/pipeline/selftouch.py` for the exact reading of the "

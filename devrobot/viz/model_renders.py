@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from devrobot.data.preprocess import denormalize_joints
-from devrobot.icub import ARM_MOTORS, SIDES, TORSO_MOTORS
+from devrobot.icub import ARM_MOTORS, CHAIN_JOINTS, SIDES, TORSO_MOTORS
 from devrobot.viz import new_figure
 
 if TYPE_CHECKING:
@@ -33,7 +33,6 @@ if TYPE_CHECKING:
     from devrobot.sim.backend import Camera
 
 __all__ = [
-    "CHAIN_JOINTS",
     "N_SCENE_MOTORS",
     "chain_motor_names",
     "chain_motor_slots",
@@ -41,12 +40,6 @@ __all__ = [
     "plot_som_neuron_renders",
     "som_neuron_motors",
 ]
-
-CHAIN_JOINTS: dict[str, tuple[int, ...]] = {
-    "forearm": tuple(range(0, 5)),
-    "hand": tuple(range(5, len(ARM_MOTORS))),
-}
-"""Arm joint indices (into `ARM_MOTORS`) a proprioceptive SOM of each chain kind learns."""
 
 N_SCENE_MOTORS = len(TORSO_MOTORS) + len(SIDES) * len(ARM_MOTORS)
 """35: torso, left arm, right arm (the `SelfTouchScene` motor vector)."""

@@ -327,6 +327,13 @@ def test_experiment_runs_every_seed_writes_results_and_resumes(tmp_path, capsys)
     again = run_experiment(config, tmp_path / "exp", figures=False, progress=lambda _: None)
     assert (tmp_path / "exp" / "seed-1" / "metrics.json").stat().st_mtime_ns == stamp
     assert again.results["metrics"] == results["metrics"]
+    # the same config elsewhere gives the same numbers (timings aside)
+    twin = run_experiment(config, tmp_path / "twin", figures=False, progress=lambda _: None)
+
+    def numbers(metrics):
+        return {k: v for k, v in metrics.items() if not k.startswith("seconds.")}
+
+    assert numbers(twin.results["metrics"]) == numbers(results["metrics"])
     other = SelfTouchConfig(name="tiny", seeds=(1, 2), duration=7.0)
     with pytest.raises(ValueError, match="another config"):
         run_experiment(other, tmp_path / "exp", figures=False, progress=lambda _: None)
