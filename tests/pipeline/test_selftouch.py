@@ -337,3 +337,24 @@ def test_experiment_runs_every_seed_writes_results_and_resumes(tmp_path, capsys)
     other = SelfTouchConfig(name="tiny", seeds=(1, 2), duration=7.0)
     with pytest.raises(ValueError, match="another config"):
         run_experiment(other, tmp_path / "exp", figures=False, progress=lambda _: None)
+
+
+@pytest.mark.slow
+def test_models_learn_the_self_touch_of_a_real_babbling_session(tmp_path):
+    """One seed of the experiment's settings (fewer filter epochs): every stage must learn."""
+    config = load_config(REPO / "experiments" / "selftouch.toml", SelfTouchConfig)
+    config = SelfTouchConfig(
+        name="one-seed", seeds=(4,), duration=config.duration, samples=config.samples,
+        som=config.som, mrfsom=config.mrfsom, bal=config.bal,
+        filter=FilterSettings(epochs=100, batch_size=256),
+    )  # fmt: skip
+    metrics = run_experiment(config, tmp_path, figures=False, progress=lambda _: None)
+    metrics = {k: v["mean"] for k, v in metrics.results["metrics"].items()}
+    assert metrics["data.rows"] == 10_000
+    for chain in st.CHAINS:
+        assert metrics[f"som.{chain}.qe_test"] < 0.03  # thesis Table 5.1: 0.011-0.022
+    for part in SKIN_PARTS:
+        assert metrics[f"bal.{part}.acc_test"] > 0.85
+    assert metrics["filter.acc_test"] > 0.93
+    assert metrics["complete.success_strict"] > 0.85
+    assert metrics["complete.success_neighbors"] >= metrics["complete.success_strict"]
