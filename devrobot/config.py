@@ -362,6 +362,7 @@ class BALSettings:
     epochs: int = 60
     learning_rate: float = 0.02
     learning_rate_backward: float | None = None
+    learning_rate_decay: float = 1.0
     weight_scale: float = 1.0
     threshold: float = 0.4
     enhancement: tuple[float, float, float] | None = None

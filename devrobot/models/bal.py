@@ -672,6 +672,9 @@ class _NumpyEpochs:
 
             self.boost = boost
 
+    def set_rates(self, alpha_f: float, alpha_b: float) -> None:
+        self.alpha_f, self.alpha_b = float(alpha_f), float(alpha_b)
+
     def run(self, order: np.ndarray) -> None:
         X, Y, boost = self.X, self.Y, self.boost
         alpha_f, alpha_b = self.alpha_f, self.alpha_b
@@ -708,6 +711,9 @@ class _KernelEpochs:
         )
         self.taus = _skip_thresholds(enhancement)
         self.modes = np.zeros(2, dtype=np.int64)  # outer kernel per layer, kept across epochs
+
+    def set_rates(self, alpha_f: float, alpha_b: float) -> None:
+        self.alphas = (float(alpha_f), float(alpha_b))
 
     def run(self, order: np.ndarray) -> None:
         _epoch_kernel(
@@ -773,6 +779,11 @@ class BAL(BaseEstimator):
         α for the forward weights (W^IH, W^HO).
     learning_rate_backward : float or None
         α_B for the backward weights (M^OH, M^HI); ``None`` means ``learning_rate``.
+    learning_rate_decay : float
+        Factor both rates reach at the last epoch, decaying exponentially per epoch like the
+        SOM's α: α(e) = α (decay)^((e−1)/(epochs−1)), e = 1..epochs. 1.0 (default): constant
+        rates, as in the thesis. Online BAL with a constant rate keeps oscillating once it is
+        near a solution; a decay lets it settle.
     epochs : int
         Maximum passes over the training set (thesis: 800).
     weight_scale : float
@@ -813,6 +824,7 @@ class BAL(BaseEstimator):
         hidden: int = 300,
         learning_rate: float = 0.2,
         learning_rate_backward: float | None = None,
+        learning_rate_decay: float = 1.0,
         epochs: int = 800,
         weight_scale: float = 0.1,
         threshold: float = 0.4,
@@ -824,6 +836,7 @@ class BAL(BaseEstimator):
         self.hidden = hidden
         self.learning_rate = learning_rate
         self.learning_rate_backward = learning_rate_backward
+        self.learning_rate_decay = learning_rate_decay
         self.epochs = epochs
         self.weight_scale = weight_scale
         self.threshold = threshold
@@ -840,6 +853,10 @@ class BAL(BaseEstimator):
             raise ValueError(f"epochs must be >= 1, got {self.epochs}")
         if self.weight_scale < 0:
             raise ValueError(f"weight_scale must be >= 0, got {self.weight_scale}")
+        if not 0 < self.learning_rate_decay <= 1:
+            raise ValueError(
+                f"learning_rate_decay must be in (0, 1], got {self.learning_rate_decay}"
+            )
         if self.enhancement is not None:
             if len(self.enhancement) != 3:
                 raise ValueError("enhancement must be None or (sigma, high, low)")
@@ -879,13 +896,7 @@ class BAL(BaseEstimator):
         m_oh = rng.normal(0.0, scale, (n_out + 1, n_hid))
         m_hi = rng.normal(0.0, scale, (n_hid + 1, n_in))
 
-        alpha_f = float(self.learning_rate)
-        alpha_b = float(
-            self.learning_rate
-            if self.learning_rate_backward is None
-            else self.learning_rate_backward
-        )
-        runner = _epoch_runner(X, Y, (w_ih, w_ho, m_oh, m_hi), (alpha_f, alpha_b), self.enhancement)
+        runner = _epoch_runner(X, Y, (w_ih, w_ho, m_oh, m_hi), self._rates(), self.enhancement)
 
         self.history_ = {key: [] for key in HISTORY_KEYS}
         if validation is not None:
@@ -896,6 +907,11 @@ class BAL(BaseEstimator):
         with threadpool_limits(limits=1, user_api="blas"):
             self._train(runner, rng, _Split(X, Y), validation)
         return self
+
+    def _rates(self) -> tuple[float, float]:
+        """(α, α_B) at the first epoch."""
+        alpha, backward = float(self.learning_rate), self.learning_rate_backward
+        return alpha, alpha if backward is None else float(backward)
 
     def _train(self, runner, rng, train: _Split, validation: _Split | None) -> None:
         """Run the epochs; each epoch's history is computed while the next epoch trains.
@@ -917,9 +933,14 @@ class BAL(BaseEstimator):
             return [(name, _split_history(data, weights, threshold)) for name, data in splits]
 
         final = None
+        n_epochs = int(self.epochs)
+        alpha_f, alpha_b = self._rates()
+        # α(e) = α decay^((e−1)/(epochs−1)): the SOM's exponential schedule (SPEC 6.1)
+        factors = float(self.learning_rate_decay) ** (np.arange(n_epochs) / max(n_epochs - 1, 1))
         with ThreadPoolExecutor(max_workers=1) as pool:
             pending = None  # (weights, history future) of the previous epoch
-            for _ in range(int(self.epochs)):
+            for epoch in range(n_epochs):
+                runner.set_rates(alpha_f * factors[epoch], alpha_b * factors[epoch])
                 runner.run(rng.permutation(n_samples))
                 weights = runner.snapshot()
                 if threaded:

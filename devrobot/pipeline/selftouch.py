@@ -232,12 +232,13 @@ def train_bal(
             encode_touch(mrfsoms, part, data.chips[part][test_rows]),
         )
     if settings.validation_fraction > 0:
-        fit_rows, val_rows = _validation_split(len(rows), settings.validation_fraction, seed)
+        fit_rows, val_rows = _validation_split(len(X), settings.validation_fraction, seed)
         validation = (X[val_rows], Y[val_rows])
         X, Y = X[fit_rows], Y[fit_rows]
     bal = BAL(
         hidden=settings.hidden, learning_rate=settings.learning_rate,
-        learning_rate_backward=settings.learning_rate_backward, epochs=settings.epochs,
+        learning_rate_backward=settings.learning_rate_backward,
+        learning_rate_decay=settings.learning_rate_decay, epochs=settings.epochs,
         weight_scale=settings.weight_scale, threshold=settings.threshold,
         enhancement=settings.enhancement, early_stopping=settings.early_stopping,
         early_stopping_target=settings.early_stopping_target, random_state=seed,

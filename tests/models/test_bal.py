@@ -461,3 +461,20 @@ def test_rejects_non_binary_targets():
     X, Y, _ = touch_task()
     with pytest.raises(ValueError, match="binary"):
         BAL(epochs=1).fit(X, Y * 0.5)
+
+
+def test_learning_rate_decay_schedule():
+    X = np.eye(4)
+    constant = BAL(hidden=3, epochs=20, learning_rate=0.5, random_state=0).fit(X, X)
+    decayed = BAL(hidden=3, epochs=20, learning_rate=0.5, learning_rate_decay=0.1, random_state=0)
+    decayed.fit(X, X)
+    # same first epoch (rate 0.5 both), then the decayed run moves less
+    assert decayed.history_["train_mse_forward"][0] == constant.history_["train_mse_forward"][0]
+    assert not np.allclose(decayed.weights_input_hidden_, constant.weights_input_hidden_)
+    # a decay of 1 is the constant rate exactly
+    same = BAL(hidden=3, epochs=20, learning_rate=0.5, learning_rate_decay=1.0, random_state=0)
+    np.testing.assert_array_equal(
+        same.fit(X, X).weights_input_hidden_, constant.weights_input_hidden_
+    )
+    with pytest.raises(ValueError, match="learning_rate_decay"):
+        BAL(learning_rate_decay=0.0).fit(X, X)

@@ -235,6 +235,17 @@ def test_bal_learns_from_unique_pairs_and_files_round_trip(data, soms_mrfs, tmp_
     assert "bal right_hand" in loaded.missing() and "filter" in loaded.missing()
 
 
+def test_thesis_early_stopping_on_a_share_of_the_unique_training_pairs(data, soms_mrfs):
+    soms, mrfs = soms_mrfs
+    settings = BALSettings(
+        hidden=8, epochs=6, early_stopping=True, early_stopping_target=0.0,
+        validation_fraction=0.25, unique_pairs=True,
+    )  # fmt: skip
+    bal = st.train_bal(data, soms, mrfs, "right_forearm", settings, seed=0)
+    assert bal.stopped_early_ and bal.n_epochs_ == 3  # target reached: stop after half
+    assert bal.n_features_in_ == 12 + 9 + 12 + 9
+
+
 def test_two_files_of_one_role_are_an_error_naming_both(soms_mrfs, tmp_path):
     soms, _ = soms_mrfs
     st.save_som(tmp_path / "a.npz", soms["left_hand"], "left_hand")
