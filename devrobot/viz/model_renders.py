@@ -44,10 +44,11 @@ __all__ = [
 N_SCENE_MOTORS = len(TORSO_MOTORS) + len(SIDES) * len(ARM_MOTORS)
 """35: torso, left arm, right arm (the `SelfTouchScene` motor vector)."""
 
-NEURON_RENDER_SIZE = 120  # pixels, square: a 9 x 12 map renders in a few seconds
+NEURON_RENDER_SIZE = 160  # pixels, square: 60 neurons of a 9 x 12 map render in a few seconds
 PREDICTION_RENDER_SIZE = 240
-NEURON_VIEW_DISTANCE_M = 1.0  # default neuron view: farther than the render default (0.72 m)
-NEURON_VIEW_SHIFT_M = 0.08  # and its target moved this far towards the chain's arm
+NEURON_VIEW_DISTANCE_M = 0.62  # default neuron view: closer than the render default (0.72 m),
+NEURON_VIEW_SHIFT_M = 0.05  # its target moved this far towards the chain's arm and forward,
+NEURON_VIEW_DROP_M = 0.02  # and this far down: both arms fill the image
 
 
 def _split_chain(chain: str) -> tuple[str, str]:
@@ -113,7 +114,7 @@ def som_neuron_motors(
 
 def _camera(camera: Camera | None, size: int, chain: str | None = None) -> Camera:
     """`camera`, or the render module's default view at size x size pixels; for a `chain`,
-    pulled back and shifted towards the chain's arm so that stretched-out arms stay in view."""
+    closer and centred between the hands, a little towards the chain's arm."""
     from devrobot.viz.render import DEFAULT_CAMERA
 
     if camera is not None:
@@ -124,7 +125,8 @@ def _camera(camera: Camera | None, size: int, chain: str | None = None) -> Camer
     side, _ = _split_chain(chain)
     x, y, z = view.target
     towards_arm = NEURON_VIEW_SHIFT_M if side == "left" else -NEURON_VIEW_SHIFT_M  # +y: left
-    return replace(view, target=(x, y + towards_arm, z), distance=NEURON_VIEW_DISTANCE_M)
+    target = (x + NEURON_VIEW_SHIFT_M, y + towards_arm, z - NEURON_VIEW_DROP_M)
+    return replace(view, target=target, distance=NEURON_VIEW_DISTANCE_M)
 
 
 def _shown_units(rows: int, cols: int, step: int, max_units: int | None):

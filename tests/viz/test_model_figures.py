@@ -320,7 +320,7 @@ def test_som_neuron_renders_on_the_map_grid(tmp_path, session_config, som):
     cells = unit_axes(fig)
     assert len(cells) == 12 and all(len(ax.images) == 1 for ax in cells)
     first, last = (np.asarray(cells[k].images[0].get_array()) for k in (0, 11))
-    assert first.shape == (120, 120, 3)
+    assert first.shape == (mr.NEURON_RENDER_SIZE, mr.NEURON_RENDER_SIZE, 3)
     # units 0 and 11 sit in opposite map corners: their arm poses, hence images, differ
     assert not np.allclose(som.weights_[0], som.weights_[11])
     assert np.mean(np.any(first != last, axis=-1)) > 0.005
