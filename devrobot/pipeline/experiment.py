@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from devrobot import __version__
-from devrobot.config import SelfTouchConfig, replace, to_dict
+from devrobot.config import SelfTouchConfig, from_dict, replace, to_dict
 from devrobot.io.atomic import atomic_write_json
 from devrobot.io.dataset_files import read_dataset
 from devrobot.pipeline.selftouch import evaluate_models, touch_data, train_models
@@ -207,8 +207,9 @@ def run_experiment(
         json.dumps({"config": to_dict(config), "devrobot_version": __version__})
     )
     if saved.exists():
-        previous = json.loads(saved.read_text())
-        if previous.get("config") != config_record["config"]:
+        # through the dataclass, so that a field added since (with its default) still matches
+        record = json.loads(saved.read_text()).get("config", {})
+        if from_dict(SelfTouchConfig, record, str(saved)) != config:
             raise ValueError(
                 f"{saved}: this directory holds an experiment with another config; "
                 "choose another --out or delete it"
