@@ -86,7 +86,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 DEMO_MODELS = {  # the main job's model settings: the thesis' maps, fewer epochs (minutes)
     "som": {"epochs": 100},
     "mrfsom": {"forearm_sizes": (1, 2, 3, 4), "epochs": 20},
-    "bal": {"hidden": 200, "epochs": 150},
+    "bal": {"epochs": 40},
     "filter": {"epochs": 60},
 }
 

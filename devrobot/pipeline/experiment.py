@@ -101,12 +101,17 @@ class ExperimentResult:
     def line(self) -> str:
         metrics = self.results["metrics"]
 
+        n_seeds = len(self.results["seeds"])
+
         def show(key: str) -> str:
             value = metrics.get(key)
-            return "n/a" if value is None else f"{value['mean']:.1%} ± {value['std']:.1%}"
+            if value is None:
+                return "n/a"
+            spread = f" ± {value['std']:.1%}" if n_seeds > 1 else ""
+            return f"{value['mean']:.1%}{spread}"
 
         return (
-            f"experiment {self.results['name']}: {len(self.results['seeds'])} seeds, complete "
+            f"experiment {self.results['name']}: {n_seeds} seed{'s' * (n_seeds > 1)}, complete "
             f"model {show('complete.success_strict')} strict, "
             f"{show('complete.success_neighbors')} with neighbours, filter "
             f"{show('filter.acc_test')}; {self.wall_s:.0f} s -> {self.out / 'results.json'}"
