@@ -299,9 +299,10 @@ def test_bad_grid_is_a_clear_error(dataset_dir, capsys):
 
 
 # --- the experiment -----------------------------------------------------------------------------
-def test_experiment_config_file_loads_and_rejects_unknown_keys(tmp_path):
-    config = load_config(REPO / "experiments" / "selftouch.toml", SelfTouchConfig)
-    assert len(config.seeds) >= 5 and config.samples == 10_000
+@pytest.mark.parametrize("name", ["selftouch", "selftouch-large-maps"])
+def test_experiment_config_file_loads_and_rejects_unknown_keys(tmp_path, name):
+    config = load_config(REPO / "experiments" / f"{name}.toml", SelfTouchConfig)
+    assert config.name == name and len(config.seeds) >= 5 and config.samples == 10_000
     assert config.bal.threshold == 0.4 and config.filter.hidden == (64, 70)
     bad = tmp_path / "bad.toml"
     bad.write_text("[bal]\nhiden = 3\n")
