@@ -210,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from devrobot.bench.sim import format_bench, run_sim_bench
+
     ours = run_sim_bench(quick=args.quick, cpu=args.cpu)
     print(format_bench(ours))
     print()
