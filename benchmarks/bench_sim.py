@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -30,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run from a checkout without installing the package
     sys.path.insert(0, str(ROOT))
-from devrobot.bench.peer import PEER_PREAMBLE  # noqa: E402
+from devrobot.bench.peer import PEER_PREAMBLE, run_peer_script  # noqa: E402
 
 DEFAULT_PEER_PYTHON = ROOT / ".venv-peer" / "bin" / "python"
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "sim.json"
@@ -136,24 +134,8 @@ def run_peer(
     with tempfile.TemporaryDirectory(prefix="pycub-bench-") as tmp:
         args = {"cpu": cpu, "steps": steps, "warmup": warmup, "config": "skin_test.yaml",
                 "tmp": tmp}  # fmt: skip
-        script = Path(tmp) / "peer_bench.py"
-        script.write_text(PEER_SCRIPT)
-        env = {**os.environ, "PYTHONNOUSERSITE": "1"}
-        env.pop("PYTHONPATH", None)
-        try:
-            proc = subprocess.run(
-                [str(python), str(script), json.dumps(args)], cwd=tmp, env=env,
-                capture_output=True, text=True, timeout=timeout,
-            )  # fmt: skip
-        except subprocess.TimeoutExpired:
-            return None, f"the peer did not finish within {timeout:.0f} s"
-        except OSError as exc:
-            return None, f"cannot start {python}: {exc}"
-    for line in proc.stdout.splitlines():
-        if line.startswith(PEER_MARK):
-            return json.loads(line[len(PEER_MARK) :]), ""
-    tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-12:])
-    return None, f"the peer exited with status {proc.returncode}:\n{tail}"
+        return run_peer_script(python, PEER_SCRIPT, args, cwd=tmp, mark=PEER_MARK,
+                               timeout=timeout)  # fmt: skip
 
 
 def compare(ours: dict, peer: dict | None) -> dict:

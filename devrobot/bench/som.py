@@ -43,9 +43,7 @@ Targets are reported (`met`), never asserted here.
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -56,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from devrobot.bench.peer import PEER_PREAMBLE
+from devrobot.bench.peer import PEER_PREAMBLE, run_peer_script
 from devrobot.bench.sim import machine_info, pinned_to_cpu
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -302,26 +300,15 @@ def run_somoclu(
             "radius0": float(radius0), "radiusN": float(radius_end),
             "std_coeff": float(1.0 / np.sqrt(2.0)), "repeats": int(repeats),
         }  # fmt: skip
-        env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONNOUSERSITE": "1"}
-        env.pop("PYTHONPATH", None)
-        try:
-            proc = subprocess.run(
-                [str(python), "-c", SOMOCLU_SCRIPT, json.dumps(args)], cwd=tmp, env=env,
-                capture_output=True, text=True, timeout=timeout,
-            )  # fmt: skip
-        except subprocess.TimeoutExpired:
-            return None, f"somoclu did not finish within {timeout:.0f} s ({python})"
-        except OSError as exc:
-            return None, f"cannot start {python}: {exc}"
-        for line in proc.stdout.splitlines():
-            if line.startswith(PEER_MARK):
-                result = json.loads(line[len(PEER_MARK) :])
-                result["codebook"] = np.load(Path(tmp) / "codebook.npy").astype(np.float64)
-                result["python"] = str(python)
-                return result, ""
-    lines = (proc.stderr or proc.stdout).strip().splitlines()
-    tail = lines[-1] if lines else "(no output)"
-    return None, f"{python}: exit status {proc.returncode}: {tail}"
+        result, why = run_peer_script(
+            python, SOMOCLU_SCRIPT, args, cwd=tmp, mark=PEER_MARK, timeout=timeout,
+            env={"OMP_NUM_THREADS": "1"},
+        )  # fmt: skip
+        if result is None:
+            return None, f"somoclu: {why}"
+        result["codebook"] = np.load(Path(tmp) / "codebook.npy").astype(np.float64)
+        result["python"] = str(python)
+        return result, ""
 
 
 def _bench_batch(

@@ -114,22 +114,20 @@ def touch_data(dataset: Dataset, samples: int = 0) -> TouchData:
     """`TouchData` of a dataset; `samples` > 0 keeps only the first `samples` rows in time order
     (their recorded rows and mirror images alike)."""
     from devrobot.data.preprocess import PreprocessConfig
+    from devrobot.models.touch_filter import touch_labels_from_dataset  # no TensorFlow import
 
     frame = dataset.frame
     if samples:
         order = np.argsort(frame["time"].to_numpy(), kind="stable")[:samples]
         frame = frame.iloc[np.sort(order)]
         dataset = Dataset(dataset.path, frame, dataset.card, dataset.build)
-    chips = {part: dataset.chips(part) for part in SKIN_PARTS}
-    touched = np.zeros(len(frame), dtype=bool)
-    for values in chips.values():
-        touched |= values.any(axis=1)
+    joints, touched, split = touch_labels_from_dataset(dataset)
     ranges = PreprocessConfig.from_dict(dataset.build["config"]).normalization_ranges()
     return TouchData(
-        joints=dataset.normalized_joints,
-        chips=chips,
-        touched=touched,
-        split=frame["split"].to_numpy(dtype=str),
+        joints=joints,
+        chips={part: dataset.chips(part) for part in SKIN_PARTS},
+        touched=touched.astype(bool),
+        split=split,
         ranges=ranges,
         motors=dataset.joints,
     )
@@ -345,6 +343,7 @@ def train_models(
     """Train all models of one run; each model gets its own child seed of `seed`."""
     seeds = np.random.SeedSequence(seed).generate_state(16)
     models = SelfTouchModels()
+    has_touch = len(data.rows("train", touch_only=True)) > 0
 
     def timed(name: str, fit: Callable[[], Any]) -> Any:
         start = time.perf_counter()
@@ -353,7 +352,7 @@ def train_models(
         progress(f"  {name}: {models.seconds[name]:.1f} s")
         return model
 
-    if som.train_rows == "touch" and not len(data.rows("train", touch_only=True)):
+    if som.train_rows == "touch" and not has_touch:
         progress("  no touch in the training split: SOMs trained on every training row")
         som = replace(som, train_rows="all")
     for k, chain in enumerate(CHAINS):
@@ -364,9 +363,9 @@ def train_models(
         models.mrfsoms[kind] = timed(
             f"mrfsom {kind}", lambda kd=kind, k=k: train_mrfsom(kd, mrfsom, int(seeds[4 + k]))
         )
-    if not len(data.rows("train", touch_only=True)):
+    if not has_touch:
         progress("  no touch in the training split: no BAL associators")
-    for k, part in enumerate(SKIN_PARTS if len(data.rows("train", touch_only=True)) else ()):
+    for k, part in enumerate(SKIN_PARTS if has_touch else ()):
         models.bals[part] = timed(
             f"bal {part}",
             lambda p=part, k=k: train_bal(

@@ -48,17 +48,16 @@ def _noop(_: str) -> None:
     return None
 
 
+def _with_torso(arms_deg: np.ndarray) -> np.ndarray:
+    """(n, 35) scene motor vectors from (n, 32) arm joints in degrees: torso at 0 (locked)."""
+    arms = np.atleast_2d(arms_deg)
+    return np.hstack([np.zeros((len(arms), len(TORSO_MOTORS))), arms])
+
+
 def _base_motors(data: TouchData) -> np.ndarray:
     """(35,) degrees: torso at 0 (locked at rest), arms at the median touch configuration."""
     rows = data.rows("all", touch_only=True)
-    arms = np.median(data.motors[rows] if len(rows) else data.motors, axis=0)
-    return np.concatenate([np.zeros(len(TORSO_MOTORS)), arms])
-
-
-def _scene_motors(data: TouchData, normalized: np.ndarray) -> np.ndarray:
-    """(n, 35) degrees from (n, 32) normalized joints, torso at 0."""
-    degrees = denormalize_joints(normalized, data.ranges)
-    return np.hstack([np.zeros((len(degrees), len(TORSO_MOTORS))), degrees])
+    return _with_torso(np.median(data.motors[rows] if len(rows) else data.motors, axis=0))[0]
 
 
 def backward_prediction_pairs(
@@ -86,8 +85,8 @@ def backward_prediction_pairs(
         winners = np.argmax(reconstruction[:, start : start + units], axis=1)
         predicted[:, list(columns)] = som.weights_[winners]
         start += units
-    originals = np.hstack([np.zeros((len(rows), len(TORSO_MOTORS))), data.motors[rows]])
-    pairs = list(zip(originals, _scene_motors(data, predicted)))
+    originals = _with_torso(data.motors[rows])
+    pairs = list(zip(originals, _with_torso(denormalize_joints(predicted, data.ranges))))
     titles = [f"test row {int(r)}: {part.replace('_', ' ')} touched" for r in rows]
     return pairs, titles
 
