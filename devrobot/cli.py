@@ -83,17 +83,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-DEMO_MODELS = {  # the main job's model settings: the thesis' maps, fewer epochs (minutes)
-    "som": {"epochs": 100},
-    "mrfsom": {"forearm_sizes": (1, 2, 3, 4), "epochs": 20},
-    "bal": {"epochs": 40},
-    "filter": {"epochs": 60},
-}
-
-
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on defaults: a short self-touch babbling session, its dataset, every model
-    of the self-touch pipeline trained and evaluated, and a report."""
+    """The main job on defaults: one seed of the self-touch experiment with fewer babbling
+    moves -- kinematic self-touch babbling, its dataset, every model of the pipeline trained
+    with the experiment's settings (`devrobot.config.SelfTouchConfig`) and evaluated, and a
+    report."""
     from devrobot.config import SelfTouchConfig
     from devrobot.io.atomic import atomic_write_text
     from devrobot.pipeline.experiment import print_progress, run_experiment
@@ -101,10 +95,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     base = SelfTouchConfig()
-    changes = {f"{stage}.{key}": value for stage, keys in DEMO_MODELS.items()
-               for key, value in keys.items()}  # fmt: skip
-    config = replace(base, name="demo", seeds=(args.seed,), duration=args.duration, **changes)
+    config = replace(base, name="demo", seeds=(args.seed,), workers=1,
+                     session=replace(base.session, samples=args.samples))  # fmt: skip
     progress = (lambda line: None) if args.no_progress else print_progress
+    progress(f"demo: the settings of devrobot.config.SelfTouchConfig (experiments/selftouch.toml)"
+             f" with 1 seed ({args.seed}) and {args.samples:,} babbling moves")  # fmt: skip
     result = run_experiment(config, out, progress=progress)
     babble = out / f"seed-{args.seed}" / "babble"
     session_report = write_report(babble)
@@ -117,7 +112,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             "joint trajectories, touch timeline, renders).\n\n## Targets", 1,
         ))  # fmt: skip
     print(result.line())
-    print(f"demo: {args.duration:g} s of babbling, dataset {babble.parent / 'dataset'}, "
+    print(f"demo: {args.samples:,} babbling moves, dataset {babble.parent / 'dataset'}, "
           f"models {babble.parent / 'models'}, report {report}")  # fmt: skip
     return 0
 
@@ -151,103 +146,41 @@ def _grid(text: str | None) -> tuple[int, int] | None:
     return int(rows), int(cols)
 
 
-def _model_path(out: str | None, suffix: str) -> Path:
-    if not out:
-        raise ConfigError("train needs --out PATH")
-    path = Path(out)
-    path = path if path.suffix == suffix else path.with_name(path.name + suffix)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
-
-
 def _settings_changes(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
     return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    """Train one self-touch model and write it (SPEC 6.1-6.4)."""
-    from devrobot.config import BALSettings, FilterSettings, MRFSOMSettings, SOMSettings
-    from devrobot.io.dataset_files import read_dataset
+    """Train the models of one self-touch stage and write them (SPEC 6.1-6.4)."""
     from devrobot.pipeline import selftouch as st
+    from devrobot.pipeline.selftouch_stages import train_stage
 
-    seed = args.seed
-    if args.model == "mrfsom":
-        kind = args.part or "forearm"
-        if kind not in st.MRF_REGIONS:
-            raise ConfigError(f"train mrfsom --part must be forearm or hand, not {kind!r}")
-        if args.mask and args.mask != st.MRF_REGIONS[kind]:
+    if args.model == "mrfsom" and args.mask and args.part not in (None, "all"):
+        if args.mask != st.MRF_REGIONS.get(args.part, args.mask):
             raise ConfigError(
-                f"--mask for the {kind} is {st.MRF_REGIONS[kind]!r}, not {args.mask!r}"
+                f"--mask for the {args.part} is {st.MRF_REGIONS[args.part]!r}, not {args.mask!r}"
             )
-        settings = replace(MRFSOMSettings(), **_settings_changes(args, ("epochs",)))
-        model = st.train_mrfsom(kind, settings, seed, grid=_grid(args.grid))
-        path = st.save_mrfsom(_model_path(args.out, ".npz"), model, kind)
-        print(f"train mrfsom: {kind} {model.grid[0]}x{model.grid[1]}, {settings.epochs} epochs "
-              f"on every synthetic touch of sizes {list(getattr(settings, kind + '_sizes'))} "
-              f"-> {path}")  # fmt: skip
-        return 0
-    if not args.dataset:
-        raise ConfigError(f"train {args.model} needs a DATASET folder")
-    data = st.touch_data(read_dataset(args.dataset))
-    if args.model == "som":
-        chain = args.part or "left_forearm"
-        settings = replace(
-            SOMSettings(), **_settings_changes(args, ("epochs", "topology", "algorithm"))
-        )
-        model = st.train_som(data, chain, settings, seed, grid=_grid(args.grid))
-        path = st.save_som(_model_path(args.out, ".npz"), model, chain)
-        test = data.rows("test", touch_only=settings.train_rows == "touch")
-        qe = model.quantization_error(data.joints[test][:, list(st.CHAINS[chain])])
-        print(f"train som: {chain} {model.grid[0]}x{model.grid[1]}, {settings.epochs} epochs, "
-              f"quantization error test {qe:.5f} -> {path}")  # fmt: skip
-    elif args.model == "bal":
-        part = args.touched or "right_hand"
-        path = _model_path(args.out, ".npz")
-        models = st.load_models(args.models or path.parent)
-        needed = [n for n in models.missing() if n.startswith(("som", "mrfsom"))]
-        if needed:
-            raise ConfigError(
-                f"train bal needs the SOMs and MRF-SOMs in --models "
-                f"({args.models or path.parent}); missing: {', '.join(needed)}"
-            )
-        settings = replace(BALSettings(), **_settings_changes(args, ("hidden", "epochs")))
-        model = st.train_bal(data, models.soms, models.mrfsoms, part, settings, seed)
-        st.save_bal(path, model, part)
-        history = model.history_
-        test_error = history.get("validation_error_forward", [float("nan")])[-1]
-        print(f"train bal: {part}, hidden {settings.hidden}, {model.n_epochs_} epochs, "
-              f"test accuracy {1 - test_error:.1%} -> {path}")  # fmt: skip
-    else:
-        settings = replace(FilterSettings(), **_settings_changes(args, ("epochs",)))
-        model = st.train_filter(data, settings, seed)
-        path = model.save(_model_path(args.out, ".keras"), {"role": "filter"})
-        test = data.rows("test")
-        accuracy = float((model.predict(data.joints[test]) == data.touched[test]).mean())
-        print(f"train filter: {settings.epochs} epochs, test accuracy {accuracy:.1%} -> {path}")
+    names = {"som": ("epochs", "topology", "algorithm"), "mrfsom": ("epochs",),
+             "bal": ("hidden", "epochs"), "filter": ("epochs",)}[args.model]  # fmt: skip
+    lines = train_stage(
+        args.model, args.dataset, out=args.out, part=args.touched or args.part,
+        models_dir=args.models, config_file=args.config,
+        overrides=_settings_changes(args, names), grid=_grid(args.grid), seed=args.seed,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    )  # fmt: skip
+    print("\n".join(lines))
     return 0
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Score a directory of self-touch models on a dataset; tables, figures, results.json."""
-    from devrobot.config import SOMSettings
-    from devrobot.io.atomic import atomic_write_json
-    from devrobot.io.dataset_files import read_dataset
-    from devrobot.pipeline import selftouch as st
-    from devrobot.pipeline.selftouch_report import write_evaluation_report
+    from devrobot.pipeline.selftouch_stages import evaluate_stage
 
-    models = st.load_models(args.models)
-    data = st.touch_data(read_dataset(args.dataset))
-    metrics = st.evaluate_models(models, data, SOMSettings(), args.readout)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    record = {"dataset": str(args.dataset), "models": str(args.models), "metrics": metrics}
-    atomic_write_json(out / "results.json", record)
-    report = write_evaluation_report(models, data, metrics, out, renders=not args.no_renders)
-    missing = models.missing()
-    success = metrics.get("complete.success_strict")
-    summary = (f"complete model {success:.1%} strict" if success is not None
-               else f"complete model not scored (missing {', '.join(missing)})")  # fmt: skip
-    print(f"evaluate selftouch: {summary}; {out / 'results.json'}, {report}")
+    print(evaluate_stage(
+        args.dataset, args.models, args.out, config_file=args.config, readout=args.readout,
+        renders=not args.no_renders,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    ))  # fmt: skip
     return 0
 
 
@@ -381,7 +314,8 @@ def build_parser() -> argparse.ArgumentParser:
         "demo", help="main job: short babbling session -> dataset -> every model -> report"
     )
     d.add_argument("--out", default="runs/demo")
-    d.add_argument("--duration", type=float, default=120.0)
+    d.add_argument("--samples", type=int, default=4000,
+                   help="kinematic babbling moves (settled poses) of the one seed")  # fmt: skip
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--no-progress", action="store_true")
     d.set_defaults(func=cmd_demo)
@@ -407,9 +341,9 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train one self-touch model (SOM, MRF-SOM, BAL, filter)")
     t.add_argument("model", choices=["som", "mrfsom", "bal", "filter"])
     t.add_argument("dataset", nargs="?", help="dataset folder (not needed for mrfsom)")
-    t.add_argument("--part", help="som: left_forearm|left_hand|right_forearm|right_hand; "
-                   "mrfsom: forearm|hand")  # fmt: skip
-    t.add_argument("--touched", help="bal: the touched skin part it predicts")
+    t.add_argument("--part", help="som: left_forearm|left_hand|right_forearm|right_hand|all; "
+                   "mrfsom: forearm|hand|all; bal: a skin part or all (default all)")  # fmt: skip
+    t.add_argument("--touched", help="bal: the touched skin part it predicts (or all)")
     t.add_argument("--grid", help="map size ROWSxCOLS (som, mrfsom)")
     t.add_argument("--mask", choices=["quadrants", "fingers_palm"], help="mrfsom regions")
     t.add_argument("--topology", choices=["rectangular", "hexagonal"])
@@ -417,8 +351,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--epochs", type=int)
     t.add_argument("--hidden", type=int, help="bal: hidden units")
     t.add_argument("--models", help="bal: folder with the SOMs and MRF-SOMs (default: --out's)")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--out", help="model file (.npz; filter: .keras)")
+    t.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults, "
+                   "which experiments/selftouch.toml uses)")  # fmt: skip
+    t.add_argument("--seed", type=int, default=1, help="run seed (the experiment's seed S "
+                   "trains the same models)")  # fmt: skip
+    t.add_argument("--out", help="model file (.npz; filter: .keras), or a folder with --part all")
     t.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="score trained models on a dataset, with figures")
@@ -427,9 +364,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--models", required=True, help="folder with every model file")
     ev.add_argument("--out", required=True, help="report folder")
     ev.add_argument("--no-renders", action="store_true", help="skip the PyBullet renders")
+    ev.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults)")
     ev.add_argument(
-        "--readout", choices=["winner", "threshold"], default="winner",
-        help="BAL output rule; threshold = the thesis' (every unit above 0.4)",
+        "--readout", choices=["winner", "threshold"],
+        help="BAL output rule (default: the config's); threshold = the thesis' (every unit "
+        "above 0.4)",
     )  # fmt: skip
     ev.set_defaults(func=cmd_evaluate)
 

@@ -325,10 +325,10 @@ class MRFSOMSettings:
 
     forearm_grid: tuple[int, int] = (12, 9)
     hand_grid: tuple[int, int] = (7, 7)
-    forearm_sizes: tuple[int, ...] = (1, 2, 3, 4, 5, 6, 7)
+    forearm_sizes: tuple[int, ...] = (1, 2, 3, 4, 5)
     hand_sizes: tuple[int, ...] = (1, 2, 3, 4)
     overlap: int = 1
-    epochs: int = 50
+    epochs: int = 30
     alpha_start: float = 0.5
     alpha_end: float = 0.01
 
@@ -368,19 +368,18 @@ class BALSettings:
     enhancement: tuple[float, float, float] | None = None
     early_stopping: bool = False
     early_stopping_target: float = 0.8
-    validation_fraction: float = 0.0
+    restore_best: bool = True
     unique_pairs: bool = False
     readout: str = "winner"
+    encoding: str = "thesis"
 
     def __post_init__(self) -> None:
         if self.hidden < 1 or self.epochs < 1:
             raise ConfigError("bal: hidden and epochs must be >= 1")
-        if not 0.0 <= self.validation_fraction < 1.0:
-            raise ConfigError("bal.validation_fraction must be in [0, 1)")
-        if self.early_stopping and self.validation_fraction == 0.0:
-            raise ConfigError("bal.early_stopping needs bal.validation_fraction > 0")
         if self.readout not in ("threshold", "winner"):
             raise ConfigError(f"bal.readout must be 'threshold' or 'winner', got {self.readout!r}")
+        if self.encoding not in ("thesis", "part"):
+            raise ConfigError(f"bal.encoding must be 'thesis' or 'part', got {self.encoding!r}")
 
 
 @dataclass(frozen=True)
@@ -397,18 +396,33 @@ class FilterSettings:
             raise ConfigError("filter: hidden widths, epochs and batch_size must be >= 1")
 
 
+SELFTOUCH_SESSION = SessionConfig(
+    mode="kinematic", samples=10_000, torso=TorsoConfig(hand_joints="spread")
+)
+"""The self-touch experiment's babbling: 10,000 settled poses per seed (kinematic random-step
+moves that stop at first contact, one labelled pose per move, as the thesis' ~10,000 samples),
+with the finger spread (hand_finger, Table 3.2's [40, 58] deg) articulated and babbled."""
+
+
 @dataclass(frozen=True)
 class SelfTouchConfig:
-    """A self-touch experiment (`devrobot experiment run`): for every seed, babble
-    `duration` simulated seconds with `session` (its seed replaced by the experiment seed),
-    build the dataset, train every model, evaluate the complete model on the test split.
-    `samples`, if > 0, caps the dataset rows used per seed (the first rows in time order)."""
+    """A self-touch experiment (`devrobot experiment run`), and the single source of the
+    self-touch defaults (the demo and every `devrobot train` stage use these).
+
+    For every seed: babble with `session` (its seed replaced by the experiment seed), build the
+    dataset (one settled pose per move, split by move into train / val / test), train every
+    model on "train", score "val" and "test". `check_duration` > 0 also records that many
+    simulated seconds of *dynamic* random-step babbling per seed and scores the models on its
+    settled poses: a check of the kinematic labels against the full physics. `samples`, if
+    > 0, caps the dataset rows used per seed (the first rows in time order). `workers`: seeds
+    run in parallel processes (results do not depend on it)."""
 
     name: str = "selftouch"
     seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
-    duration: float = 80.0
+    session: SessionConfig = SELFTOUCH_SESSION
+    check_duration: float = 60.0
     samples: int = 0
-    session: SessionConfig = SessionConfig()
+    workers: int = 2
     som: SOMSettings = SOMSettings()
     mrfsom: MRFSOMSettings = MRFSOMSettings()
     bal: BALSettings = BALSettings()
@@ -417,8 +431,10 @@ class SelfTouchConfig:
     def __post_init__(self) -> None:
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise ConfigError("seeds must be a non-empty list of distinct integers")
-        if self.duration <= 0 or self.samples < 0:
-            raise ConfigError("duration must be > 0 and samples >= 0")
+        if self.check_duration < 0 or self.samples < 0:
+            raise ConfigError("check_duration and samples must be >= 0")
+        if self.workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {self.workers}")
 
 
 # --- loading and saving -------------------------------------------------------------------------
@@ -523,6 +539,7 @@ __all__ = [
     "PhysicsConfig",
     "PortsConfig",
     "RandomStepConfig",
+    "SELFTOUCH_SESSION",
     "SOMSettings",
     "SelfTouchConfig",
     "SessionConfig",

@@ -803,6 +803,11 @@ class BAL(BaseEstimator):
         Requires ``fit(..., validation=(X_val, Y_val))``.
     early_stopping_target : float
         Validation accuracy that stops training (thesis: 0.8).
+    restore_best : bool
+        Keep the weights of the epoch with the lowest validation forward error (exact-match,
+        `threshold` rule) instead of the last epoch's. Online BAL with a constant rate keeps
+        oscillating from epoch to epoch; this picks the best point of the run on the
+        validation set. Requires ``fit(..., validation=(X_val, Y_val))``.
     random_state : int or None
         Seed of the Generator built in ``fit`` (initial weights and per-epoch sample order).
 
@@ -816,6 +821,7 @@ class BAL(BaseEstimator):
         samples) and exact-match classification error, forward (y^F vs Y) and backward
         (x^B vs X), on the training set and, if given, on the validation set.
     n_epochs_ : int, epochs actually run.
+    best_epoch_ : int, the epoch (1-based) whose weights were kept.
     stopped_early_ : bool
     """
 
@@ -831,6 +837,7 @@ class BAL(BaseEstimator):
         enhancement: tuple[float, float, float] | None = None,
         early_stopping: bool = False,
         early_stopping_target: float = 0.8,
+        restore_best: bool = False,
         random_state: int | None = None,
     ):
         self.hidden = hidden
@@ -843,6 +850,7 @@ class BAL(BaseEstimator):
         self.enhancement = enhancement
         self.early_stopping = early_stopping
         self.early_stopping_target = early_stopping_target
+        self.restore_best = restore_best
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -884,8 +892,10 @@ class BAL(BaseEstimator):
             if Y_val.shape[1] != Y.shape[1]:
                 raise ValueError("validation targets have the wrong number of outputs")
             validation = _Split(X_val, Y_val)
-        elif self.early_stopping:
-            raise ValueError("early_stopping needs fit(..., validation=(X_val, Y_val))")
+        elif self.early_stopping or self.restore_best:
+            raise ValueError(
+                "early_stopping and restore_best need fit(..., validation=(X_val, Y_val))"
+            )
 
         rng = np.random.default_rng(self.random_state)
         n_in, n_out, n_hid = X.shape[1], Y.shape[1], int(self.hidden)
@@ -933,6 +943,7 @@ class BAL(BaseEstimator):
             return [(name, _split_history(data, weights, threshold)) for name, data in splits]
 
         final = None
+        best = None  # (validation forward error, weights, epoch) of the best epoch so far
         n_epochs = int(self.epochs)
         alpha_f, alpha_b = self._rates()
         # α(e) = α decay^((e−1)/(epochs−1)): the SOM's exponential schedule (SPEC 6.1)
@@ -948,16 +959,34 @@ class BAL(BaseEstimator):
                 else:
                     future = Future()
                     future.set_result(scores(weights))
-                if pending is not None and self._append_history(pending[1]):
-                    final = pending[0]
-                    break
+                if pending is not None:
+                    stop = self._append_history(pending[1])
+                    best = self._better(best, pending[0])
+                    if stop:
+                        final = pending[0]
+                        break
                 pending = (weights, future)
             else:
                 self._append_history(pending[1])
+                best = self._better(best, pending[0])
                 final = pending[0]
+        if self.restore_best:
+            final = best[1]
+            self.best_epoch_ = best[2]
+        else:
+            self.best_epoch_ = self.n_epochs_
         w_ih, w_ho, m_oh, m_hi = (np.ascontiguousarray(w) for w in final)
         self.weights_input_hidden_, self.weights_hidden_output_ = w_ih, w_ho
         self.weights_output_hidden_, self.weights_hidden_input_ = m_oh, m_hi
+
+    def _better(self, best, weights):
+        """The best (validation error, weights, epoch) after the epoch just recorded."""
+        if not self.restore_best:
+            return None
+        error = self.history_["validation_error_forward"][-1]
+        if best is None or error < best[0]:
+            return (error, weights, self.n_epochs_)
+        return best
 
     def _append_history(self, future) -> bool:
         """Record one finished epoch; True if the early-stopping rule stops after it."""

@@ -1,33 +1,39 @@
 """The self-touch experiment (`devrobot experiment run experiments/selftouch.toml`).
 
-For every seed of a `SelfTouchConfig`: babble, build the dataset, train every model, evaluate
-(`devrobot.pipeline.selftouch`), then aggregate the numbers over the seeds into `results.json`
-and write the report with the tables (side by side with the thesis' numbers, SPEC 7) and the
-figures. Layout of the output directory::
+For every seed of a `SelfTouchConfig`: babble, build the dataset (one settled pose per move,
+split by move), train every model, evaluate (`devrobot.pipeline.selftouch`), then aggregate
+the numbers over the seeds into `results.json` and write the report with the tables (side by
+side with the thesis' numbers, `devrobot.pipeline.reference`) and the figures. Layout of the
+output directory::
 
     <out>/config.json                  the experiment config
     <out>/seed-<s>/babble/             the session's dumps (yarpdatadumper) + ground truth
     <out>/seed-<s>/dataset/            its dataset
+    <out>/seed-<s>/check/, check-dataset/  the dynamic label check (with `check_duration`)
     <out>/seed-<s>/models/             every model file
     <out>/seed-<s>/metrics.json        that seed's numbers (flat keys, see `evaluate_models`)
     <out>/results.json                 mean / std / values per key over the seeds
     <out>/report.md, <out>/figures/    the report
 
-A killed run resumes: a seed with `metrics.json` is done and skipped, a babbling session
-without `summary.json` continues from its checkpoint, a dataset directory that exists is
-reused (the dataset writer renames a complete directory into place, so it is never partial).
-Same config -> same dumps, datasets, models and numbers.
+Seeds run in `config.workers` processes; each seed's numbers depend only on the config and
+the seed (every library is pinned to one thread in a seed's process), so the worker count
+does not change them. A killed run resumes: a seed with `metrics.json` is done and skipped, a
+babbling session without `summary.json` continues from its checkpoint, a dataset directory
+that exists is reused (the dataset writer renames a complete directory into place).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +43,14 @@ from devrobot import __version__
 from devrobot.config import SelfTouchConfig, from_dict, replace, to_dict
 from devrobot.io.atomic import atomic_write_json
 from devrobot.io.dataset_files import read_dataset
-from devrobot.pipeline.selftouch import evaluate_models, touch_data, train_models
+from devrobot.pipeline.reference import BASELINES, TARGETS, THESIS
+from devrobot.pipeline.selftouch import (
+    evaluate_complete,
+    evaluate_models,
+    filter_accuracy,
+    touch_data,
+    train_models,
+)
 
 __all__ = [
     "RESULT_KEYS",
@@ -48,36 +61,16 @@ __all__ = [
     "run_seed",
 ]
 
-THESIS: dict[str, Any] = {
-    # seed 001 Table 5.1: SOM quantization error train / test
-    "som.left_hand.qe_train": 0.0068, "som.left_hand.qe_test": 0.0112,
-    "som.left_forearm.qe_train": 0.02156, "som.left_forearm.qe_test": 0.02177,
-    "som.right_hand.qe_train": 0.00683, "som.right_hand.qe_test": 0.01128,
-    "som.right_forearm.qe_train": 0.02174, "som.right_forearm.qe_test": 0.02130,
-    # Table 5.2: BAL accuracy train / test
-    "bal.left_hand.acc_train": 0.8642, "bal.left_hand.acc_test": 0.8028,
-    "bal.left_forearm.acc_train": 0.7627, "bal.left_forearm.acc_test": 0.8031,
-    "bal.right_forearm.acc_train": 0.7717, "bal.right_forearm.acc_test": 0.8049,
-    "bal.right_hand.acc_train": 0.8412, "bal.right_hand.acc_test": 0.8154,
-    # section 6.2: filter; Tables 6.1 / 6.2 (T0-dumped.data): complete model
-    "filter.acc_train": 0.985, "filter.acc_test": 0.90,
-    "complete.success_strict": 0.80, "complete.success_neighbors": 0.83,
-}  # fmt: skip
-"""The thesis' numbers (SPEC 7) under the keys of `results.json`."""
-
-TARGETS: dict[str, tuple[str, float]] = {
-    "bal.*.acc_test": (">=", 0.90),
-    "filter.acc_test": (">=", 0.95),
-    "complete.success_strict": (">=", 0.90),
-    "complete.success_neighbors": (">=", 0.93),
-}
-"""Issue 4's targets: key pattern -> (comparison, value), checked on the mean over seeds."""
-
 RESULT_KEYS = (
     "som.<chain>.qe_train", "som.<chain>.qe_test", "som.<chain>.te_test",
-    "bal.<part>.acc_train", "bal.<part>.acc_test", "filter.acc_train", "filter.acc_test",
+    "bal.<part>.acc_train", "bal.<part>.acc_val", "bal.<part>.acc_test",
+    "filter.acc_train", "filter.acc_test",
     "complete.success_strict", "complete.success_neighbors",
+    "complete.touch.success_strict", "complete.touch.success_neighbors",
     "complete.counts.{correct,ghost,missed,other}",
+    "baseline.no_touch.success", "baseline.nearest_neighbour.success_strict",
+    "baseline.nearest_neighbour.touch.success_strict",
+    "split.leak.median_nn_distance", "split.leak.random_split_median_nn_distance",
 )  # fmt: skip
 """The stable keys of `results.json["metrics"]` (each {"mean", "std", "values"})."""
 
@@ -112,56 +105,111 @@ class ExperimentResult:
 
         return (
             f"experiment {self.results['name']}: {n_seeds} seed{'s' * (n_seeds > 1)}, complete "
-            f"model {show('complete.success_strict')} strict, "
-            f"{show('complete.success_neighbors')} with neighbours, filter "
-            f"{show('filter.acc_test')}; {self.wall_s:.0f} s -> {self.out / 'results.json'}"
+            f"model {show('complete.success_strict')} strict "
+            f"({show('complete.touch.success_strict')} of touch rows; 1-NN baseline "
+            f"{show('baseline.nearest_neighbour.success_strict')}, no touch "
+            f"{show('baseline.no_touch.success')}), filter {show('filter.acc_test')}; "
+            f"{self.wall_s:.0f} s -> {self.out / 'results.json'}"
             + (f", {self.report}" if self.report else "")
         )
+
+
+def _pin_threads() -> None:
+    """One thread for BLAS and TensorFlow in this process: a seed's numbers then do not depend
+    on how many seeds run beside it (call before TensorFlow is imported)."""
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+    os.environ.setdefault("TF_NUM_INTRAOP_THREADS", "1")
+    os.environ.setdefault("TF_NUM_INTEROP_THREADS", "1")
+
+
+def _babble(session_config, out: Path) -> str | None:
+    """Record (or finish) one babbling session in `out`; its summary line, None if done."""
+    from devrobot.session import BabbleSession
+
+    if (out / "summary.json").exists():
+        return None
+    if (out / "checkpoint.json").exists():
+        session = BabbleSession.resume(out, progress=False)
+    else:
+        session = BabbleSession(session_config, out, progress=False)
+    return session.run().line()
+
+
+def _dataset(run_dir: Path, dataset_dir: Path) -> str | None:
+    from devrobot.pipeline.datasets import build_from_dumps
+
+    if dataset_dir.exists():
+        return None
+    return build_from_dumps(run_dir, dataset_dir).line()
+
+
+def _check_metrics(models, config: SelfTouchConfig, seed: int, seed_dir: Path, progress) -> dict:
+    """The dynamic label check: `check_duration` s of random-step babbling with full physics,
+    its settled poses scored by the models trained on the kinematic poses (every row)."""
+    session = replace(config.session, mode="random", seed=seed, duration=config.check_duration)
+    for line in (_babble(session, seed_dir / "check"),
+                 _dataset(seed_dir / "check", seed_dir / "check-dataset")):  # fmt: skip
+        if line:
+            progress(f"seed {seed}: check: {line}")
+    data = touch_data(read_dataset(seed_dir / "check-dataset"))
+    metrics: dict[str, Any] = {"check.rows": int(len(data.split)),
+                               "check.touch_rows": int(data.touched.sum())}  # fmt: skip
+    if models.filter is not None:
+        metrics["check.filter.acc"] = filter_accuracy(models, data, "all")
+    if not models.missing() and len(data.split):
+        result = evaluate_complete(models, data.joints, data.chips, config.bal.readout)
+        metrics["check.complete.success_strict"] = result.success()
+        metrics["check.complete.touch.success_strict"] = result.success(touch_only=True)
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in metrics.items()}  # fmt: skip
 
 
 def run_seed(
     config: SelfTouchConfig, seed: int, seed_dir: Path, progress: Progress = print_progress
 ) -> dict:
     """One seed: babble, dataset, models, numbers. Resumes whatever a killed run left."""
-    from devrobot.pipeline.datasets import build_from_dumps
-    from devrobot.session import BabbleSession
-
     metrics_path = seed_dir / "metrics.json"
     if metrics_path.exists():
         progress(f"seed {seed}: done before, {metrics_path}")
         return json.loads(metrics_path.read_text())
+    _pin_threads()
     started = time.perf_counter()
-    babble_dir = seed_dir / "babble"
-    if not (babble_dir / "summary.json").exists():
-        if (babble_dir / "checkpoint.json").exists():
-            session = BabbleSession.resume(babble_dir, progress=False)
-        else:
-            session_config = replace(config.session, seed=seed, duration=config.duration)
-            session = BabbleSession(session_config, babble_dir, progress=False)
-        progress(f"seed {seed}: {session.run().line()}")
-    dataset_dir = seed_dir / "dataset"
-    if not dataset_dir.exists():
-        progress(f"seed {seed}: {build_from_dumps(babble_dir, dataset_dir).line()}")
-    data = touch_data(read_dataset(dataset_dir), config.samples)
+    session = replace(config.session, seed=seed)
+    for line in (_babble(session, seed_dir / "babble"),
+                 _dataset(seed_dir / "babble", seed_dir / "dataset")):  # fmt: skip
+        if line:
+            progress(f"seed {seed}: {line}")
+    data = touch_data(read_dataset(seed_dir / "dataset"), config.samples)
     n_touch = int(data.touched.sum())
-    progress(f"seed {seed}: training on {len(data.split):,} rows ({n_touch:,} with touch)")
+    progress(f"seed {seed}: training on {len(data.rows('train')):,} of {len(data.split):,} rows "
+             f"({n_touch:,} with touch)")  # fmt: skip
     models = train_models(
         data, seed, config.som, config.mrfsom, config.bal, config.filter,
         progress=lambda line: progress(f"seed {seed}:{line}"),
     )  # fmt: skip
     models.save(seed_dir / "models")
     metrics = evaluate_models(models, data, config.som, config.bal.readout)
+    if config.check_duration > 0:
+        metrics.update(_check_metrics(models, config, seed, seed_dir, progress))
     metrics["seconds.seed"] = time.perf_counter() - started
     atomic_write_json(metrics_path, metrics)
     if "complete.success_strict" in metrics:
         scored = (
-            f"complete model {metrics['complete.success_strict']:.1%} strict, "
-            f"{metrics['complete.success_neighbors']:.1%} with neighbours"
+            f"complete model {metrics['complete.success_strict']:.1%} strict "
+            f"({metrics['complete.touch.success_strict'] or 0:.1%} of touch rows), 1-NN "
+            f"{metrics['baseline.nearest_neighbour.success_strict']:.1%}, no touch "
+            f"{metrics['baseline.no_touch.success']:.1%}"
         )
     else:
         scored = f"complete model not scored (missing {', '.join(models.missing())})"
     progress(f"seed {seed}: {scored} ({metrics['seconds.seed']:.0f} s) -> {metrics_path}")
     return metrics
+
+
+def _run_seed_job(args: tuple) -> tuple[int, dict]:
+    config, seed, seed_dir = args
+    return seed, run_seed(config, seed, seed_dir)
 
 
 def aggregate(per_seed: dict[int, dict]) -> dict[str, dict]:
@@ -182,8 +230,9 @@ def aggregate(per_seed: dict[int, dict]) -> dict[str, dict]:
 
 
 def check_targets(metrics: dict[str, dict]) -> dict[str, dict]:
-    """Each target key (patterns expanded) -> {"mean", "target", "met"}."""
-    out = {}
+    """Each target key (patterns expanded) -> {"mean", "target", "met"}; and each complete-model
+    key that must beat a baseline on every seed -> {"values", "baseline", "met"}."""
+    out: dict[str, dict] = {}
     for pattern, (comparison, value) in TARGETS.items():
         head, star, tail = pattern.partition("*")
         keys = [k for k in metrics if star and k.startswith(head) and k.endswith(tail)]
@@ -193,7 +242,26 @@ def check_targets(metrics: dict[str, dict]) -> dict[str, dict]:
             mean = metrics[key]["mean"]
             met = mean >= value if comparison == ">=" else mean <= value
             out[key] = {"mean": mean, "target": f"{comparison} {value:g}", "met": bool(met)}
+    for key, baseline in BASELINES:
+        if key not in metrics or baseline not in metrics:
+            continue
+        ours, theirs = metrics[key]["values"], metrics[baseline]["values"]
+        met = all(a is not None and b is not None and a > b for a, b in zip(ours, theirs))
+        out[f"{key} > {baseline}"] = {
+            "mean": metrics[key]["mean"], "baseline_mean": metrics[baseline]["mean"],
+            "target": "above on every seed", "met": bool(met),
+        }  # fmt: skip
     return out
+
+
+def _split_summary(out: Path, seeds) -> dict[str, Any]:
+    """`split.kind` and the leakage figures of each seed's dataset card."""
+    kinds, leaks = set(), {}
+    for seed in seeds:
+        card = read_dataset(out / f"seed-{seed}" / "dataset").card.get("split", {})
+        kinds.add(card.get("kind", "unknown"))
+        leaks[str(seed)] = card.get("leak", {})
+    return {"split.kind": "/".join(sorted(kinds)), "split.leak": leaks}
 
 
 def run_experiment(
@@ -203,7 +271,8 @@ def run_experiment(
     figures: bool = True,
     progress: Progress = print_progress,
 ) -> ExperimentResult:
-    """Run every seed (resuming), aggregate into `results.json`, write the report."""
+    """Run every seed (resuming, `config.workers` in parallel), aggregate into
+    `results.json`, write the report."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "config.json"
@@ -212,9 +281,12 @@ def run_experiment(
         json.dumps({"config": to_dict(config), "devrobot_version": __version__})
     )
     if saved.exists():
-        # through the dataclass, so that a field added since (with its default) still matches
+        # through the dataclass, so that a field added since (with its default) still matches;
+        # the worker count does not change the numbers
         record = json.loads(saved.read_text()).get("config", {})
-        if from_dict(SelfTouchConfig, record, str(saved)) != config:
+        if replace(from_dict(SelfTouchConfig, record, str(saved)), workers=config.workers) != (
+            config
+        ):
             raise ValueError(
                 f"{saved}: this directory holds an experiment with another config; "
                 "choose another --out or delete it"
@@ -222,15 +294,26 @@ def run_experiment(
     else:
         atomic_write_json(saved, config_record)
     started = time.perf_counter()
-    per_seed = {}
-    for k, seed in enumerate(config.seeds):
-        progress(f"[{k + 1}/{len(config.seeds)}] seed {seed}")
-        per_seed[seed] = run_seed(config, seed, out / f"seed-{seed}", progress)
+    per_seed: dict[int, dict] = {}
+    jobs = [(config, seed, out / f"seed-{seed}") for seed in config.seeds]
+    workers = min(config.workers, len(jobs))
+    progress(f"experiment {config.name}: {len(jobs)} seeds on {workers} worker(s) -> {out}")
+    if workers == 1:
+        for k, job in enumerate(jobs):
+            progress(f"[{k + 1}/{len(jobs)}] seed {job[1]}")
+            per_seed[job[1]] = run_seed(*job, progress)
+    else:
+        # spawn: TensorFlow and forked processes do not mix; a seed's output goes to stderr
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            for k, (seed, metrics) in enumerate(pool.map(_run_seed_job, jobs)):
+                per_seed[seed] = metrics
+                progress(f"[{k + 1}/{len(jobs)}] seed {seed} done")
     metrics = aggregate(per_seed)
     results = {
         "name": config.name,
         "seeds": list(config.seeds),
         "config": config_record["config"],
+        **_split_summary(out, config.seeds),
         "metrics": metrics,
         "targets": check_targets(metrics),
         "thesis": THESIS,

@@ -19,13 +19,14 @@ from devrobot.data.preprocess import denormalize_joints
 from devrobot.icub import SKIN_PARTS, TORSO_MOTORS
 from devrobot.io.atomic import atomic_write_text
 from devrobot.io.dataset_files import read_dataset
+from devrobot.pipeline.reference import THESIS
 from devrobot.pipeline.selftouch import (
     CHAINS,
     OUTCOMES,
     SelfTouchModels,
     TouchData,
+    bal_targets,
     encode_proprioception,
-    encode_touch,
     load_models,
     touch_data,
 )
@@ -75,7 +76,8 @@ def backward_prediction_pairs(
     rows = rows[np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)] if len(rows) else rows
     if not len(rows):
         return [], []
-    code = encode_touch(models.mrfsoms, part, data.chips[part][rows])
+    chips = {p: c[rows] for p, c in data.chips.items()}
+    code = bal_targets(models.mrfsoms, part, chips, models.bal_encoding)
     reconstruction = models.bals[part].inverse_transform(code)
     predicted = np.zeros((len(rows), 32))
     start = 0
@@ -130,10 +132,11 @@ def write_run_figures(
             bal.history_, planned_epochs=bal.epochs,
             title=f"BAL {part.replace('_', ' ')}: MSE and classification error per epoch",
         ))  # fmt: skip
-    rows = data.rows("test", touch_only=True)
+    rows = data.rows("test", part=HIDDEN_PART)
     if len(rows) and HIDDEN_PART in models.bals:
         code = encode_proprioception(models.soms, data.joints[rows])
-        target = encode_touch(models.mrfsoms, HIDDEN_PART, data.chips[HIDDEN_PART][rows])
+        chips = {p: c[rows] for p, c in data.chips.items()}
+        target = bal_targets(models.mrfsoms, HIDDEN_PART, chips, models.bal_encoding)
         bal = models.bals[HIDDEN_PART]
         forward, backward = bal.hidden_forward(code), bal.hidden_backward(target)
         label = HIDDEN_PART.replace("_", " ")
@@ -177,18 +180,27 @@ def write_run_figures(
 
 # --- tables ------------------------------------------------------------------------------------
 def _cell(metrics: dict, key: str, percent: bool) -> str:
+    """A number (one run) or mean ± std (over seeds; one seed prints no spread)."""
     value = metrics.get(key)
     if value is None:
         return "–"
     if isinstance(value, dict):
-        mean, std = value["mean"], value["std"]
+        mean, std, several = value["mean"], value["std"], len(value.get("values", [])) > 1
+        if not several:
+            return f"{mean:.1%}" if percent else f"{mean:.5f}"
         return f"{mean:.1%} ± {std:.1%}" if percent else f"{mean:.5f} ± {std:.5f}"
     return f"{value:.1%}" if percent else f"{value:.5f}"
 
 
-def _thesis(key: str, percent: bool) -> str:
-    from devrobot.pipeline.experiment import THESIS
+def _count(metrics: dict, key: str) -> str:
+    value = metrics.get(key)
+    if isinstance(value, dict):
+        several = len(value.get("values", [])) > 1
+        return f"{value['mean']:.1f} ± {value['std']:.1f}" if several else f"{value['mean']:.0f}"
+    return "–" if value is None else f"{value}"
 
+
+def _thesis(key: str, percent: bool) -> str:
     value = THESIS.get(key)
     if value is None:
         return "–"
@@ -215,11 +227,11 @@ def format_metrics_tables(metrics: dict) -> str:
         "",
         "### BAL associators, forward exact-match accuracy (thesis Table 5.2)",
         "",
-        "`acc` counts every test row with a touch (the part's code is all zeros where the part "
-        "is not touched); `touched only` counts the rows where the part is touched, which is "
-        "the thesis' per-part set.",
+        "On the rows where the associator's part is touched (the thesis' per-part sets); the "
+        "prediction is right when every block it reads out (encoding `thesis`: the touching and "
+        "the touched part's MRF-SOM winners; `part`: its own part's) equals the target.",
         "",
-        "| associator | train | test | test, touched only | epochs | thesis train | thesis test |",
+        "| associator | train | val | test | epochs | thesis train | thesis test |",
         "|---|---|---|---|---|---|---|",
     ]
     for part in SKIN_PARTS:
@@ -228,42 +240,95 @@ def format_metrics_tables(metrics: dict) -> str:
         epochs = f"{epochs['mean']:.0f}" if isinstance(epochs, dict) else (epochs or "–")
         lines.append(
             f"| {part.replace('_', ' ')} | {_cell(metrics, k + '.acc_train', True)} | "
-            f"{_cell(metrics, k + '.acc_test', True)} | "
-            f"{_cell(metrics, k + '.acc_test_touched', True)} | {epochs} | "
-            f"{_thesis(k + '.acc_train', True)} | {_thesis(k + '.acc_test', True)} |"
+            f"{_cell(metrics, k + '.acc_val', True)} | {_cell(metrics, k + '.acc_test', True)} "
+            f"| {epochs} | {_thesis(k + '.acc_train', True)} | {_thesis(k + '.acc_test', True)} |"
         )
     lines += [
         "",
         "### Touch filter (thesis §6.2)",
         "",
-        "| | train | test |",
-        "|---|---|---|",
+        "| | train | val | test |",
+        "|---|---|---|---|",
         f"| ours | {_cell(metrics, 'filter.acc_train', True)} | "
-        f"{_cell(metrics, 'filter.acc_test', True)} |",
-        "| thesis | 98–99% | ≈ 90% |",
+        f"{_cell(metrics, 'filter.acc_val', True)} | {_cell(metrics, 'filter.acc_test', True)} |",
+        "| thesis | 98–99% | | ≈ 90% |",
         "",
         "### Complete model on the test split (thesis Tables 6.1 / 6.2, T0-dumped.data)",
         "",
-        "| scoring | success | correct | ghost | missed | other errors |",
-        "|---|---|---|---|---|---|",
+        "Ground truth: the real touched chips (an MRF-SOM winner whose mask does not hold the "
+        "touch is an error). `touch rows` = success on the test rows with a real touch only. "
+        'Baselines on the same rows: always answering "no touch", and a 1-nearest-neighbour '
+        "lookup of the training rows in normalized joint space.",
+        "",
+        "| model, scoring | success | touch rows | correct | ghost | missed | other errors |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for label, success, counts in (
-        ("strict", "complete.success_strict", "complete.counts"),
-        ("winner's neighbours correct", "complete.success_neighbors", "complete.counts_neighbors"),
-    ):
-        cells = []
-        for name in OUTCOMES:
-            value = metrics.get(f"{counts}.{name}")
-            if isinstance(value, dict):
-                cells.append(f"{value['mean']:.1f} ± {value['std']:.1f}")
-            else:
-                cells.append("–" if value is None else f"{value}")
-        lines.append(f"| {label} | {_cell(metrics, success, True)} | " + " | ".join(cells) + " |")
+    for label, prefix, counts in (
+        ("complete, strict", "complete", "complete.counts"),
+        ("complete, winner's neighbours", "complete", "complete.counts_neighbors"),
+        ("1-NN baseline, strict", "baseline.nearest_neighbour",
+         "baseline.nearest_neighbour.counts"),
+    ):  # fmt: skip
+        scoring = "neighbors" if counts.endswith("neighbors") else "strict"
+        cells = [_count(metrics, f"{counts}.{name}") for name in OUTCOMES]
+        lines.append(
+            f"| {label} | {_cell(metrics, f'{prefix}.success_{scoring}', True)} | "
+            f"{_cell(metrics, f'{prefix}.touch.success_{scoring}', True)} | "
+            + " | ".join(cells)
+            + " |"
+        )
     lines += [
-        "| thesis, strict | 80% | 4261 | 823 | 84 | 133 |",
-        "| thesis, neighbours | 83% | 4383 | 823 | 84 | 11 |",
+        f"| no-touch baseline | {_cell(metrics, 'baseline.no_touch.success', True)} | 0% | | | | |",
+        "| thesis, strict | 80% | – | 4261 | 823 | 84 | 133 |",
+        "| thesis, neighbours | 83% | – | 4383 | 823 | 84 | 11 |",
+        "",
+        "(The thesis does not say how many of its correct rows had a touch, so its touch-row "
+        "success is unknown; its 823 ghosts mean at least 823 of its 5,301 rows had none.)",
     ]
+    if "complete.val.success_strict" in metrics:
+        lines += [
+            "",
+            f"Validation split (used to choose settings): complete model "
+            f"{_cell(metrics, 'complete.val.success_strict', True)} strict, "
+            f"{_cell(metrics, 'complete.val.touch.success_strict', True)} on touch rows.",
+        ]
+    if "check.complete.success_strict" in metrics:
+        lines += [
+            "",
+            "### Dynamic label check",
+            "",
+            "The same models on the settled poses of a dynamic (full-physics) random-step "
+            f"session of the same seed ({_count(metrics, 'check.rows')} rows, "
+            f"{_count(metrics, 'check.touch_rows')} with touch): complete model "
+            f"{_cell(metrics, 'check.complete.success_strict', True)} strict, "
+            f"{_cell(metrics, 'check.complete.touch.success_strict', True)} on touch rows, "
+            f"filter {_cell(metrics, 'check.filter.acc', True)}.",
+        ]
     return "\n".join(lines) + "\n"
+
+
+def _split_section(metrics: dict) -> str:
+    """The leakage figures of the split next to those of a random row split."""
+    if "split.leak.median_nn_distance" not in metrics:
+        return ""
+    return "\n".join([
+        "### Train / test split",
+        "",
+        "Rows are split by babbling move (a move's mirror image and exact copies with it), "
+        "never by row. Leakage figure: for each test row, its nearest train/val row in "
+        "normalized 32-joint space; the same figure for a random row split of the same data "
+        "shows what a row split would leak.",
+        "",
+        "| split | median NN distance | share within 0.005 | median time gap (s) |",
+        "|---|---|---|---|",
+        f"| by move (ours) | {_cell(metrics, 'split.leak.median_nn_distance', False)} | "
+        f"{_cell(metrics, 'split.leak.share_within_0.005', True)} | "
+        f"{_cell(metrics, 'split.leak.median_time_gap_s', False)} |",
+        f"| random rows | {_cell(metrics, 'split.leak.random_split_median_nn_distance', False)} | "
+        f"{_cell(metrics, 'split.leak.random_split_share_within_0.005', True)} | "
+        f"{_cell(metrics, 'split.leak.random_split_median_time_gap_s', False)} |",
+        "",
+    ])  # fmt: skip
 
 
 def _figure_section(figures: dict[str, Path], base: Path) -> str:
@@ -290,11 +355,14 @@ def _figure_section(figures: dict[str, Path], base: Path) -> str:
 
 
 def _targets_section(targets: dict[str, dict]) -> str:
-    lines = ["## Targets (issue 4), mean over seeds", "", "| key | mean | target | met |",
-             "|---|---|---|---|"]  # fmt: skip
+    lines = ["## Targets (from the thesis' Tables 5.2 / 6.1 and §6.2), mean over seeds", "",
+             "| key | mean | target | met |", "|---|---|---|---|"]  # fmt: skip
     for key, row in targets.items():
+        target = row["target"]
+        if "baseline_mean" in row:
+            target = f"{target} (baseline mean {row['baseline_mean']:.1%})"
         lines.append(
-            f"| `{key}` | {row['mean']:.1%} | {row['target']} | {'yes' if row['met'] else 'NO'} |"
+            f"| `{key}` | {row['mean']:.1%} | {target} | {'yes' if row['met'] else 'NO'} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -320,6 +388,16 @@ def _complete_model_figure(results: dict, figures_dir: Path) -> Path:
     )
 
 
+def _babbling(config: SelfTouchConfig) -> str:
+    session = config.session
+    hand = {"none": "rigid hand", "spread": "finger spread articulated", "all": "all fingers"}
+    if session.mode == "kinematic":
+        what = f"{session.samples:,} kinematic random-step moves (one settled pose each)"
+    else:
+        what = f"{session.duration:g} s of {session.mode} babbling"
+    return f"{what}, {hand[session.torso.hand_joints]}"
+
+
 def write_experiment_report(
     config: SelfTouchConfig, out: Path, results: dict, *, progress: Progress = _noop
 ) -> Path:
@@ -338,7 +416,7 @@ def write_experiment_report(
     text = "\n".join([
         f"# Self-touch experiment `{results['name']}`",
         "",
-        f"Seeds {results['seeds']}; per seed {config.duration:g} s of random-step babbling, "
+        f"Seeds {results['seeds']}; per seed {_babbling(config)}, "
         f"dataset {metrics.get('data.rows', {}).get('mean', 0):,.0f} rows on average "
         f"({metrics.get('data.touch_rows', {}).get('mean', 0):,.0f} with touch), all models "
         "trained from scratch; numbers are mean ± std over the seeds (population std). "
@@ -352,6 +430,7 @@ def write_experiment_report(
         _targets_section(results["targets"]),
         "## Tables",
         "",
+        _split_section(metrics),
         format_metrics_tables(metrics),
         "MRF-SOM coverage (share of real touches inside the winner's mask): forearm "
         f"{_cell(metrics, 'mrfsom.forearm.coverage', True)}, hand "
@@ -384,6 +463,7 @@ def write_evaluation_report(
         f"{metrics['data.rows']:,} dataset rows ({metrics['data.touch_rows']:,} with touch), "
         f"{metrics['data.test_rows']:,} in the test split.",
         "",
+        _split_section(metrics),
         format_metrics_tables(metrics),
         _figure_section(figures, out),
     ])  # fmt: skip

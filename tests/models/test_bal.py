@@ -363,6 +363,23 @@ def test_history_matches_final_weights():
         assert last[f"{split}_error_backward"] == pytest.approx(np.mean(wrong))
 
 
+def test_restore_best_keeps_the_epoch_with_the_lowest_validation_error():
+    """With a high constant rate the validation error jumps from epoch to epoch; the model
+    keeps the weights of its best epoch, and scores exactly that epoch's error."""
+    X, Y = one_hot_task(150, 6)
+    X_val, Y_val = one_hot_task(60, 7)
+    params = dict(hidden=15, epochs=12, learning_rate=0.8, weight_scale=1.0, random_state=2)
+    model = BAL(restore_best=True, **params).fit(X, Y, validation=(X_val, Y_val))
+    errors = model.history_["validation_error_forward"]
+    assert model.best_epoch_ == int(np.argmin(errors)) + 1 and len(errors) == 12
+    assert 1.0 - model.score(X_val, Y_val) == pytest.approx(min(errors))
+    last = BAL(**params).fit(X, Y, validation=(X_val, Y_val))
+    assert last.best_epoch_ == 12 and last.history_ == model.history_
+    assert 1.0 - last.score(X_val, Y_val) == pytest.approx(errors[-1])
+    with pytest.raises(ValueError, match="restore_best"):
+        BAL(restore_best=True, **params).fit(X, Y)
+
+
 def test_hidden_activations():
     X, Y, _ = touch_task()
     model = BAL(hidden=9, epochs=30, enhancement=THESIS_ENHANCEMENT, random_state=3).fit(X, Y)
