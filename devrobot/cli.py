@@ -226,7 +226,8 @@ def cmd_dataset(args: argparse.Namespace) -> int:
             raise ConfigError("dataset build needs --out DIR")
         config = PreprocessConfig(
             normalization=args.normalization, mirror=not args.no_mirror,
-            drop_duplicates=args.drop_duplicates, seed=args.seed,
+            drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
+            test_fraction=args.test_fraction, val_fraction=args.val_fraction,
         )  # fmt: skip
         result = build_from_dumps(
             args.path, args.out, method=args.sync, preprocess=config,
@@ -328,7 +329,14 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--normalization", choices=["thesis", "icubsim"], default="thesis")
     ds.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrors")
     ds.add_argument("--drop-duplicates", action="store_true")
-    ds.add_argument("--seed", type=int, default=0, help="train/test split seed")
+    ds.add_argument("--seed", type=int, default=0, help="train/val/test split seed")
+    ds.add_argument("--rows", choices=["settled", "all"], default="settled",
+                    help="build: one row per babbling move (its settled pose) or every skin "
+                    "sample")  # fmt: skip
+    ds.add_argument("--test-fraction", type=float, default=0.2,
+                    help="build: share of the moves held out for test")  # fmt: skip
+    ds.add_argument("--val-fraction", type=float, default=0.2,
+                    help="build: share of the remaining moves held out for val")  # fmt: skip
     ds.add_argument("--map", action="append", metavar="PART=PORT", help="explicit port of a part")
     ds.add_argument("--strict", action="store_true", help="any bad dump line is an error")
     ds.add_argument("--overwrite", action="store_true")

@@ -1,17 +1,25 @@
-"""Build a dataset from synchronized samples, and describe one (SPEC 5; seed 001 §3.1, §5.4).
+"""Build a dataset from synchronized samples, and describe one (SPEC 5, 9; seed 001 §3.1, §5.4).
 
 `build_dataset` runs the preprocessing of `devrobot.data.preprocess` on a `SyncedSamples`
 table and writes the dataset directory through `devrobot.io.dataset_files`:
 
-1. chips: each skin part's port vectors -> one value per chip (`chip_values`) -> 0/1
+1. rows: every synchronized row carries its babbling move and whether the joints had settled
+   (`devrobot.data.moves`: from the ground-truth sidecar, or detected from the joints);
+   `rows="settled"` keeps one row per move, the settled pose's sample (SPEC 3.1: a sample
+   counts once the joints settle, one per pose), `rows="all"` every row;
+2. chips: each skin part's port vectors -> one value per chip (`chip_values`) -> 0/1
    (`binarize`);
-2. joints: normalized to [0, 1] per joint (`normalize_joints`), clipped values counted;
-3. mirror (optional): the left/right complement of every recorded sample is appended;
-4. duplicates: a configuration is its normalized joints rounded to `duplicate_decimals` plus
+3. joints: normalized to [0, 1] per joint (`normalize_joints`), clipped values counted;
+4. mirror (optional): the left/right complement of every selected sample is appended;
+5. duplicates: a configuration is its normalized joints rounded to `duplicate_decimals` plus
    its binary chips; later copies are flagged (or dropped with `drop_duplicates`);
-5. split: train/test by sample group (a recorded sample, its mirror image and their exact
-   copies stay together, so no copy leaks into test), stratified by touch / no touch, drawn
-   from `devrobot.rng.make_rngs(seed)["split"]`.
+6. split: train/val/test by group: a babbling move, its mirror images, every exact copy of
+   their rows and every row of another move within `near_copy_radius` of one of them stay
+   together (SPEC 9: no test row may have a near-copy in training; the rows of one move,
+   20 ms apart, are such copies, and so are kinematic samples whose move was blocked at once
+   by a contact), stratified by whether the group has a touch,
+   drawn from `devrobot.rng.make_rngs(seed)["split"]`. The card records how near each test
+   row's nearest train/val row is, against a random row split (`split_leakage`).
 
 The card's `unique_fraction` is measured on the recorded samples only (mirror images
 excluded), the number the thesis reports (75-80%); all other counts describe the rows of
@@ -25,7 +33,7 @@ import json
 import math
 import platform
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +43,16 @@ import pyarrow
 
 import devrobot
 from devrobot.config import to_dict
+from devrobot.data.moves import (
+    LEAK_RADIUS,
+    MoveLabels,
+    detect_moves,
+    move_keys,
+    moves_straddling,
+    near_copy_links,
+    select_settled,
+    split_leakage,
+)
 from devrobot.data.preprocess import (
     PreprocessConfig,
     binarize,
@@ -47,7 +65,7 @@ from devrobot.data.preprocess import (
     sample_groups,
     touched_part_combinations,
     touched_part_labels,
-    train_test_split_indices,
+    train_val_test_split,
 )
 from devrobot.data.samples import SyncedSamples
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
@@ -57,6 +75,7 @@ from devrobot.io.dataset_files import (
     JOINT_COLUMNS,
     NORMALIZED_COLUMNS,
     SCHEMA_VERSION,
+    SPLITS,
     TOUCHED_COLUMNS,
     chip_columns,
     raw_chip_columns,
@@ -84,10 +103,12 @@ THESIS_UNIQUE_FRACTION = (0.75, 0.80)  # seed 001 §3.5
 class PreprocessedTable:
     """The sample table of a dataset and the counts only the preprocessing knows.
 
-    `frame`: the rows of `data.parquet`; `recorded_samples`: rows of the synchronized input;
-    `unique_samples`: distinct configurations among them; `duplicates_dropped`: rows removed
-    by `drop_duplicates`; `clipped`: joint column -> recorded values clipped by normalization;
-    `ranges`: the (16, 2) degrees table used.
+    `frame`: the rows of `data.parquet`; `recorded_samples`: selected synchronized rows (before
+    mirroring); `unique_samples`: distinct configurations among them; `duplicates_dropped`:
+    rows removed by `drop_duplicates`; `clipped`: joint column -> recorded values clipped by
+    normalization; `ranges`: the (16, 2) degrees table used; `moves`: the move labels' source
+    and counts (card key `moves`); `split`: the split's kind, sizes and leakage figures (card
+    key `split`).
     """
 
     frame: pd.DataFrame
@@ -96,19 +117,68 @@ class PreprocessedTable:
     duplicates_dropped: int
     clipped: dict[str, int]
     ranges: np.ndarray
+    moves: dict[str, Any] = field(default_factory=dict)
+    split: dict[str, Any] = field(default_factory=dict)
 
 
-def preprocess_samples(samples: SyncedSamples, config: PreprocessConfig) -> PreprocessedTable:
-    """Steps 1-5 of the module docstring: `SyncedSamples` -> the dataset's sample table."""
-    n = len(samples)
+def _select_rows(
+    samples: SyncedSamples, moves: MoveLabels, config: PreprocessConfig
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """Step 1: the synchronized rows that become recorded samples, and the move counts."""
+    keys = move_keys(moves)
+    n_moves = int(len(np.unique(keys)))
+    settled_moves = int(len(np.unique(keys[moves.settled])))
+    if config.rows == "settled":
+        selected, dropped = select_settled(samples.time, moves)
+        if selected.size == 0:
+            raise ValueError(
+                f"rows='settled': none of the {len(samples)} synchronized rows ({n_moves} "
+                f"move(s), labels {moves.source}) is settled, so no move has a settled pose; "
+                "build with rows='all' (`--rows all`) to keep every row"
+            )
+    else:
+        selected, dropped = np.arange(len(samples), dtype=np.int64), 0
+    info = {
+        "source": moves.source,
+        "synced_rows": len(samples),
+        "settled_rows": int(moves.settled.sum()),
+        "moves": n_moves,
+        "moves_with_settled_row": settled_moves,
+        "unsettled_moves_dropped": int(dropped),
+    }
+    return selected, info
+
+
+def preprocess_samples(
+    samples: SyncedSamples, config: PreprocessConfig, moves: MoveLabels | None = None
+) -> PreprocessedTable:
+    """Steps 1-6 of the module docstring: `SyncedSamples` -> the dataset's sample table.
+
+    `moves`: the rows' move labels (`devrobot.data.moves`; from a ground-truth sidecar); None
+    detects them from the joints (`detect_moves` with the config's settle parameters).
+    """
+    if moves is None:
+        moves = detect_moves(
+            samples.time,
+            samples.joints,
+            settle_velocity=config.settle_velocity,
+            settle_hold=config.settle_hold,
+            min_step=config.move_min_step,
+        )
+    if len(moves) != len(samples):
+        raise ValueError(f"{len(moves)} move labels for {len(samples)} synchronized rows")
+    selected, move_info = _select_rows(samples, moves, config)
+    labels_in = moves.take(selected)
+    n = len(selected)
     ranges = config.normalization_ranges()
-    raw = {p: chip_values(samples.skin[p], p, config.chip_reduce) for p in SKIN_PARTS}
-    normalized, clipped = normalize_joints(samples.joints, ranges)
-    joints = np.asarray(samples.joints, dtype=np.float64)
-    time = np.asarray(samples.time, dtype=np.float64)
-    time_error = np.asarray(samples.time_error, dtype=np.float64)
-    source_row = np.arange(n, dtype=np.int64)
+    raw = {p: chip_values(samples.skin[p][selected], p, config.chip_reduce) for p in SKIN_PARTS}
+    joints = np.asarray(samples.joints, dtype=np.float64)[selected]
+    normalized, clipped = normalize_joints(joints, ranges)
+    time = np.asarray(samples.time, dtype=np.float64)[selected]
+    time_error = np.asarray(samples.time_error, dtype=np.float64)[selected]
+    source_row = selected.astype(np.int64)
     mirrored = np.zeros(n, dtype=bool)
+    session, move, settled = labels_in.session, labels_in.move, labels_in.settled
     if config.mirror:
         # Both arms share one range table, so normalize(mirror(x)) == mirror(normalize(x)).
         mirror_joints, mirror_raw = mirror_samples(joints, raw)
@@ -118,6 +188,7 @@ def preprocess_samples(samples: SyncedSamples, config: PreprocessConfig) -> Prep
         raw = {p: np.concatenate([raw[p], mirror_raw[p]]) for p in SKIN_PARTS}
         time, time_error = np.tile(time, 2), np.tile(time_error, 2)
         source_row = np.tile(source_row, 2)
+        session, move, settled = np.tile(session, 2), np.tile(move, 2), np.tile(settled, 2)
         mirrored = np.concatenate([mirrored, np.ones(n, dtype=bool)])
     chips = {p: binarize(raw[p], config.binarize_threshold) for p in SKIN_PARTS}
     all_chips = np.concatenate([chips[p] for p in SKIN_PARTS], axis=1)
@@ -125,27 +196,50 @@ def preprocess_samples(samples: SyncedSamples, config: PreprocessConfig) -> Prep
     _, unique_recorded = duplicates(keys[:n])  # the recorded rows come first
     first = first_occurrence(keys)
     unique = first == np.arange(len(first))
-    links = [(np.flatnonzero(~unique), first[~unique])]
-    if config.mirror:
-        links.append((np.arange(n), np.arange(n, 2 * n)))
+    move_key = move_keys(MoveLabels(move, settled, moves.source, session))
+    # A group: the rows of one move, their mirrors, and every exact copy of any of them.
+    links = [(np.flatnonzero(~unique), first[~unique]), (np.arange(len(first)), move_key)]
     groups = sample_groups(len(first), links)
+    # ... and rows of other moves closer than near_copy_radius (SPEC 9: no near-copy in test).
+    near = near_copy_links(normalized, groups, config.near_copy_radius)
+    if near[0].size:
+        groups = sample_groups(len(first), [(np.arange(len(first)), groups), near])
     keep = unique if config.drop_duplicates else np.ones(len(first), dtype=bool)
     duplicate_of = np.where(unique, -1, first)[keep]
     labels = touched_part_labels({p: chips[p][keep] for p in SKIN_PARTS})
-    _, test = train_test_split_indices(
+    kept_groups = groups[keep]
+    # A group is stratified as touch when any of its rows touches.
+    group_touch = np.zeros(len(first), dtype=bool)
+    np.logical_or.at(group_touch, kept_groups, labels.any(axis=1))
+    rng = make_rngs(config.seed)["split"]
+    split = train_val_test_split(
         int(keep.sum()),
         config.test_fraction,
-        make_rngs(config.seed)["split"],
-        stratify=labels.any(axis=1).astype(np.int64) if config.stratify else None,
-        groups=groups[keep],
+        config.val_fraction,
+        rng,
+        stratify=group_touch[kept_groups].astype(np.int64) if config.stratify else None,
+        groups=kept_groups,
     )
-    split = np.full(int(keep.sum()), "train", dtype=object)
-    split[test] = "test"
+    straddling = moves_straddling(move_key[keep], split)
+    if straddling.size:  # the groups contain whole moves, so this is a bug
+        raise RuntimeError(f"split: {straddling.size} move(s) straddle splits")
+    leak = split_leakage(normalized[keep], time[keep], split, rng.spawn(1)[0])
+    leak["moves_straddling"] = int(straddling.size)
+    split_info: dict[str, Any] = {"kind": "move", "near_copy_radius": config.near_copy_radius}
+    split_info["near_copy_links"] = int(near[0].size)
+    split_info.update({name: int((split == name).sum()) for name in SPLITS})
+    split_info["groups"] = {
+        name: int(len(np.unique(kept_groups[split == name]))) for name in SPLITS
+    }
+    split_info["leak"] = leak
 
     columns: dict[str, Any] = {
         "time": time[keep],
         "time_error": time_error[keep],
         "source_row": source_row[keep],
+        "session": session[keep],
+        "move": move[keep],
+        "settled": settled[keep],
     }
     columns.update(zip(JOINT_COLUMNS, joints[keep].T))
     columns.update(zip(NORMALIZED_COLUMNS, normalized[keep].T))
@@ -167,6 +261,8 @@ def preprocess_samples(samples: SyncedSamples, config: PreprocessConfig) -> Prep
         duplicates_dropped=int((~keep).sum()),
         clipped={name: int(c) for name, c in zip(JOINT_COLUMNS, clipped)},
         ranges=ranges,
+        moves=move_info,
+        split=split_info,
     )
 
 
@@ -241,7 +337,10 @@ def make_card(
             "clipped": dict(table.clipped),
             "clipped_total": int(sum(table.clipped.values())),
         },
-        "splits": {name: int((frame["split"] == name).sum()) for name in ("train", "test")},
+        "rows": config.rows,
+        "moves": dict(table.moves),
+        "splits": {name: int((frame["split"] == name).sum()) for name in SPLITS},
+        "split": _jsonable(table.split),
         "seed": config.seed,
     }
 
@@ -272,7 +371,9 @@ def format_card(card: Mapping[str, Any], *, figure: bool = False) -> str:
         "| unique fraction (recorded; thesis "
         f"{lo:.0%}-{hi:.0%}) | {'n/a' if unique is None else f'{unique:.1%}'} |",
         f"| duplicates dropped | {card['duplicates_dropped']} |",
-        f"| train / test | {card['splits']['train']} / {card['splits']['test']} |",
+        f"| rows | {card['rows']} |",
+        f"| train / val / test | {card['splits']['train']} / {card['splits']['val']} / "
+        f"{card['splits']['test']} |",
         f"| mislabel rate ({sync['method']}) | {_fmt_rate(sync['mislabel_rate'])} |",
         f"| mislabel rate (thesis method) | {_fmt_rate(sync['mislabel_rate_thesis'])} |",
         "",
@@ -293,6 +394,7 @@ def format_card(card: Mapping[str, Any], *, figure: bool = False) -> str:
     ]
     if not card["per_pair"]:
         lines.append("| (no touch) | 0 |")
+    lines += _split_lines(card)
     norm = card["normalization"]
     lines += [
         "",
@@ -324,6 +426,54 @@ def format_card(card: Mapping[str, Any], *, figure: bool = False) -> str:
             f"![Samples in which each chip is touched, on the skin layout]({FIGURE_FILE})",
         ]
     return "\n".join(lines) + "\n"
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def _split_lines(card: Mapping[str, Any]) -> list[str]:
+    """The card's "Moves" and "Split" sections."""
+    moves, split = card["moves"], card["split"]
+    leak = split["leak"]
+    share = f"share_within_{LEAK_RADIUS:g}"
+    rows = (
+        "one row per move, the settled pose's sample (middle of its settled rows)"
+        if card["rows"] == "settled"
+        else "every synchronized row"
+    )
+    groups = split["groups"]
+    return [
+        "",
+        "## Moves",
+        "",
+        f"Move labels from `{moves['source']}`; rows: {rows}. {moves['synced_rows']} "
+        f"synchronized rows ({moves['settled_rows']} settled) in {moves['moves']} moves, "
+        f"{moves['moves_with_settled_row']} with a settled row; "
+        f"{moves['unsettled_moves_dropped']} moves without one dropped.",
+        "",
+        "## Split",
+        "",
+        f"By `{split['kind']}`: {groups['train']} / {groups['val']} / {groups['test']} groups "
+        "(a move with its mirror images, the exact copies of its rows and the rows of other "
+        f"moves within {split['near_copy_radius']:g} of them: {split['near_copy_links']} such "
+        f"links) to train / val / test, {split['train']} / {split['val']} / {split['test']} "
+        f"rows; {leak['moves_straddling']} moves straddle splits.",
+        "",
+        "| test row's nearest train/val row (normalized joints) | this split | random row split |",
+        "| --- | --- | --- |",
+        f"| median distance | {_fmt(leak['median_nn_distance'], '.4f')} | "
+        f"{_fmt(leak['random_split_median_nn_distance'], '.4f')} |",
+        f"| median time gap (s) | {_fmt(leak['median_time_gap_s'], '.3f')} | "
+        f"{_fmt(leak['random_split_median_time_gap_s'], '.3f')} |",
+        f"| share within {LEAK_RADIUS:g} | {_fmt(leak[share], '.1%')} | "
+        f"{_fmt(leak['random_split_' + share], '.1%')} |",
+        "",
+        "A test row whose nearest training row is a few thousandths away and milliseconds "
+        "apart is a near-copy of it, so test figures on such a split measure recall of the "
+        "training rows rather than generalization; the random row split shows how much of that "
+        "holding out whole moves removes.",
+    ]
 
 
 def _touch_map_png(per_chip: Mapping[str, list[int]]) -> bytes:
@@ -359,6 +509,7 @@ def build_dataset(
     sync_report: Mapping[str, Any],
     rejected: Mapping[str, Mapping[str, int]],
     sources: Mapping[str, Path],
+    moves: MoveLabels | None = None,
     figure: bool = True,
     overwrite: bool = False,
 ) -> Path:
@@ -367,7 +518,8 @@ def build_dataset(
     `sync_report`: {"method", "mislabel_rate", "mislabel_rate_thesis"} (rates in [0, 1], None
     without ground truth; `method` must be `samples.method`); `rejected`: dump file -> {kind of
     rejected line: count}; `sources`: name -> dump port folder (its data.log / info.log are
-    hashed into build.json) or file. `figure`: draw `chip_touch_map.png`. The directory appears
+    hashed into build.json) or file. `moves`: the rows' move labels (None: detected from the
+    joints, see `preprocess_samples`). `figure`: draw `chip_touch_map.png`. The directory appears
     complete or not at all (see `devrobot.io.dataset_files.write_dataset`).
     """
     if len(samples) == 0:
@@ -379,7 +531,7 @@ def build_dataset(
             f"by {samples.method!r}"
         )
     hashes = source_hashes(sources)
-    table = preprocess_samples(samples, config)
+    table = preprocess_samples(samples, config, moves)
     card = make_card(table, config, report, rejected)
     build = {
         "schema_version": SCHEMA_VERSION,
@@ -387,6 +539,7 @@ def build_dataset(
         "seed": config.seed,
         "sources": hashes,
         "sync": {"method": samples.method, "info": _jsonable(samples.info)},
+        "moves": {"source": table.moves["source"]},
         "software": {
             "devrobot": devrobot.__version__,
             "python": platform.python_version(),

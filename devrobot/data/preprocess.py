@@ -19,8 +19,8 @@ From raw port vectors and joint angles in degrees to what the models learn from:
   (the thesis saw 75-80% unique).
 - `touched_part_labels`, `split_by_touched_part`, `touched_part_combinations`: split by body
   part (thesis §5.5: one data set per touched limb part).
-- `sample_groups`, `train_test_split_indices`: a seeded (numpy Generator), optionally
-  stratified and grouped train/test split.
+- `sample_groups`, `train_test_split_indices`, `train_val_test_split`: a seeded (numpy
+  Generator), optionally stratified and grouped train/val/test split.
 
 The thesis text puts the always-zero pad values of a chip at "the fourth and seventh position";
 the iCub skin puts its thermal pads at 0-based offsets 6 and 10 (SPEC 2.2), which is what the
@@ -58,6 +58,7 @@ __all__ = [
     "NORMALIZATION_TABLES",
     "NormalizedJoints",
     "PreprocessConfig",
+    "ROW_RULES",
     "binarize",
     "chip_values",
     "denormalize_joints",
@@ -75,6 +76,7 @@ __all__ = [
     "touched_part_combinations",
     "touched_part_labels",
     "train_test_split_indices",
+    "train_val_test_split",
     "unique_fraction",
 ]
 
@@ -85,6 +87,10 @@ NORMALIZATION_TABLES: dict[str, np.ndarray] = {
     "icubsim": ICUBSIM_ARM_LIMITS,
 }
 """Named (16, 2) min/max tables (degrees) for `normalize_joints`; both arms use the same one."""
+
+ROW_RULES: tuple[str, ...] = ("settled", "all")
+"""Which synchronized rows become dataset rows: one per babbling move, the settled pose's
+sample (SPEC 3.1), or every skin sample."""
 
 CHIP_REDUCE_RULES: tuple[str, ...] = ("max", "mean", "centre")
 """How `chip_values` turns a chip's 10 taxels into one value: the largest taxel, their mean,
@@ -405,21 +411,58 @@ def train_test_split_indices(
     return np.flatnonzero(~is_test), np.flatnonzero(is_test)
 
 
+def train_val_test_split(
+    n: int,
+    test_fraction: float,
+    val_fraction: float,
+    rng: np.random.Generator,
+    *,
+    stratify: np.ndarray | None = None,
+    groups: np.ndarray | None = None,
+) -> np.ndarray:
+    """(n,) "train" / "val" / "test" per row, drawn with `rng`.
+
+    `test_fraction` of the groups (of each `stratify` label) go to test, then `val_fraction`
+    of the remaining groups (of each label) to val, both by `train_test_split_indices` on the
+    same Generator; a group's rows always share a split.
+    """
+    if not 0.0 <= val_fraction < 1.0:
+        raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction}")
+    labels = np.zeros(n, dtype=np.int64) if stratify is None else np.asarray(stratify)
+    group_of = np.arange(n) if groups is None else np.asarray(groups)
+    train, test = train_test_split_indices(n, test_fraction, rng, stratify=labels, groups=group_of)
+    _, val = train_test_split_indices(
+        len(train), val_fraction, rng, stratify=labels[train], groups=group_of[train]
+    )
+    split = np.full(n, "train", dtype=object)
+    split[test] = "test"
+    split[train[val]] = "val"
+    return split
+
+
 # --- config -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PreprocessConfig:
     """How a dataset is built from synchronized samples.
 
+    `rows`: "settled" (one row per babbling move: the middle, in time, of the move's settled
+    rows; moves without one are dropped and counted) or "all" (every synchronized row).
     `normalization`: "thesis" (seed 001 Table 3.1), "icubsim" (iCub_SIM limits) or "custom"
     (then `ranges` holds 16 (min, max) pairs in degrees, used for both arms). `mirror`: add the
-    left/right mirror image of every sample. `drop_duplicates`: keep only the first row of each
-    configuration (key: normalized joints rounded to `duplicate_decimals` + binary chips);
-    otherwise duplicates are kept and flagged. `test_fraction`: share of sample groups (a sample
-    with its mirror and its duplicates) held out; `stratify`: split touch and no-touch rows
-    separately. `seed`: the dataset's split seed (`devrobot.rng.make_rngs(seed)["split"]`).
+    left/right mirror image of every selected sample. `drop_duplicates`: keep only the first
+    row of each configuration (key: normalized joints rounded to `duplicate_decimals` + binary
+    chips); otherwise duplicates are kept and flagged. Split by sample group (a babbling move
+    with its mirrors and the exact copies of its rows): `test_fraction` of the groups to test,
+    `val_fraction` of the remaining ones to val; `stratify`: split groups with and without a
+    touch separately. `seed`: the dataset's split seed (`devrobot.rng.make_rngs(seed)["split"]`).
     `chip_reduce`: "max", "mean" or "centre" (`chip_values`). `binarize_threshold`: a chip is
     touched when its value is above this (port units 0..255). `keep_raw_chips`: also store the
-    chip values before binarization.
+    chip values before binarization. `near_copy_radius`: rows of different moves closer than
+    this in normalized joint space (Euclidean) are near-copies and join one group (0: off).
+    Move detection without a ground-truth sidecar
+    (`devrobot.data.moves.detect_moves`): `settle_velocity` deg/s held for `settle_hold` s
+    (as `RandomStepConfig`), `move_min_step` deg (a settled pose closer than this to the
+    previous one is the same move).
     """
 
     normalization: str = "thesis"
@@ -433,8 +476,28 @@ class PreprocessConfig:
     chip_reduce: str = "max"
     binarize_threshold: float = 0.0
     keep_raw_chips: bool = True
+    rows: str = "settled"
+    val_fraction: float = 0.2
+    settle_velocity: float = 2.0
+    settle_hold: float = 0.05
+    move_min_step: float = 1.0
+    near_copy_radius: float = 0.005
 
     def __post_init__(self) -> None:
+        if self.rows not in ROW_RULES:
+            raise ConfigError(f"preprocess.rows must be one of {ROW_RULES}, got {self.rows!r}")
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ConfigError(f"preprocess.val_fraction must be in [0, 1), got {self.val_fraction}")
+        if not self.settle_velocity > 0 or not self.settle_hold >= 0 or not self.move_min_step >= 0:
+            raise ConfigError(
+                "preprocess.settle_velocity must be > 0 deg/s, settle_hold >= 0 s and "
+                f"move_min_step >= 0 deg; got {self.settle_velocity}, {self.settle_hold}, "
+                f"{self.move_min_step}"
+            )
+        if not 0.0 <= self.near_copy_radius < 1.0:
+            raise ConfigError(
+                f"preprocess.near_copy_radius must be in [0, 1), got {self.near_copy_radius}"
+            )
         names = (*NORMALIZATION_TABLES, "custom")
         if self.normalization not in names:
             raise ConfigError(

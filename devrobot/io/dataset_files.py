@@ -8,7 +8,7 @@ A dataset is a directory holding
   software versions);
 - `card.json`: the counts (samples, touches per part and per touched-part combination, unique
   fraction, synchronization mislabel rates, rejected dump lines, normalization and clipping,
-  split sizes);
+  move labels, split sizes and the split's leakage figures);
 - `card.md`: the card for people, with `chip_touch_map.png`, the touch count per chip drawn on
   the skin layout.
 
@@ -19,12 +19,15 @@ Columns of `data.parquet` (`frame_columns`):
 | `time` | float64 | s, the instant the row describes (epoch included) |
 | `time_error` | float64 | s, the sync method's joint/skin time mismatch estimate (NaN unknown) |
 | `source_row` | int64 | row of the synchronized table the sample comes from |
+| `session` | int64 | recording the row comes from (0 for a dataset built from one run) |
+| `move` | int64 | babbling move of the row in its session (a mirror: its source's move) |
+| `settled` | bool | the joints had settled at the row's instant |
 | `left_shoulder_pitch` ... `right_pinky` | float64 | 32 joint angles, degrees, as recorded |
 | `n_left_shoulder_pitch` ... | float64 | the same joints normalized to [0, 1] |
 | `left_hand:0` ... `right_forearm:22` | uint8 | 64 binary chips (9 + 23 per side) |
 | `raw_left_hand:0` ... | float64 | optional: the chip values before binarization (port units) |
 | `touched_left_hand` ... | bool | 4 columns: any chip of that part touched |
-| `split` | str | "train" or "test" |
+| `split` | str | "train", "val" or "test"; the rows of a (session, move) share one |
 | `mirrored` | bool | a left/right mirror image of a recorded sample |
 | `unique` | bool | first row of its configuration |
 | `duplicate_of` | int64 | row of the first identical configuration, -1 for unique rows |
@@ -64,6 +67,7 @@ __all__ = [
     "NORMALIZED_COLUMNS",
     "SCHEMA_FILE",
     "SCHEMA_VERSION",
+    "SPLITS",
     "TOUCHED_COLUMNS",
     "Dataset",
     "DatasetError",
@@ -77,7 +81,9 @@ __all__ = [
     "write_dataset",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: `session`, `move`, `settled` columns, a "val" split kept whole by move (1: every skin
+sample a row, train/test by row)."""
 DATA_FILE = "data.parquet"
 SCHEMA_FILE = "schema_version"
 BUILD_FILE = "build.json"
@@ -105,12 +111,13 @@ CHIP_COLUMNS: tuple[str, ...] = tuple(c for part in SKIN_PARTS for c in chip_col
 """The 64 binary chip columns, parts in `SKIN_PARTS` order."""
 
 _RAW_CHIP_COLUMNS: tuple[str, ...] = tuple(c for p in SKIN_PARTS for c in raw_chip_columns(p))
-SPLITS: tuple[str, ...] = ("train", "test")
+SPLITS: tuple[str, ...] = ("train", "val", "test")
 
 
 def frame_columns(raw_chips: bool) -> dict[str, str]:
     """Column -> dtype kind ('float64', 'int64', 'uint8', 'bool', 'str') of `data.parquet`."""
     columns = {"time": "float64", "time_error": "float64", "source_row": "int64"}
+    columns.update({"session": "int64", "move": "int64", "settled": "bool"})
     columns.update({c: "float64" for c in JOINT_COLUMNS + NORMALIZED_COLUMNS})
     columns.update({c: "uint8" for c in CHIP_COLUMNS})
     if raw_chips:
@@ -156,8 +163,23 @@ class Dataset:
         """(n, 9 | 23) uint8 binary chips of one skin part."""
         return self.frame[list(chip_columns(part))].to_numpy(dtype=np.uint8)
 
+    @property
+    def sessions(self) -> np.ndarray:
+        """(n,) int64: the recording each row comes from (0 for a one-run dataset)."""
+        return self.frame["session"].to_numpy(dtype=np.int64)
+
+    @property
+    def moves(self) -> np.ndarray:
+        """(n,) int64: each row's babbling move within its session (mirrors: the source's)."""
+        return self.frame["move"].to_numpy(dtype=np.int64)
+
+    @property
+    def settled(self) -> np.ndarray:
+        """(n,) bool: the joints had settled at the row's instant."""
+        return self.frame["settled"].to_numpy(dtype=bool)
+
     def split(self, name: str) -> pd.DataFrame:
-        """The rows of the 'train' or 'test' split."""
+        """The rows of the 'train', 'val' or 'test' split."""
         if name not in SPLITS:
             raise ValueError(f"split must be one of {SPLITS}, got {name!r}")
         return self.frame[self.frame["split"] == name]
@@ -230,6 +252,16 @@ def validate_frame(frame: pd.DataFrame, where: str) -> None:
         raise DatasetError(f"{where}: column 'split' holds {bad_split}; expected {SPLITS}")
     if len(frame) and int(frame[list(CHIP_COLUMNS)].to_numpy().max()) > 1:
         raise DatasetError(f"{where}: chip columns must be 0/1")
+    sides = frame.groupby(["session", "move"], sort=True)["split"].nunique()
+    straddling = sides[sides > 1]
+    if len(straddling):
+        (session, move), *_ = straddling.index
+        splits = sorted(frame.loc[(frame["session"] == session) & (frame["move"] == move), "split"]
+                        .unique())  # fmt: skip
+        raise DatasetError(
+            f"{where}: move {move} of session {session} straddles splits {splits} "
+            f"({len(straddling)} move(s) do); the rows of a move must share one split"
+        )
 
 
 # --- writing ------------------------------------------------------------------------------------
@@ -306,6 +338,19 @@ def _read_json(path: Path) -> dict:
     return data
 
 
+def _rebuild_hint(root: Path) -> str:
+    """The command that rebuilds the dataset at `root` (its run folder from build.json)."""
+    run = "RUN_DIR"
+    try:
+        sources = json.loads((root / BUILD_FILE).read_text())["sources"]
+        parents = {Path(entry["path"]).parent for entry in sources.values()}
+        if len(parents) == 1:
+            run = os.fspath(parents.pop())
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
+    return f"python -m devrobot.cli dataset build {run} --out {root} --overwrite"
+
+
 def _read_schema_version(path: Path) -> int:
     if not path.is_file():
         raise DatasetError(f"{path}: missing (is this a dataset directory?)")
@@ -317,7 +362,7 @@ def _read_schema_version(path: Path) -> int:
     if version != SCHEMA_VERSION:
         raise DatasetError(
             f"{path}: dataset schema version {version}, this devrobot reads version "
-            f"{SCHEMA_VERSION}; rebuild the dataset from its dumps"
+            f"{SCHEMA_VERSION}; rebuild the dataset from its dumps: {_rebuild_hint(path.parent)}"
         )
     return version
 
@@ -326,8 +371,9 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
     """Read a dataset directory; every check names the file that failed it.
 
     Checks: the directory exists, `schema_version` matches `SCHEMA_VERSION`, `data.parquet`
-    is readable with the expected columns and dtypes, `card.json` and `build.json` are JSON
-    objects, and the card's sample count matches the table.
+    is readable with the expected columns and dtypes and no move straddles splits,
+    `card.json` and `build.json` are JSON objects, and the card's sample count matches the
+    table.
     """
     root = Path(path)
     if not root.is_dir():

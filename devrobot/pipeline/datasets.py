@@ -2,7 +2,9 @@
 
 `build_from_dumps` is what `devrobot dataset build` runs. It works on our own recordings (with
 a ground-truth sidecar: the mislabel rates of both synchronization methods are measured and go
-into the card) and on dumps from iCub_SIM or a real iCub (no sidecar: the rates are None).
+into the card, and each row's babbling move and settled flag come from it) and on dumps from
+iCub_SIM or a real iCub (no sidecar: the rates are None and the moves are detected from the
+joint trajectories, `devrobot.data.moves.detect_moves`).
 `export_thesis_json` writes a dataset in the layout of the thesis' JSON dump. No pybullet here.
 """
 
@@ -18,6 +20,7 @@ import numpy as np
 
 from devrobot.data.dataset import build_dataset
 from devrobot.data.mislabel import measure_against_groundtruth
+from devrobot.data.moves import MoveLabels, moves_from_groundtruth
 from devrobot.data.preprocess import PreprocessConfig
 from devrobot.data.sync import Streams, streams_from_dumps, sync_interpolate, sync_thesis
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
@@ -47,8 +50,14 @@ class BuildResult:
             if rate is not None and thesis is not None
             else "no ground truth: mislabel rates not measured"
         )
+        splits = card["splits"]
+        leak = card["split"]["leak"]
+        near = leak["median_nn_distance"]
         return (
-            f"dataset: {card['samples']:,} samples ({card['touch_samples']:,} touch), "
+            f"dataset: {card['samples']:,} samples ({card['touch_samples']:,} touch; rows "
+            f"{card['rows']}, moves {card['moves']['source']}), train/val/test "
+            f"{splits['train']:,}/{splits['val']:,}/{splits['test']:,} by move (test rows' "
+            f"median nn distance {'n/a' if near is None else f'{near:.4f}'}), "
             f"unique {card['unique_fraction'] or 0:.1%}, {rates}, "
             f"{sum(sum(k.values()) for k in card['rejected'].values())} rejected lines "
             f"-> {self.path}"
@@ -98,16 +107,19 @@ def build_from_dumps(
     synced = {"interpolate": sync_interpolate(streams), "thesis": sync_thesis(streams)}
     reports: dict[str, dict] = {}
     epoch = _epoch_offset(run_dir)
+    chosen = synced[method]
+    moves: MoveLabels | None = None  # None: detected from the joints by the preprocessing
     if (run_dir / GROUNDTRUTH_DIR).is_dir() and epoch is not None:
         groundtruth = read_groundtruth(run_dir)
         for name, samples in synced.items():
             reports[name] = measure_against_groundtruth(samples, groundtruth, epoch_offset=epoch)
+        if "move" in groundtruth and "settled" in groundtruth:
+            moves = moves_from_groundtruth(chosen.time, groundtruth, epoch_offset=epoch)
 
     def rate(name: str) -> float | None:
         value = reports.get(name, {}).get("mislabel_rate")
         return None if value is None or not np.isfinite(value) else float(value)
 
-    chosen = synced[method]
     sync_report = {
         "method": chosen.method,
         "mislabel_rate": rate(method),
@@ -122,6 +134,7 @@ def build_from_dumps(
         sync_report=sync_report,
         rejected=rejected,
         sources=sources,
+        moves=moves,
         overwrite=overwrite,
     )
     card = read_dataset(path).card
@@ -135,7 +148,7 @@ def export_thesis_json(dataset_dir: str | Path, out_file: str | Path) -> Path:
     each record pairs both arms' 16 joint angles (degrees) with the skin vectors of the four
     parts. Records here: `{"left-arm": [16], "right-arm": [16], "left-hand": [9],
     "left-forearm": [23], "right-hand": [9], "right-forearm": [23], "touch": 0|1,
-    "split": "train"|"test", "mirrored": bool}` with the 32 compressed binary chip values the
+    "split": "train"|"val"|"test", "mirrored": bool}` with the 32 compressed binary chip values the
     thesis trained on, in a top-level `{"joint_order": [...], "samples": [...]}`.
     """
     dataset = read_dataset(dataset_dir)

@@ -13,6 +13,7 @@ import pytest
 
 import devrobot.io.dataset_files as dataset_files
 from devrobot.data.dataset import build_dataset, dataset_info, preprocess_samples
+from devrobot.data.moves import MoveLabels
 from devrobot.data.preprocess import PreprocessConfig, normalization_ranges
 from devrobot.data.samples import SyncedSamples
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
@@ -25,12 +26,13 @@ from devrobot.io.dataset_files import (
 )
 
 N = 300
+MOVES = MoveLabels.one_per_row(N)  # every synthetic sample its own settled move
 TAXELS = (0, 1, 2, 3, 4, 5, 7, 8, 9, 11)
 SYNC_REPORT = {"method": "thesis", "mislabel_rate": 0.125, "mislabel_rate_thesis": None}
 REJECTED = {"left_arm/data.log": {"truncated": 1, "bad_count": 2}, "torso/data.log": {}}
 CARD_KEYS = {
     "samples", "touch_samples", "no_touch_samples", "unique_fraction", "per_part", "per_pair",
-    "sync", "rejected", "normalization", "splits",
+    "sync", "rejected", "normalization", "splits", "rows", "moves", "split",
 }  # fmt: skip
 
 
@@ -92,6 +94,7 @@ def _build(samples, sources, out: Path, figure: bool = False, **config) -> Path:
         sync_report=SYNC_REPORT,
         rejected=REJECTED,
         sources=sources,
+        moves=MOVES,
         figure=figure,
     )
 
@@ -115,7 +118,7 @@ def test_directory_layout(built):
 
 
 def test_round_trip_equals_written(built, samples):
-    written = preprocess_samples(samples, PreprocessConfig()).frame
+    written = preprocess_samples(samples, PreprocessConfig(), MOVES).frame
     dataset = read_dataset(built)
     pd.testing.assert_frame_equal(dataset.frame, written)
     assert dict(dataset.frame.dtypes) == dict(written.dtypes)
@@ -175,7 +178,15 @@ def test_card_has_stable_keys_and_right_counts(built):
     assert norm["name"] == "thesis" and norm["ranges"][0] == [-90.0, 10.0]
     assert norm["clipped"]["left_shoulder_roll"] == 2 and norm["clipped"]["right_elbow"] == 1
     assert norm["clipped_total"] == 3
-    assert card["splits"]["train"] + card["splits"]["test"] == 600
+    assert sum(card["splits"].values()) == 600 and set(card["splits"]) == {"train", "val", "test"}
+    assert card["rows"] == "settled"
+    assert card["moves"] == {
+        "source": "given", "synced_rows": N, "settled_rows": N, "moves": N,
+        "moves_with_settled_row": N, "unsettled_moves_dropped": 0,
+    }  # fmt: skip
+    split = card["split"]
+    assert split["kind"] == "move" and split["leak"]["moves_straddling"] == 0
+    assert {k: split[k] for k in ("train", "val", "test")} == card["splits"]
     assert card["per_chip"]["left_hand"][0] == 60 and card["per_chip"]["right_hand"][0] == 60
 
 
@@ -244,11 +255,14 @@ def _copy(built: Path, tmp_path: Path) -> Path:
     return target
 
 
-def test_schema_version_mismatch_names_the_file(built, tmp_path):
+def test_schema_version_mismatch_names_the_file(built, sources, tmp_path):
     copy = _copy(built, tmp_path)
-    (copy / "schema_version").write_text("2\n")
-    with pytest.raises(DatasetError, match=r"copy/schema_version: dataset schema version 2"):
+    (copy / "schema_version").write_text("1\n")
+    with pytest.raises(DatasetError, match=r"copy/schema_version: dataset schema version 1, ") as e:
         read_dataset(copy)
+    message = str(e.value)
+    assert f"reads version {SCHEMA_VERSION}" in message
+    assert f"dataset build {next(iter(sources.values())).parent} --out {copy}" in message
     (copy / "schema_version").write_text("one\n")
     with pytest.raises(DatasetError, match=r"schema_version: expected an integer"):
         read_dataset(copy)
@@ -319,17 +333,21 @@ def test_existing_dataset_is_kept_unless_overwrite(samples, sources, tmp_path, m
     monkeypatch.setattr(dataset_files, "_parquet_bytes", lambda frame: 1 / 0)
     with pytest.raises(ZeroDivisionError):
         build_dataset(samples, out=out, config=PreprocessConfig(), sync_report=SYNC_REPORT,
-                      rejected={}, sources=sources, figure=False, overwrite=True)  # fmt: skip
+                      rejected={}, sources=sources, moves=MOVES, figure=False,
+                      overwrite=True)  # fmt: skip
     monkeypatch.undo()
     assert len(read_dataset(out)) == N
     build_dataset(samples, out=out, config=PreprocessConfig(), sync_report=SYNC_REPORT,
-                  rejected={}, sources=sources, figure=False, overwrite=True)  # fmt: skip
+                  rejected={}, sources=sources, moves=MOVES, figure=False,
+                      overwrite=True)  # fmt: skip
     assert len(read_dataset(out)) == 2 * N
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds"]
 
 
 def test_bad_inputs_are_refused(samples, sources, tmp_path):
-    kwargs = dict(out=tmp_path / "x", config=PreprocessConfig(), rejected={}, sources=sources)
+    kwargs = dict(
+        out=tmp_path / "x", config=PreprocessConfig(), rejected={}, sources=sources, moves=MOVES
+    )
     with pytest.raises(ValueError, match="missing \\['mislabel_rate_thesis'\\]"):
         build_dataset(samples, sync_report={"method": "thesis", "mislabel_rate": 0.1}, **kwargs)
     with pytest.raises(ValueError, match="synchronized by 'thesis'"):
@@ -347,3 +365,107 @@ def test_bad_inputs_are_refused(samples, sources, tmp_path):
     nan_report = {**SYNC_REPORT, "mislabel_rate": float("nan")}
     out = build_dataset(samples, sync_report=nan_report, figure=False, **kwargs)
     assert read_dataset(out).card["sync"]["mislabel_rate"] is None
+
+
+# --- moves, rows and the split ------------------------------------------------------------------
+def _jittered(samples: SyncedSamples, rows_per_move: int = 5) -> tuple[SyncedSamples, MoveLabels]:
+    """The synthetic rows as moves of `rows_per_move` rows each: every move's rows share its
+    first row's pose up to 0.01 deg and its skin, like the 20 ms rows of one settled pose; the
+    last 3 rows of each move are settled, except in move 7, which never settles."""
+    move = np.arange(N) // rows_per_move
+    first = move * rows_per_move
+    jitter = np.random.default_rng(1).normal(scale=0.01, size=(N, 32))
+    joints = samples.joints[first] + jitter
+    skin = {p: samples.skin[p][first] for p in SKIN_PARTS}
+    settled = (np.arange(N) % rows_per_move) >= rows_per_move - 3
+    settled[move == 7] = False
+    table = SyncedSamples(samples.time, joints, skin, samples.time_error, "thesis", {})
+    return table, MoveLabels(move, settled, "given")
+
+
+def test_rows_settled_keeps_the_middle_settled_row_of_each_move(samples, sources, tmp_path):
+    table, moves = _jittered(samples)
+    kwargs = dict(moves=moves, sync_report=SYNC_REPORT, rejected={}, sources=sources)
+    out = build_dataset(
+        table, out=tmp_path / "s", config=PreprocessConfig(), figure=False, **kwargs
+    )
+    dataset = read_dataset(out)
+    recorded = dataset.frame[~dataset.frame["mirrored"]]
+    expected = np.array([5 * m + 3 for m in range(60) if m != 7])  # rows 2-4 settled -> 3
+    np.testing.assert_array_equal(recorded["source_row"], expected)
+    np.testing.assert_array_equal(recorded["move"], expected // 5)
+    assert recorded["settled"].all() and (dataset.sessions == 0).all()
+    assert len(dataset) == 2 * 59  # + the mirrors, with their source's move
+    mirrored = dataset.frame[dataset.frame["mirrored"]]
+    np.testing.assert_array_equal(mirrored["move"], recorded["move"])
+    card = dataset.card
+    assert card["moves"]["moves"] == 60 and card["moves"]["unsettled_moves_dropped"] == 1
+    assert card["recorded_samples"] == 59 and card["rows"] == "settled"
+    every = read_dataset(
+        build_dataset(table, out=tmp_path / "a", config=PreprocessConfig(rows="all"), **kwargs)
+    )
+    assert len(every) == 2 * N and every.card["moves"]["unsettled_moves_dropped"] == 0
+    np.testing.assert_array_equal(every.moves[:N], moves.move)
+    np.testing.assert_array_equal(every.settled[:N], moves.settled)
+    with pytest.raises(ValueError, match="none of the 300 synchronized rows .* is settled"):
+        unsettled = MoveLabels(moves.move, np.zeros(N, dtype=bool), "given")
+        build_dataset(table, out=tmp_path / "n", config=PreprocessConfig(),
+                      **{**kwargs, "moves": unsettled})  # fmt: skip
+
+
+def test_rows_all_split_by_move_leaks_far_less_than_a_random_row_split(samples, sources, tmp_path):
+    table, moves = _jittered(samples)
+    out = build_dataset(table, out=tmp_path / "a", config=PreprocessConfig(rows="all"),
+                        moves=moves, sync_report=SYNC_REPORT, rejected={}, sources=sources,
+                        figure=True)  # fmt: skip
+    dataset = read_dataset(out)
+    frame = dataset.frame
+    assert (frame.groupby(["session", "move"])["split"].nunique() == 1).all()
+    leak = dataset.card["split"]["leak"]
+    assert leak["moves_straddling"] == 0 and leak["share_within_0.005"] == 0.0
+    assert leak["median_nn_distance"] > 0.5  # other poses: uniform draws in 32-D
+    assert leak["random_split_median_nn_distance"] < 0.005  # a sibling row of the same move
+    assert leak["random_split_share_within_0.005"] > 0.9
+    text = (out / "card.md").read_text()
+    assert "## Split" in text and "| median distance |" in text and "random row split" in text
+    # A move split across train and test is refused when read, naming the move.
+    frame.loc[frame.index[frame["move"] == 12][0], "split"] = (
+        "test" if frame.loc[frame["move"] == 12, "split"].iloc[0] != "test" else "train"
+    )
+    frame.to_parquet(out / "data.parquet", index=False)
+    with pytest.raises(DatasetError, match=r"data.parquet: move 12 of session 0 straddles"):
+        read_dataset(out)
+
+
+def test_near_copies_of_other_moves_join_their_group(samples, sources, tmp_path):
+    joints = samples.joints.copy()
+    joints[250] = joints[130]
+    joints[250, 0] += 0.3  # 0.003 normalized: a near-copy of row 130, not an exact copy
+    table = SyncedSamples(samples.time, joints, samples.skin, samples.time_error, "thesis", {})
+    kwargs = dict(moves=MOVES, sync_report=SYNC_REPORT, rejected={}, sources=sources,
+                  figure=False)  # fmt: skip
+    for seed in range(4):
+        out = build_dataset(table, out=tmp_path / f"n{seed}", config=PreprocessConfig(seed=seed),
+                            **kwargs)  # fmt: skip
+        dataset = read_dataset(out)
+        split = dataset.frame["split"].to_numpy()
+        assert split[250] == split[130] and split[N + 250] == split[N + 130]
+        assert dataset.card["split"]["near_copy_links"] == 2  # the row and its mirror
+        assert dataset.card["split"]["leak"]["share_within_0.005"] == 0.0
+    apart = read_dataset(build_dataset(
+        table, out=tmp_path / "off", config=PreprocessConfig(near_copy_radius=0.0), **kwargs
+    ))  # fmt: skip
+    assert apart.card["split"]["near_copy_links"] == 0
+
+
+def test_val_split_is_drawn_from_the_remaining_groups(built):
+    dataset = read_dataset(built)
+    frame = dataset.frame
+    touch = frame[[f"touched_{p}" for p in SKIN_PARTS]].any(axis=1).to_numpy()
+    recorded = ~frame["mirrored"].to_numpy()
+    # 100 touch samples (each a move with its mirror): 20 to test, 16 of the other 80 to val.
+    assert (frame["split"].to_numpy()[recorded & touch] == "test").sum() == 20
+    assert (frame["split"].to_numpy()[recorded & touch] == "val").sum() == 16
+    assert len(dataset.split("val")) == dataset.card["splits"]["val"] > 0
+    with pytest.raises(ValueError, match="split must be one of"):
+        dataset.split("validation")

@@ -25,6 +25,7 @@ from devrobot.data.preprocess import (
     touched_part_combinations,
     touched_part_labels,
     train_test_split_indices,
+    train_val_test_split,
     unique_fraction,
 )
 from devrobot.icub import ARM_MOTORS, FOREARM_ALWAYS_ZERO_1BASED, SKIN_PARTS
@@ -298,6 +299,26 @@ def test_groups_stay_together():
         assert len(np.unique(groups[test])) == 10
 
 
+def test_train_val_test_split_is_grouped_stratified_and_seeded():
+    groups = np.repeat(np.arange(100), 3)  # 100 moves of 3 rows
+    touch = np.repeat(np.arange(100) < 40, 3).astype(np.int64)  # 40 touch moves
+    split = train_val_test_split(300, 0.2, 0.25, np.random.default_rng(2), stratify=touch,
+                                 groups=groups)  # fmt: skip
+    assert set(split) == {"train", "val", "test"}
+    for name, touch_moves, other_moves in (("test", 8, 12), ("val", 8, 12), ("train", 24, 36)):
+        moves = np.unique(groups[split == name])
+        assert (moves < 40).sum() == touch_moves and (moves >= 40).sum() == other_moves, name
+    for g in range(100):
+        assert len(set(split[groups == g])) == 1
+    again = train_val_test_split(300, 0.2, 0.25, np.random.default_rng(2), stratify=touch,
+                                 groups=groups)  # fmt: skip
+    np.testing.assert_array_equal(split, again)
+    no_val = train_val_test_split(300, 0.2, 0.0, np.random.default_rng(2), groups=groups)
+    assert "val" not in set(no_val) and (no_val == "test").sum() == 60
+    with pytest.raises(ValueError, match="val_fraction"):
+        train_val_test_split(10, 0.2, 1.0, np.random.default_rng(0))
+
+
 def test_sample_groups_follow_chains():
     groups = sample_groups(6, [(np.array([5, 4, 3]), np.array([4, 3, 2]))])
     np.testing.assert_array_equal(groups, [0, 1, 2, 2, 2, 2])
@@ -320,6 +341,15 @@ def test_preprocess_config_validates_with_clear_messages():
         PreprocessConfig(ranges=((0.0, 1.0),) * 16)
     with pytest.raises(ConfigError, match="seed"):
         PreprocessConfig(seed=-1)
+    assert config.rows == "settled" and config.val_fraction == 0.2
+    with pytest.raises(ConfigError, match="rows must be one of \\('settled', 'all'\\)"):
+        PreprocessConfig(rows="every")
+    with pytest.raises(ConfigError, match="val_fraction must be in \\[0, 1\\)"):
+        PreprocessConfig(val_fraction=-0.1)
+    with pytest.raises(ConfigError, match="settle_velocity must be > 0"):
+        PreprocessConfig(settle_velocity=0.0)
+    with pytest.raises(ConfigError, match="near_copy_radius"):
+        PreprocessConfig(near_copy_radius=-1.0)
     custom = PreprocessConfig.from_dict(
         {"normalization": "custom", "ranges": [[0, 10]] * 16, "mirror": False}
     )
