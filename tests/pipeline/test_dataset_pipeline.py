@@ -1,6 +1,7 @@
 """Dumps -> dataset end to end: `devrobot dataset build/info/validate/export` on a real
-recording, the card's measured rates, the thesis JSON export, and the offline part running
-without pybullet."""
+recording, the card's measured rates, the thesis JSON export, the offline part running
+without pybullet, and the rows and split by babbling move on real dynamic and kinematic
+babbling (SPEC 3.1, 9)."""
 
 from __future__ import annotations
 
@@ -14,8 +15,11 @@ import pytest
 
 from devrobot.cli import main
 from devrobot.config import SessionConfig
+from devrobot.data.moves import detect_moves, moves_from_groundtruth, select_settled
+from devrobot.data.sync import streams_from_dumps, sync_interpolate
 from devrobot.icub import SKIN_PARTS
 from devrobot.io.dataset_files import read_dataset
+from devrobot.io.groundtruth import read_groundtruth
 from devrobot.session import BabbleSession
 
 pytestmark = pytest.mark.physics
@@ -23,15 +27,25 @@ pytestmark = pytest.mark.physics
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
+    """25 s of random-step babbling (about 35 moves), default torso."""
     out = tmp_path_factory.mktemp("pipeline") / "run"
-    BabbleSession(SessionConfig(duration=12.0, seed=5), out, progress=False).run()
+    BabbleSession(SessionConfig(duration=25.0, seed=5), out, progress=False).run()
     return out
 
 
 @pytest.fixture(scope="module")
 def dataset_dir(run_dir, tmp_path_factory) -> Path:
+    """The default build: one row per move (its settled pose) + mirrors."""
     out = tmp_path_factory.mktemp("pipeline") / "dataset"
     assert main(["dataset", "build", str(run_dir), "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def all_rows_dir(run_dir, tmp_path_factory) -> Path:
+    """Every synchronized row (every skin sample) + mirrors."""
+    out = tmp_path_factory.mktemp("pipeline") / "all"
+    assert main(["dataset", "build", str(run_dir), "--out", str(out), "--rows", "all"]) == 0
     return out
 
 
@@ -43,7 +57,8 @@ def test_build_writes_a_card_with_both_measured_rates(dataset_dir, capsys):
     assert sync["method"].startswith("interpolate")
     assert sync["mislabel_rate"] is not None and sync["mislabel_rate"] < 0.01
     assert sync["mislabel_rate_thesis"] is not None
-    assert card["samples"] > 200 and 0 < card["touch_samples"] < card["samples"]
+    assert card["samples"] > 40 and 0 < card["touch_samples"] < card["samples"]
+    assert card["moves"]["source"] == "groundtruth" and card["rows"] == "settled"
     assert all(not kinds for kinds in card["rejected"].values())  # our dumps are clean
     assert (dataset_dir / "chip_touch_map.png").stat().st_size > 10_000
     assert main(["dataset", "info", str(dataset_dir)]) == 0
@@ -58,19 +73,19 @@ def test_thesis_sync_builds_too(run_dir, tmp_path):
     assert card["sync"]["mislabel_rate"] == card["sync"]["mislabel_rate_thesis"]
 
 
-def test_replay_validation_agrees_with_the_labels(dataset_dir, capsys):
-    assert main(["dataset", "validate", str(dataset_dir), "--replay", "--limit", "400"]) == 0
+def test_replay_validation_agrees_with_the_labels(all_rows_dir, capsys):
+    assert main(["dataset", "validate", str(all_rows_dir), "--replay", "--limit", "400"]) == 0
     out = capsys.readouterr().out
     touch = float(out.split("touch ")[1].split("%")[0])
     assert touch < 2.0, out  # touch / no-touch labels are re-felt in simulation
-    worst = (dataset_dir / "replay_worst.csv").read_text().splitlines()
+    worst = (all_rows_dir / "replay_worst.csv").read_text().splitlines()
     assert worst[0] == "row,time,label_touch,replay_touch,chips_disagreeing"
 
 
-def test_replay_catches_labels_paired_with_the_wrong_joints(dataset_dir):
+def test_replay_catches_labels_paired_with_the_wrong_joints(all_rows_dir):
     from devrobot.sim.replay import replay_labels
 
-    dataset = read_dataset(dataset_dir)
+    dataset = read_dataset(all_rows_dir)
     chips = np.hstack([dataset.chips(p) for p in SKIN_PARTS])
     touch_rows = np.flatnonzero(chips.any(axis=1))[:150]
     joints = dataset.joints[touch_rows]
@@ -127,12 +142,153 @@ def test_strict_build_refuses_a_damaged_dump(run_dir, tmp_path):
     assert not (tmp_path / "s").exists()
 
 
+# --- rows and split by babbling move ------------------------------------------------------------
+def _epoch(run: Path) -> float:
+    return float(json.loads((run / "config.json").read_text())["config"]["ports"]["epoch_offset"])
+
+
+def _straddling(frame) -> int:
+    return int((frame.groupby(["session", "move"])["split"].nunique() > 1).sum())
+
+
+@pytest.fixture(scope="module")
+def kinematic_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("pipeline") / "kinematic"
+    BabbleSession(SessionConfig(mode="kinematic", samples=300, seed=2), out, progress=False).run()
+    return out
+
+
+@pytest.fixture(scope="module")
+def kinematic_dir(kinematic_run, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("pipeline") / "kinematic-ds"
+    assert main(["dataset", "build", str(kinematic_run), "--out", str(out)]) == 0
+    return out
+
+
+def test_no_move_straddles_the_split(dataset_dir, all_rows_dir, kinematic_dir):
+    for path in (dataset_dir, all_rows_dir, kinematic_dir):
+        dataset = read_dataset(path)
+        assert set(dataset.frame["split"]) == {"train", "val", "test"}, path
+        assert _straddling(dataset.frame) == 0, path
+        assert dataset.card["split"]["kind"] == "move"
+        assert dataset.card["split"]["leak"]["moves_straddling"] == 0
+        assert dataset.card["splits"] == {
+            k: dataset.card["split"][k] for k in dataset.card["splits"]
+        }
+
+
+def test_rows_settled_is_one_settled_pose_per_move(run_dir, dataset_dir):
+    dataset = read_dataset(dataset_dir)
+    frame = dataset.frame
+    recorded = frame[~frame["mirrored"]]
+    moves = dataset.card["moves"]
+    assert recorded["move"].is_unique and recorded["settled"].all()
+    assert len(recorded) == moves["moves_with_settled_row"] >= 25
+    assert moves["unsettled_moves_dropped"] == moves["moves"] - moves["moves_with_settled_row"]
+    mirrored = frame[frame["mirrored"]]
+    assert sorted(mirrored["move"]) == sorted(recorded["move"])  # mirrors added after selection
+    # Every selected row lies in its move's settled period in the sidecar, at its pose.
+    gt = read_groundtruth(run_dir)
+    control_dt = float(np.median(np.diff(gt["time"])))
+    sim_time = recorded["time"].to_numpy() - _epoch(run_dir)
+    joints = dataset.joints[~frame["mirrored"].to_numpy()]
+    for t, move, q in zip(sim_time, recorded["move"], joints):
+        steps = np.flatnonzero((gt["move"] == move) & gt["settled"])
+        assert steps.size, move
+        assert gt["time"][steps[0]] - control_dt < t <= gt["time"][steps[-1]] + 1e-6, move
+        nearest = steps[np.argmin(np.abs(gt["time"][steps] - t))]
+        assert np.abs(gt["motors_deg"][nearest, 3:35] - q).max() < 0.5, move
+    settled_moves = np.unique(gt["move"][gt["settled"]])
+    assert len(recorded) >= 0.9 * len(settled_moves)  # only moves the sync left no row of miss
+
+
+def test_rows_all_keeps_every_synchronized_row(run_dir, all_rows_dir):
+    synced = sync_interpolate(streams_from_dumps(run_dir))
+    dataset = read_dataset(all_rows_dir)
+    recorded = dataset.frame[~dataset.frame["mirrored"]]
+    assert len(recorded) == len(synced) == dataset.card["moves"]["synced_rows"]
+    assert len(dataset) == 2 * len(synced)
+    np.testing.assert_array_equal(recorded["source_row"], np.arange(len(synced)))
+    truth = moves_from_groundtruth(
+        synced.time, read_groundtruth(run_dir), epoch_offset=_epoch(run_dir)
+    )
+    np.testing.assert_array_equal(recorded["move"], truth.move)
+    np.testing.assert_array_equal(recorded["settled"], truth.settled)
+    assert 0.1 < truth.settled.mean() < 0.7  # the dwell at each settled pose
+
+
+def test_detected_moves_agree_with_the_sidecar(run_dir, tmp_path):
+    """A sidecar move is found when exactly one detected move's selected row lies in it.
+    Measured: this 25 s run 32 of 33 (97 %), none found twice; a 90 s run (seed 1) 122 of 127
+    (96 %), none twice, the misses moves the controller ended by its settle timeout."""
+    import shutil
+    from collections import Counter
+
+    synced = sync_interpolate(streams_from_dumps(run_dir))
+    truth = moves_from_groundtruth(
+        synced.time, read_groundtruth(run_dir), epoch_offset=_epoch(run_dir)
+    )
+    found = detect_moves(synced.time, synced.joints)
+    chosen, _ = select_settled(synced.time, found)
+    truth_moves = np.unique(truth.move[truth.settled])
+    hits = Counter(truth.move[chosen].tolist())
+    once = sum(hits.get(int(m), 0) == 1 for m in truth_moves)
+    twice = sum(n > 1 for n in hits.values())
+    assert once >= 0.9 * len(truth_moves) and twice <= 0.05 * len(truth_moves), (once, twice)
+    # Without the sidecar (a real robot's dumps) the build detects the moves itself.
+    dumps = tmp_path / "dumps"
+    shutil.copytree(run_dir, dumps, ignore=shutil.ignore_patterns("groundtruth", "*.bullet"))
+    out = tmp_path / "detected"
+    assert main(["dataset", "build", str(dumps), "--out", str(out)]) == 0
+    dataset = read_dataset(out)
+    assert dataset.card["moves"]["source"] == "detected" and _straddling(dataset.frame) == 0
+    assert dataset.card["sync"]["mislabel_rate"] is None
+    assert dataset.card["recorded_samples"] == len(chosen)
+
+
+def test_move_split_leaks_far_less_than_a_random_row_split(all_rows_dir, dataset_dir):
+    leak = read_dataset(all_rows_dir).card["split"]["leak"]
+    # A random row split puts a row 20 ms away from almost every test row into training.
+    assert leak["random_split_median_nn_distance"] < 0.002
+    assert leak["random_split_share_within_0.005"] > 0.5
+    assert leak["random_split_median_time_gap_s"] < 0.05
+    assert leak["median_nn_distance"] > 20 * leak["random_split_median_nn_distance"]
+    assert leak["share_within_0.005"] == 0.0 and leak["median_time_gap_s"] > 0.1
+    settled = read_dataset(dataset_dir).card["split"]["leak"]
+    assert settled["share_within_0.005"] == 0.0 and settled["median_nn_distance"] > 0.02
+
+
+def test_build_is_deterministic(run_dir, all_rows_dir, tmp_path):
+    again = tmp_path / "again"
+    assert main(["dataset", "build", str(run_dir), "--out", str(again), "--rows", "all"]) == 0
+    assert (again / "data.parquet").read_bytes() == (all_rows_dir / "data.parquet").read_bytes()
+    assert (again / "card.json").read_bytes() == (all_rows_dir / "card.json").read_bytes()
+    other = tmp_path / "other"
+    args = ["--rows", "all", "--seed", "1", "--test-fraction", "0.3", "--val-fraction", "0"]
+    assert main(["dataset", "build", str(run_dir), "--out", str(other), *args]) == 0
+    dataset = read_dataset(other)
+    assert dataset.card["splits"]["val"] == 0 and _straddling(dataset.frame) == 0
+    groups = dataset.card["split"]["groups"]
+    assert abs(groups["test"] / (groups["train"] + groups["test"]) - 0.3) < 0.05
+
+
+def test_kinematic_samples_are_each_a_settled_move(kinematic_run, kinematic_dir, tmp_path):
+    dataset = read_dataset(kinematic_dir)
+    recorded = dataset.frame[~dataset.frame["mirrored"]]
+    np.testing.assert_array_equal(recorded["move"], np.arange(300))  # sidecar move = sample k
+    assert recorded["settled"].all() and dataset.card["moves"]["source"] == "groundtruth"
+    every = tmp_path / "all"
+    assert main(["dataset", "build", str(kinematic_run), "--out", str(every), "--rows", "all"]) == 0
+    assert (every / "data.parquet").read_bytes() == (kinematic_dir / "data.parquet").read_bytes()
+    assert dataset.card["split"]["leak"]["share_within_0.005"] == 0.0
+
+
 @pytest.mark.slow
 def test_ten_minute_session_to_a_validated_dataset(tmp_path):
     run = tmp_path / "run"
     BabbleSession(SessionConfig(duration=600.0, seed=1), run, progress=False).run()
     out = tmp_path / "dataset"
-    assert main(["dataset", "build", str(run), "--out", str(out)]) == 0
+    assert main(["dataset", "build", str(run), "--out", str(out), "--rows", "all"]) == 0
     card = read_dataset(out).card
     assert card["sync"]["mislabel_rate"] < 0.001  # the issue's goal for the default method
     assert card["sync"]["mislabel_rate_thesis"] is not None
