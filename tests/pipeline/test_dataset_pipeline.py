@@ -220,7 +220,9 @@ def test_rows_all_keeps_every_synchronized_row(run_dir, all_rows_dir):
 def test_detected_moves_agree_with_the_sidecar(run_dir, tmp_path):
     """A sidecar move is found when exactly one detected move's selected row lies in it.
     Measured: this 25 s run 32 of 33 (97 %), none found twice; a 90 s run (seed 1) 122 of 127
-    (96 %), none twice, the misses moves the controller ended by its settle timeout."""
+    (96 %), none twice; 3 of its 5 misses (and this run's one) are moves the controller
+    ended by its 2 s settle timeout with the arm still moving; in the other 2 the rows'
+    joint speed stayed above 2 deg/s for the dwell, so they joined the next move."""
     import shutil
     from collections import Counter
 
