@@ -222,7 +222,7 @@ def test_detected_moves_agree_with_the_sidecar(run_dir, tmp_path):
     Measured: this 25 s run 32 of 33 (97 %), none found twice; a 90 s run (seed 1) 122 of 127
     (96 %), none twice; 3 of its 5 misses (and this run's one) are moves the controller
     ended by its 2 s settle timeout with the arm still moving; in the other 2 the rows'
-    joint speed stayed above 2 deg/s for the dwell, so they joined the next move."""
+    joint speed never stayed under 2 deg/s for 50 ms, so they joined the next move."""
     import shutil
     from collections import Counter
 
