@@ -145,7 +145,7 @@ def train_stage(
         raise ConfigError(problem)
     models.bal_encoding = settings.encoding
     for name in parts:
-        progress(f"train bal: {name} ...")
+        progress(f"training the {name} associator ...")
         bal = st.train_bal(data, models.soms, models.mrfsoms, name, settings, seeds[f"bal {name}"])
         path = st.save_bal(
             _model_file(out, stage, name, len(parts) > 1), bal, name, settings.encoding

@@ -388,7 +388,7 @@ def test_train_and_evaluate_commands(dataset_dir, tmp_path, capsys):
     assert counts == metrics["data.test_rows"]
     # the accuracy `train` printed is the one `evaluate` reports
     for line in out.splitlines():
-        if line.startswith("train bal:"):
+        if line.startswith("train bal:") and "validation accuracy" in line:
             part = line.split()[2].rstrip(",")
             printed = float(line.split("validation accuracy ")[1].split("%")[0])
             assert printed == pytest.approx(100 * metrics[f"bal.{part}.acc_val"], abs=0.05)
