@@ -216,9 +216,26 @@ def _mapping(pairs: list[str] | None) -> dict[str, str] | None:
     return out
 
 
+# --- dataset regenerate (issue 9): datasets/<name>.toml recipes, checked against their lock ---
+def cmd_dataset_regenerate(args: argparse.Namespace) -> int:
+    """Re-run a dataset recipe and check the result against its lock (exit 1, naming every
+    difference, if it differs), or (re)write the lock with --write-lock."""
+    from devrobot.pipeline.recipes import LockMismatchError, run_recipe
+
+    try:
+        run = run_recipe(args.path, args.out, write_lock=args.write_lock, bars=sys.stderr.isatty())
+    except LockMismatchError as exc:
+        print(f"devrobot: error: {exc}", file=sys.stderr)
+        return 1
+    print(run.line())
+    return 0
+
+
 def cmd_dataset(args: argparse.Namespace) -> int:
     from devrobot.data.preprocess import PreprocessConfig
 
+    if args.action == "regenerate":
+        return cmd_dataset_regenerate(args)
     if args.action == "build":
         from devrobot.pipeline.datasets import build_from_dumps
 
@@ -321,7 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=cmd_demo)
 
     ds = sub.add_parser("dataset", help="build, describe, validate or export a dataset")
-    ds.add_argument("action", choices=["build", "info", "validate", "export"])
+    ds.add_argument("action", choices=["build", "info", "validate", "export", "regenerate"])
     ds.add_argument("path", help="build: a run folder with dumps; else: a dataset folder")
     ds.add_argument("--out", help="build: dataset folder; export: output file")
     ds.add_argument("--sync", choices=["interpolate", "thesis"], default="interpolate")
@@ -336,6 +353,15 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--limit", type=int, help="validate --replay: at most this many samples")
     ds.add_argument("--worst", type=int, default=20, help="validate: offenders to write")
     ds.add_argument("--format", choices=["thesis-json"], default="thesis-json")
+    # dataset regenerate RECIPE (devrobot.pipeline.recipes): one block
+    ds.add_argument(
+        "--write-lock", action="store_true", help="regenerate: (re)write the lock, do not check"
+    )
+    ds.epilog = (
+        "regenerate RECIPE [--out DIR] [--write-lock]: re-run the babbling and build of a "
+        "dataset recipe (datasets/NAME.toml) into DIR (default runs/datasets/NAME; a killed run "
+        "resumes) and check the result against datasets/NAME.lock.json"
+    )
     ds.set_defaults(func=cmd_dataset)
 
     t = sub.add_parser("train", help="train one self-touch model (SOM, MRF-SOM, BAL, filter)")
