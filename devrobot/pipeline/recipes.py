@@ -639,6 +639,11 @@ def run_recipe(
     regeneration = regenerate(recipe, target, digest=digest, progress=progress, bars=bars)
     if lock is None:
         save_lock(lock_path, regeneration.lock)
+        if regeneration.skipped:
+            progress(
+                f"note: the lock holds seeds {regeneration.skipped} as an earlier run left them "
+                f"in {target}; to remake them with this code, use a fresh --out"
+            )
     else:
         check_against_lock(regeneration, lock_path, lock)
     return RecipeRun(regeneration, lock_path, write_lock)

@@ -200,6 +200,7 @@ def test_tampered_lock_is_an_error_naming_the_figure(made, tmp_path, capsys):
     assert f"seed 2: card.per_part.left_hand: expected {touched + 1}, got {touched}" in err
     # --write-lock repairs it from the result
     assert main(["dataset", "regenerate", str(copy), "--out", str(out), "--write-lock"]) == 0
+    assert "seeds [1, 2] as an earlier run left them" in capsys.readouterr().err
     assert lock_path_for(copy).read_bytes() == lock_path_for(recipe).read_bytes()
 
 
