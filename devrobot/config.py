@@ -346,19 +346,24 @@ class BALSettings:
     """The four BAL associators (SPEC 6.3), one per touched skin part.
 
     Thesis: 300-350 hidden units, 800 epochs, threshold 0.4, enhancement (0.15, 0.65, 0.35),
-    early stop once the test accuracy is >= 0.8 after half the epochs. Our defaults were
-    measured on our babbling data (left-hand associator, 10k rows; `experiments/selftouch.toml`
-    records the comparison): initial weights of scale 1.0 (0.1: 68 % test accuracy, the hidden
-    layer has nothing to learn from while every backward activation is ~0.5), learning rate
-    0.02 (0.05 oscillates), no enhancement (with it: 56 %), 60 epochs (the test error is flat
-    after ~40), every training row rather than one row per distinct pair (`unique_pairs`;
-    89 % vs 82 %: the majority touch of a repeated configuration outweighs rare ones).
-    `readout`: "threshold" (thesis: every unit above `threshold` is 1) or "winner" (the
-    strongest unit of the associator's one-hot block, if above `threshold`; +1-2 %).
-    Early stopping watches a validation share of the *training* rows (`validation_fraction`),
-    never the test split."""
+    early stop once the test accuracy is >= 0.8 after half the epochs. Our defaults were chosen
+    on the VALIDATION split of a 10,000-pose kinematic recording of seed 11 (not one of the
+    experiment's seeds; `devrobot babble --mode kinematic --hand-joints spread --samples 10000
+    --seed 11`, then `dataset build`; left hand / left forearm associators, thesis encoding,
+    validation accuracy on the rows touching the part): restore the best validation epoch
+    (`restore_best`; last epoch: 7.8 % / 25.6 %, best: 13.8 % / 27.2 % -- online BAL with a
+    constant rate oscillates from epoch to epoch), 700 hidden units (21.2 % / 18.9 %; the hand
+    sets hold three times as many rows as the forearm sets, so 700 is better on the rows in
+    all), learning rate 0.02 (0.05 and 0.1 were worse in a first scan), threshold 0.4 (0.3: no
+    better), 60 epochs (the best epoch was 16-60 in every run), weight scale 1.0 (0.1 leaves
+    the hidden layer nothing to learn), no enhancement. `encoding`: "thesis" (the touch vector
+    of every part, trained on the rows touching the associator's part) or "part" (its own
+    part's code or zeros, on every touch row). `readout`: "threshold" (thesis: every unit above
+    `threshold` is 1) or "winner" (per block the strongest unit if above `threshold`; the
+    associator's own part, which its training rows always touch, is its strongest unit).
+    Early stopping and `restore_best` watch the validation split, never the test split."""
 
-    hidden: int = 350
+    hidden: int = 700
     epochs: int = 60
     learning_rate: float = 0.02
     learning_rate_backward: float | None = None
