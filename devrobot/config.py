@@ -354,8 +354,8 @@ class BALSettings:
     (`restore_best`; last epoch: 7.8 % / 25.6 %, best: 13.8 % / 27.2 % -- online BAL with a
     constant rate oscillates from epoch to epoch), 700 hidden units (21.2 % / 18.9 %; the hand
     sets hold three times as many rows as the forearm sets, so 700 is better on the rows in
-    all), learning rate 0.02 (0.05 and 0.1 were worse in a first scan), threshold 0.4 (0.3: no
-    better), 60 epochs (the best epoch was 16-60 in every run), weight scale 1.0 (0.1 leaves
+    all), learning rate 0.02 (0.05: 10.7 % / 22.2 %), threshold 0.4 (0.3 was no better in a
+    first scan), 60 epochs (the best epoch was 16-60 in every run), weight scale 1.0 (0.1 leaves
     the hidden layer nothing to learn), no enhancement. `encoding`: "thesis" (the touch vector
     of every part, trained on the rows touching the associator's part) or "part" (its own
     part's code or zeros, on every touch row). `readout`: "threshold" (thesis: every unit above
