@@ -17,6 +17,12 @@ larger gaps (Bullet's speculative contacts) are not touch.
 `pressure` mode adds Gaussian noise to active taxels and quantizes to 8 bits (0..255);
 `icubsim` mode reads 255 on every taxel of a chip with any active taxel, 0 elsewhere, as
 iCub_SIM does. A taxel is active when its noise-free value reaches `touch_threshold`.
+
+The kernel spread runs in compiled numba kernels when numba is importable (a few us per readout
+instead of ~15 numpy calls per pressed link); otherwise in numpy (`_taxel_forces_numpy`). Both
+evaluate the same formulas on the same points in the same order; they differ only in the last
+bits of the three-term dot products (BLAS fuses multiply-adds, the kernels do not), far below
+anything the 8-bit ports or the chip threshold can see.
 """
 
 from __future__ import annotations
@@ -29,6 +35,14 @@ from devrobot.config import SkinConfig
 from devrobot.icub import SKIN_PARTS
 from devrobot.sim.skin_layout import PartLayout, all_part_layouts
 from devrobot.sim.torso import ContactArrays, Torso
+
+try:  # optional accelerator; the numpy path computes the same forces
+    from numba import njit
+    from numba import types as nt
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
 
 
 @dataclass
@@ -69,6 +83,11 @@ class Skin:
             idx = np.flatnonzero(self.taxel_link == link)
             self.link_taxels[int(link)] = slice(int(idx[0]), int(idx[-1]) + 1)
         self._taxel_sq = (self.taxel_position**2).sum(1)
+        # Taxel rows of each link for the kernels: [first, stop) per row link + 1 (empty: 0, 0).
+        self._link_first = np.zeros(len(torso.link_names) + 1, dtype=np.int64)
+        self._link_stop = np.zeros(len(torso.link_names) + 1, dtype=np.int64)
+        for link, sl in self.link_taxels.items():
+            self._link_first[link + 1], self._link_stop[link + 1] = sl.start, sl.stop
         self._part_rows = [
             (part, rows, self.taxel_slot[rows])
             for p, part in enumerate(SKIN_PARTS)
@@ -78,12 +97,19 @@ class Skin:
         self._link_has_skin[np.asarray(list(self.link_taxels), dtype=np.int64) + 1] = True
         self.n_chips = {part: self.layouts[part].n_chips for part in SKIN_PARTS}
         self._chip_flat_offset = np.cumsum([0] + [self.n_chips[p] for p in SKIN_PARTS])
-        self._taxel_chip_flat = self._chip_flat_offset[self.taxel_part] + self.taxel_chip
+        self._taxel_chip_flat = (self._chip_flat_offset[self.taxel_part] + self.taxel_chip).astype(
+            np.int64
+        )
         # Force at which a taxel reaches touch_threshold (inverse of the sensor curve), a hair up.
         cfg = self.config
         self._felt_force = (
             -cfg.saturation_force * np.log1p(-min(cfg.touch_threshold, 254.999) / 255.0) * 1.001
         )
+        # One readout is one flat buffer: part p's port is [_port_offset[p], _port_offset[p + 1]).
+        self._port_offset = np.cumsum(
+            [0] + [len(self.layouts[p].positions) for p in SKIN_PARTS], dtype=np.int64
+        )
+        self._port_index = self._port_offset[self.taxel_part] + self.taxel_slot
         self._zero_ports = {
             part: np.zeros(len(self.layouts[part].positions)) for part in SKIN_PARTS
         }
@@ -103,6 +129,32 @@ class Skin:
 
     def taxel_forces(self, contacts: ContactArrays) -> np.ndarray:
         """Spread contact forces onto taxels: (n_taxels,) kernel-weighted force sum (N)."""
+        if not HAVE_NUMBA or len(contacts) == 0:
+            return self._taxel_forces_numpy(contacts)
+        cfg = self.config
+        try:
+            f_eff, points, links = _pressing_points(
+                self.torso.body, contacts.body_a, contacts.body_b, contacts.link_a,
+                contacts.link_b, contacts.distance, contacts.force, self._link_has_skin,
+                cfg.contact_margin, cfg.stiffness, self._felt_force,
+            )  # fmt: skip
+        except TypeError:  # arrays of other dtypes than PyBullet's (int64 ids, float64 values)
+            return self._taxel_forces_numpy(contacts)
+        forces = np.zeros(len(self.taxel_link))
+        if len(points) == 0:
+            return forces
+        origins, rotations = self.torso.link_world_poses(links.tolist())
+        _spread_points(
+            forces, points, links, origins, rotations, f_eff, contacts.link_a, contacts.link_b,
+            contacts.position_a, contacts.position_b, contacts.normal_on_b, contacts.distance,
+            self._link_first, self._link_stop, self.taxel_position, self.taxel_normal,
+            self._taxel_sq, cfg.contact_margin, 1.0 / (2.0 * cfg.spread_sigma**2),
+            cfg.cos_max_angle, self._felt_force,
+        )  # fmt: skip
+        return forces
+
+    def _taxel_forces_numpy(self, contacts: ContactArrays) -> np.ndarray:
+        """`taxel_forces` in numpy (the reference, and the path without numba)."""
         cfg = self.config
         forces = np.zeros(len(self.taxel_link))
         if len(contacts) == 0:
@@ -157,6 +209,22 @@ class Skin:
                 {p: np.zeros(self.n_chips[p], dtype=bool) for p in SKIN_PARTS},
                 pairs,
             )
+        if HAVE_NUMBA:
+            values, on, chip_flat = _activate(
+                forces, cfg.saturation_force, cfg.touch_threshold, self._taxel_chip_flat,
+                self._chip_flat_offset[-1],
+            )  # fmt: skip
+            if cfg.mode == "icubsim":
+                flat = _icubsim_ports(chip_flat, self._taxel_chip_flat, self._port_index,
+                                      self._port_offset[-1])  # fmt: skip
+            else:
+                noise = self.rng.normal(0.0, cfg.noise_std, size=len(on))  # sensor noise
+                flat = _pressure_ports(values, on, noise, self._port_index, self._port_offset[-1])
+            ports = {
+                part: flat[self._port_offset[p] : self._port_offset[p + 1]]
+                for p, part in enumerate(SKIN_PARTS)
+            }
+            return SkinReading(ports, self._split_chips(chip_flat), pairs)
         values, active, chip_flat = self._activation(forces)
         if cfg.mode == "icubsim":
             out = np.where(chip_flat[self._taxel_chip_flat], 255.0, 0.0)
@@ -192,6 +260,13 @@ class Skin:
         """Noise-free chip activation per part (the ground truth of what the skin feels)."""
         if forces is None:
             forces = self.taxel_forces(contacts)
+        if HAVE_NUMBA:
+            cfg = self.config
+            chip_flat = _activate(
+                forces, cfg.saturation_force, cfg.touch_threshold, self._taxel_chip_flat,
+                self._chip_flat_offset[-1],
+            )[2]  # fmt: skip
+            return self._split_chips(chip_flat)
         return self._split_chips(self._activation(forces)[2])
 
     def touched_part_pairs(self, contacts: ContactArrays) -> set[tuple[str, str]]:
@@ -207,3 +282,160 @@ class Skin:
             b = part.get(int(contacts.link_b[i]), "?") if contacts.body_b[i] == body else "external"
             pairs.add((min(a, b), max(a, b)))
         return pairs
+
+
+# -- compiled kernels (numba) ------------------------------------------------------------------
+if HAVE_NUMBA:
+
+    @njit(cache=True, nogil=True)
+    def _maximum(a: float, b: float) -> float:
+        """np.maximum for two floats (NaN wins)."""
+        if a != a or a >= b:
+            return a
+        return b
+
+    _I1, _F1, _F2, _F3 = nt.int64[:], nt.float64[:], nt.float64[:, :], nt.float64[:, :, :]
+    _F = nt.float64
+
+    # Explicit argument types (any strides): one compiled version, loaded from the cache at import.
+    @njit((nt.int64, _I1, _I1, _I1, _I1, _F1, _F1, nt.boolean[:], _F, _F, _F), cache=True,
+          nogil=True)  # fmt: skip
+    def _pressing_points(
+        body, body_a, body_b, link_a, link_b, distance, force, has_skin, margin, stiffness, felt
+    ):
+        """Effective force per contact (as `Skin.effective_forces`) and the contact points that
+        press a skin link: code i for side A of contact i, -(i + 1) for side B, all A sides
+        first (contact order), then all B sides; and the pressed links, ascending."""
+        n = len(distance)
+        f_eff = np.zeros(n)
+        for i in range(n):
+            if distance[i] <= margin:  # gate: touching surfaces only
+                pressed = stiffness * _maximum(0.0, -distance[i])
+                f_eff[i] = _maximum(_maximum(force[i], pressed), felt)
+        points = np.empty(2 * n, dtype=np.int64)
+        used = np.zeros(len(has_skin), dtype=np.bool_)
+        m = 0
+        for side in range(2):
+            for i in range(n):
+                if side == 0:
+                    on_robot, row = body_a[i] == body, link_a[i] + 1
+                else:
+                    on_robot, row = body_b[i] == body, link_b[i] + 1
+                if on_robot and f_eff[i] > 0 and has_skin[row]:
+                    points[m] = i if side == 0 else -(i + 1)
+                    used[row] = True
+                    m += 1
+        links = np.flatnonzero(used) - 1
+        return f_eff, points[:m], links
+
+    @njit((_F1, _I1, _I1, _F2, _F3, _F1, _I1, _I1, _F2, _F2, _F2, _F1, _I1, _I1, _F2, _F2, _F1,
+           _F, _F, _F, _F), cache=True, nogil=True)  # fmt: skip
+    def _spread_points(
+        forces, points, links, origins, rotations, f_eff, link_a, link_b, position_a,
+        position_b, normal_on_b, distance, link_first, link_stop, taxel_position,
+        taxel_normal, taxel_sq, margin, inv_two_sigma2, cos_max, felt,
+    ):  # fmt: skip
+        """Add the Gaussian footprint of every pressing point to `forces` (the kernel equation of
+        the module doc), link by link, as `Skin._taxel_forces_numpy` does."""
+        m = len(points)
+        for k in range(len(links)):
+            li = links[k]
+            kc = 0
+            for j in range(m):
+                code = points[j]
+                kc += (link_a[code] if code >= 0 else link_b[-code - 1]) == li
+            p_local = np.empty((kc, 3))
+            n_local = np.empty((kc, 3))
+            p_sq = np.empty(kc)
+            f = np.empty(kc)
+            close = np.empty(kc, dtype=np.bool_)
+            c = 0
+            for j in range(m):
+                code = points[j]
+                if code >= 0:
+                    i = code
+                    if link_a[i] != li:
+                        continue
+                    point = position_a[i]
+                    sign = -1.0  # side A is pressed along -n_B
+                else:
+                    i = -code - 1
+                    if link_b[i] != li:
+                        continue
+                    point = position_b[i]
+                    sign = 1.0
+                d0 = point[0] - origins[k, 0]
+                d1 = point[1] - origins[k, 1]
+                d2 = point[2] - origins[k, 2]
+                n0 = sign * normal_on_b[i, 0]
+                n1 = sign * normal_on_b[i, 1]
+                n2 = sign * normal_on_b[i, 2]
+                for col in range(3):  # into the link frame: (p - origin) R, n R
+                    r0, r1, r2 = rotations[k, 0, col], rotations[k, 1, col], rotations[k, 2, col]
+                    p_local[c, col] = d0 * r0 + d1 * r1 + d2 * r2
+                    n_local[c, col] = n0 * r0 + n1 * r1 + n2 * r2
+                p_sq[c] = p_local[c, 0] ** 2 + p_local[c, 1] ** 2 + p_local[c, 2] ** 2
+                f[c] = f_eff[i]
+                close[c] = distance[i] <= margin
+                c += 1
+            first, stop = link_first[li + 1], link_stop[li + 1]
+            weights = np.empty((stop - first, kc))
+            w_max = np.empty(kc)
+            for t in range(first, stop):
+                tp = taxel_position[t]
+                tn = taxel_normal[t]
+                for c in range(kc):
+                    # |t - p|^2 = |t|^2 - 2 t.p + |p|^2
+                    dot = 2.0 * tp[0] * p_local[c, 0] + 2.0 * tp[1] * p_local[c, 1]
+                    dot += 2.0 * tp[2] * p_local[c, 2]
+                    dist2 = taxel_sq[t] - dot + p_sq[c]
+                    cos = tn[0] * n_local[c, 0] + tn[1] * n_local[c, 1] + tn[2] * n_local[c, 2]
+                    w = np.exp(-dist2 * inv_two_sigma2) * (1.0 if cos >= cos_max else 0.0)
+                    weights[t - first, c] = w
+                    w_max[c] = w if t == first else _maximum(w_max[c], w)
+            for c in range(kc):
+                # A touch is always felt by the nearest facing taxel.
+                if close[c] and w_max[c] > 0 and f[c] * w_max[c] < felt:
+                    f[c] = felt / _maximum(w_max[c], 1e-300)
+            for t in range(first, stop):
+                acc = 0.0
+                for c in range(kc):
+                    acc += weights[t - first, c] * f[c]
+                forces[t] += acc
+
+    @njit((_F1, _F, _F, _I1, nt.int64), cache=True, nogil=True)
+    def _activate(forces, saturation_force, touch_threshold, taxel_chip_flat, n_chips):
+        """Noise-free taxel values (sensor equation), the active taxels (ascending) and the
+        active chips (flat over all parts), as `Skin._activation`."""
+        n = len(forces)
+        values = np.empty(n)
+        on = np.empty(n, dtype=np.int64)
+        chips = np.zeros(n_chips, dtype=np.bool_)
+        m = 0
+        for t in range(n):
+            v = 255.0 * (1.0 - np.exp(-forces[t] / saturation_force))  # sensor
+            values[t] = v
+            if v >= touch_threshold:
+                on[m] = t
+                m += 1
+                chips[taxel_chip_flat[t]] = True
+        return values, on[:m], chips
+
+    @njit((_F1, _I1, _F1, _I1, nt.int64), cache=True, nogil=True)
+    def _pressure_ports(values, on, noise, port_index, size):
+        """All four ports in one buffer: noisy active taxels, 8-bit quantized, 0 elsewhere."""
+        out = np.zeros(size)
+        for j in range(len(on)):
+            t = on[j]
+            v = np.rint(values[t] + noise[j])  # 8-bit quantization, clipped to [1, 255]
+            out[port_index[t]] = min(max(v, 1.0), 255.0) if v == v else v
+        return out
+
+    @njit((nt.boolean[:], _I1, _I1, nt.int64), cache=True, nogil=True)
+    def _icubsim_ports(chips, taxel_chip_flat, port_index, size):
+        """iCub_SIM ports: 255 on every taxel of an active chip."""
+        out = np.zeros(size)
+        for t in range(len(taxel_chip_flat)):
+            if chips[taxel_chip_flat[t]]:
+                out[port_index[t]] = 255.0
+        return out

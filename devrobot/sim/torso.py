@@ -295,6 +295,15 @@ class Torso:
         if any(not -1 <= li < n_links for li in link_indices):
             # (PyBullet segfaults on an out-of-range link index instead of raising)
             raise ValueError(f"link indices must be in [-1, {n_links}), got {link_indices}")
+        if -1 not in link_indices:  # the hot path (skin readout): two calls, no wrapper
+            states = pybullet.getLinkStates(
+                self.body, link_indices, computeForwardKinematics=1,
+                physicsClientId=self.backend.client_id,
+            ) or ()  # fmt: skip
+            matrix = pybullet.getMatrixFromQuaternion
+            pos = np.array([s[4] for s in states], dtype=float).reshape(-1, 3)
+            rot = np.array([matrix(s[5]) for s in states], dtype=float).reshape(-1, 3, 3)
+            return pos, rot
         pos = np.zeros((len(link_indices), 3))
         rot = np.zeros((len(link_indices), 3, 3))
         links = [li for li in link_indices if li != -1]
