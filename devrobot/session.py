@@ -273,20 +273,20 @@ class BabbleSession:
                 motors = scene.motor_state()[0]
                 rows.append(self._ground_truth_row(motors, self.controller.settled,
                                                    self.controller.moves))  # fmt: skip
-                if scene.time >= next_snapshot - 1e-9:
+                snapshot_due = scene.time >= next_snapshot - 1e-9
+                flush_due = scene.time >= next_flush - 1e-9
+                if snapshot_due or flush_due:
                     self._commit(pending, rows)
+                    if flush_due:  # the snapshot is then taken of the state reloaded from file
+                        self._checkpoint()
                     scene.backend.remove_state(snapshot["state"][0])
                     snapshot = self._snapshot()
                     consecutive = 0  # blow-ups count per snapshot: restores of the same state
-                    next_snapshot += cfg.snapshot_interval
-                if scene.time >= next_flush - 1e-9:
-                    self._commit(pending, rows)
-                    self._checkpoint()
-                    scene.backend.remove_state(snapshot["state"][0])
-                    snapshot = self._snapshot()
-                    consecutive = 0
-                    next_flush += cfg.flush_interval
-                    bar.update_to(scene.time)
+                    if snapshot_due:
+                        next_snapshot += cfg.snapshot_interval
+                    if flush_due:
+                        next_flush += cfg.flush_interval
+                        bar.update_to(scene.time)
                 if self.gui:  # pace the window at real time
                     ahead = scene.time - (time.perf_counter() - wall_pace)
                     if ahead > 0:
@@ -340,7 +340,7 @@ class BabbleSession:
     # -- snapshots (blow-up recovery) and checkpoints (resume) ----------------------------------
     def _snapshot(self) -> dict:
         return {
-            "state": self.scene.save_state(),
+            "state": self.scene.save_state(to_file=True),  # cheap to take, rarely restored
             "controller": self.controller.state(),
             "rngs": {n: generator_state(self.rngs[n]) for n in _RNG_NAMES},
             "streams": self.streams.state(),

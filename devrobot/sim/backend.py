@@ -8,6 +8,7 @@ simulations in one process never share state. Simulated time is the only clock: 
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,6 +78,9 @@ class Backend:
             c.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
             c.resetDebugVisualizerCamera(0.9, 150, -25, [0.1, 0.0, 0.2])
         self.step_count = 0
+        self._state_dir: tempfile.TemporaryDirectory | None = None  # file snapshots live here
+        self._file_states: dict[int, Path] = {}
+        self._n_file_states = 0
 
     @property
     def physics_dt(self) -> float:
@@ -105,16 +109,37 @@ class Backend:
         pybullet.performCollisionDetection(physicsClientId=self.client_id)
 
     # -- state ----------------------------------------------------------------------------------
-    def save_state(self) -> int:
-        """Snapshot the world in memory; returns an id for `restore_state`."""
-        return self.client.saveState()
+    def save_state(self, *, to_file: bool = False) -> int:
+        """Snapshot the world; returns an id for `restore_state` and `remove_state`.
+
+        In memory (default): PyBullet parses the serialized world when saving (~3 ms), so a
+        restore takes microseconds. `to_file=True`: the same serialized world is written to a
+        private temp file (~0.1 ms) and parsed only if it is restored (~3 ms, as a .bullet
+        checkpoint is): for snapshots that are rarely restored (blow-up recovery). Both restore
+        the same state (tests/sim/test_health.py)."""
+        if not to_file:
+            return self.client.saveState()
+        if self._state_dir is None:
+            self._state_dir = tempfile.TemporaryDirectory(prefix="devrobot-states-")
+        self._n_file_states += 1
+        state_id = -self._n_file_states  # PyBullet's own ids are >= 0
+        path = Path(self._state_dir.name) / f"state-{self._n_file_states}.bullet"
+        self.client.saveBullet(str(path))
+        self._file_states[state_id] = path
+        return state_id
 
     def restore_state(self, state_id: int, step_count: int) -> None:
-        self.client.restoreState(stateId=state_id)
+        if state_id < 0:
+            self.client.restoreState(fileName=str(self._file_states[state_id]))
+        else:
+            self.client.restoreState(stateId=state_id)
         self.step_count = step_count
 
     def remove_state(self, state_id: int) -> None:
-        self.client.removeState(state_id)
+        if state_id < 0:
+            self._file_states.pop(state_id).unlink(missing_ok=True)
+        else:
+            self.client.removeState(state_id)
 
     def save_state_file(self, path: Path) -> None:
         """Write the world state to a .bullet file (used by checkpoints for resume)."""
@@ -147,6 +172,10 @@ class Backend:
             self.client.disconnect()
         except pybullet.error:
             pass
+        if self._state_dir is not None:
+            self._state_dir.cleanup()
+            self._state_dir = None
+            self._file_states.clear()
 
     def __enter__(self) -> Backend:
         return self

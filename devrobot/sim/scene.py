@@ -17,6 +17,15 @@ from devrobot.sim.backend import Backend, steps_per_period
 from devrobot.sim.skin import Skin, SkinReading
 from devrobot.sim.torso import ContactArrays, Torso
 
+try:  # optional accelerator; the numpy check below gives the same verdicts
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
+
+_HEALTHY, _NON_FINITE, _TOO_FAST, _OUT_OF_LIMITS = 0, 1, 2, 3
+
 
 @dataclass
 class Health:
@@ -161,20 +170,29 @@ class SelfTouchScene:
 
     # -- health and state -----------------------------------------------------------------------
     def check_health(self, max_velocity_deg: float, limit_tolerance_deg: float) -> Health:
-        """NaN, exploding velocities or a joint far outside its limits mean a blow-up."""
-        q, dq = self.torso.joint_states()  # always fresh: this is the safety net
-        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
-            return Health("non-finite joint state")
-        if np.abs(dq).max(initial=0.0) * 180.0 / np.pi > max_velocity_deg:
-            return Health(f"joint velocity above {max_velocity_deg} deg/s")
-        tol = np.radians(limit_tolerance_deg)
+        """NaN, exploding velocities or a joint far outside its limits mean a blow-up.
+
+        The joint state is queried afresh (this is the safety net: it also sees changes made
+        behind the scene's back) and then serves the other queries of this state."""
+        q, dq = self.torso.joint_states()
+        self._cache["joints"] = (self._token(), (q, dq))
+        tol = float(np.radians(limit_tolerance_deg))
         lo, hi = self.torso.joint_limits[:, 0], self.torso.joint_limits[:, 1]
-        if ((q < lo - tol) | (q > hi + tol)).any():
+        if HAVE_NUMBA:
+            verdict = _health_verdict(q, dq, lo, hi, tol, float(max_velocity_deg))
+        else:
+            verdict = _health_verdict_numpy(q, dq, lo, hi, tol, float(max_velocity_deg))
+        if verdict == _NON_FINITE:
+            return Health("non-finite joint state")
+        if verdict == _TOO_FAST:
+            return Health(f"joint velocity above {max_velocity_deg} deg/s")
+        if verdict == _OUT_OF_LIMITS:
             return Health(f"joint more than {limit_tolerance_deg} deg outside its limits")
         return Health()
 
-    def save_state(self) -> tuple[int, int]:
-        return self.backend.save_state(), self.backend.step_count
+    def save_state(self, *, to_file: bool = False) -> tuple[int, int]:
+        """(state id, step count) for `restore_state`; `to_file`: see `Backend.save_state`."""
+        return self.backend.save_state(to_file=to_file), self.backend.step_count
 
     def restore_state(self, snapshot: tuple[int, int]) -> None:
         self.backend.restore_state(*snapshot)
@@ -187,3 +205,33 @@ class SelfTouchScene:
 
     def close(self) -> None:
         self.backend.close()
+
+
+def _health_verdict_numpy(q, dq, lo, hi, tol: float, max_velocity_deg: float) -> int:
+    """The first failed check of `check_health` (0: healthy); angles rad, velocities rad/s."""
+    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+        return _NON_FINITE
+    if np.abs(dq).max(initial=0.0) * 180.0 / np.pi > max_velocity_deg:
+        return _TOO_FAST
+    if ((q < lo - tol) | (q > hi + tol)).any():
+        return _OUT_OF_LIMITS
+    return _HEALTHY
+
+
+if HAVE_NUMBA:
+
+    @njit(cache=True, nogil=True)
+    def _health_verdict(q, dq, lo, hi, tol, max_velocity_deg):
+        """`_health_verdict_numpy` in one pass per check."""
+        for k in range(len(q)):
+            if not (np.isfinite(q[k]) and np.isfinite(dq[k])):
+                return _NON_FINITE
+        fastest = 0.0
+        for k in range(len(dq)):
+            fastest = max(fastest, abs(dq[k]))
+        if fastest * 180.0 / np.pi > max_velocity_deg:
+            return _TOO_FAST
+        for k in range(len(q)):
+            if q[k] < lo[k] - tol or q[k] > hi[k] + tol:
+                return _OUT_OF_LIMITS
+        return _HEALTHY

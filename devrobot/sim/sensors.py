@@ -10,7 +10,8 @@ and torso states in degrees (16 / 3 motors, iCub order), skin ports as 192 / 384
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,8 +19,7 @@ from devrobot.config import PortsConfig, StreamTiming
 from devrobot.icub import SIDES, SKIN_PARTS, arm_port_name, skin_port_name, torso_port_name
 
 
-@dataclass(frozen=True)
-class Sample:
+class Sample(NamedTuple):
     """One message on one port: envelope count, tx and rx times (s, epoch), values."""
 
     port: str
@@ -40,6 +40,13 @@ class Stream:
     next_step: int
     seq: int = 0
     last_rx: float = -math.inf
+    # What `source` reads, resolved once: the skin part ('' for joints) and the motor slice.
+    skin_part: str = field(init=False, repr=False, compare=False)
+    motors: slice | None = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        self.skin_part = self.source[5:] if self.source.startswith("skin:") else ""
+        self.motors = None if self.skin_part else _MOTOR_SLICES[self.source]
 
 
 class SensorStreams:
@@ -74,27 +81,28 @@ class SensorStreams:
         if not due:
             return []
         t = scene.time
-        epoch = self.config.epoch_offset
+        tx = t + self.config.epoch_offset
+        draw = self.rng.random  # U(a, b) = a + (b - a) U(0, 1): Generator.uniform's own formula
         motors = None
         skin = None
         out = []
         for s in due:
-            if s.source.startswith("skin:"):
+            if s.skin_part:
                 if skin is None:
                     skin = scene.read_skin().ports
-                values = skin[s.source[5:]]
+                values = skin[s.skin_part]
             else:
                 if motors is None:
                     motors = scene.motor_state()[0]
-                values = motors[_MOTOR_SLICES[s.source]].copy()
-            tx = t + epoch
+                values = motors[s.motors].copy()
             timing = s.timing
-            latency = timing.latency_mean + self.rng.uniform(-1.0, 1.0) * timing.latency_jitter
+            latency = timing.latency_mean + (-1.0 + 2.0 * draw()) * timing.latency_jitter
             rx = max(tx + latency, s.last_rx)
             out.append(Sample(s.port, s.seq, tx, rx, values))
             s.seq += 1
             s.last_rx = rx
-            s.next_time += float(self.rng.uniform(timing.period_min, timing.period_max))
+            low = timing.period_min
+            s.next_time += float(low + (timing.period_max - low) * draw())
             s.next_time = max(s.next_time, t + 1e-9)
             s.next_step = self._step_at(s.next_time)
         return out

@@ -105,6 +105,19 @@ class Skin:
         self._felt_force = (
             -cfg.saturation_force * np.log1p(-min(cfg.touch_threshold, 254.999) / 255.0) * 1.001
         )
+        # Body-part codes for `touched_part_pairs`, numbered in name order (so that the smaller
+        # code is the smaller name): row link + 1 of the robot, then 'external' for other bodies.
+        names = sorted(set(torso.link_part.values()) | {"?", "external"})
+        self._link_part_code = np.array(
+            [
+                names.index(torso.link_part.get(link, "?"))
+                for link in range(-1, len(torso.link_names))
+            ],
+            dtype=np.int64,
+        )
+        self._link_part_names = names
+        self._external_code = names.index("external")
+        self._pair_names = [(a, b) for a in names for b in names]  # code a * len(names) + b
         # One readout is one flat buffer: part p's port is [_port_offset[p], _port_offset[p + 1]).
         self._port_offset = np.cumsum(
             [0] + [len(self.layouts[p].positions) for p in SKIN_PARTS], dtype=np.int64
@@ -273,6 +286,20 @@ class Skin:
         """Body parts pressing on each other (F > 0); other bodies are called 'external'."""
         if len(contacts) == 0:
             return set()
+        if HAVE_NUMBA:
+            cfg = self.config
+            try:
+                codes = _pair_codes(
+                    self.torso.body, contacts.body_a, contacts.body_b, contacts.link_a,
+                    contacts.link_b, contacts.distance, contacts.force, self._link_part_code,
+                    self._external_code, len(self._link_part_names), cfg.contact_margin,
+                    cfg.stiffness, self._felt_force,
+                )  # fmt: skip
+            except TypeError:  # arrays of other dtypes than PyBullet's
+                pass
+            else:
+                names = self._pair_names
+                return {names[c] for c in codes.tolist()}
         f_eff = self.effective_forces(contacts)
         body = self.torso.body
         part = self.torso.link_part
@@ -294,6 +321,14 @@ if HAVE_NUMBA:
             return a
         return b
 
+    @njit(cache=True, nogil=True)
+    def _effective_force(distance, force, margin, stiffness, felt):
+        """`Skin.effective_forces` of one contact (N)."""
+        if not distance <= margin:  # gate: touching surfaces only
+            return 0.0
+        pressed = stiffness * _maximum(0.0, -distance)
+        return _maximum(_maximum(force, pressed), felt)
+
     _I1, _F1, _F2, _F3 = nt.int64[:], nt.float64[:], nt.float64[:, :], nt.float64[:, :, :]
     _F = nt.float64
 
@@ -307,11 +342,9 @@ if HAVE_NUMBA:
         press a skin link: code i for side A of contact i, -(i + 1) for side B, all A sides
         first (contact order), then all B sides; and the pressed links, ascending."""
         n = len(distance)
-        f_eff = np.zeros(n)
+        f_eff = np.empty(n)
         for i in range(n):
-            if distance[i] <= margin:  # gate: touching surfaces only
-                pressed = stiffness * _maximum(0.0, -distance[i])
-                f_eff[i] = _maximum(_maximum(force[i], pressed), felt)
+            f_eff[i] = _effective_force(distance[i], force[i], margin, stiffness, felt)
         points = np.empty(2 * n, dtype=np.int64)
         used = np.zeros(len(has_skin), dtype=np.bool_)
         m = 0
@@ -439,3 +472,19 @@ if HAVE_NUMBA:
             if chips[taxel_chip_flat[t]]:
                 out[port_index[t]] = 255.0
         return out
+
+    @njit((nt.int64, _I1, _I1, _I1, _I1, _F1, _F1, _I1, nt.int64, nt.int64, _F, _F, _F),
+          cache=True, nogil=True)  # fmt: skip
+    def _pair_codes(
+        body, body_a, body_b, link_a, link_b, distance, force, part_code, external, n_codes,
+        margin, stiffness, felt,
+    ):  # fmt: skip
+        """Codes lo * n_codes + hi (lo <= hi) of the body-part pairs with a contact of F > 0,
+        unique, ascending, as `Skin.touched_part_pairs`."""
+        seen = np.zeros(n_codes * n_codes, dtype=np.bool_)
+        for i in range(len(distance)):
+            if _effective_force(distance[i], force[i], margin, stiffness, felt) > 0:
+                a = part_code[link_a[i] + 1] if body_a[i] == body else external
+                b = part_code[link_b[i] + 1] if body_b[i] == body else external
+                seen[min(a, b) * n_codes + max(a, b)] = True
+        return np.flatnonzero(seen)

@@ -244,10 +244,10 @@ class Torso:
     # -- state ------------------------------------------------------------------------------------
     def joint_states(self) -> tuple[np.ndarray, np.ndarray]:
         """Link-joint positions (rad) and velocities (rad/s), (n_joints,) each."""
-        states = self.backend.client.getJointStates(self.body, self.joint_ids.tolist())
-        q = np.fromiter((s[0] for s in states), dtype=float, count=len(states))
-        dq = np.fromiter((s[1] for s in states), dtype=float, count=len(states))
-        return q, dq
+        states = pybullet.getJointStates(
+            self.body, self._joint_id_list, physicsClientId=self.backend.client_id
+        )
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def motor_positions_deg(self) -> np.ndarray:
         return self.joint_rad_to_motor_deg(self.joint_states()[0])
