@@ -83,11 +83,14 @@ class Skin:
             idx = np.flatnonzero(self.taxel_link == link)
             self.link_taxels[int(link)] = slice(int(idx[0]), int(idx[-1]) + 1)
         self._taxel_sq = (self.taxel_position**2).sum(1)
-        # Taxel rows of each link for the kernels: [first, stop) per row link + 1 (empty: 0, 0).
-        self._link_first = np.zeros(len(torso.link_names) + 1, dtype=np.int64)
-        self._link_stop = np.zeros(len(torso.link_names) + 1, dtype=np.int64)
+        # For the kernels: taxel rows [first, stop) of each link (row link + 1; none: 0, 0) and
+        # one (n_taxels, 7) table: position, normal, |position|^2.
+        self._link_rows = np.zeros((len(torso.link_names) + 1, 2), dtype=np.int64)
         for link, sl in self.link_taxels.items():
-            self._link_first[link + 1], self._link_stop[link + 1] = sl.start, sl.stop
+            self._link_rows[link + 1] = sl.start, sl.stop
+        self._taxel_table = np.column_stack(
+            [self.taxel_position, self.taxel_normal, self._taxel_sq]
+        ).astype(np.float64)
         self._part_rows = [
             (part, rows, self.taxel_slot[rows])
             for p, part in enumerate(SKIN_PARTS)
@@ -126,6 +129,9 @@ class Skin:
         self._zero_ports = {
             part: np.zeros(len(self.layouts[part].positions)) for part in SKIN_PARTS
         }
+        self._values = np.empty(len(self.taxel_link))  # kernel scratch: taxel values, active
+        self._active = np.empty(len(self.taxel_link), dtype=np.int64)
+        self._analysed: tuple | None = None  # (contacts, config, analysis) of the last query
 
     # -- readout ---------------------------------------------------------------------------------
     def effective_forces(self, contacts: ContactArrays) -> np.ndarray:
@@ -142,29 +148,57 @@ class Skin:
 
     def taxel_forces(self, contacts: ContactArrays) -> np.ndarray:
         """Spread contact forces onto taxels: (n_taxels,) kernel-weighted force sum (N)."""
-        if not HAVE_NUMBA or len(contacts) == 0:
+        analysis = self._analyse(contacts)
+        if analysis is None:
             return self._taxel_forces_numpy(contacts)
-        cfg = self.config
-        try:
-            f_eff, points, links = _pressing_points(
-                self.torso.body, contacts.body_a, contacts.body_b, contacts.link_a,
-                contacts.link_b, contacts.distance, contacts.force, self._link_has_skin,
-                cfg.contact_margin, cfg.stiffness, self._felt_force,
-            )  # fmt: skip
-        except TypeError:  # arrays of other dtypes than PyBullet's (int64 ids, float64 values)
-            return self._taxel_forces_numpy(contacts)
+        f_eff, points, links, _, ids, values = analysis
         forces = np.zeros(len(self.taxel_link))
         if len(points) == 0:
             return forces
+        cfg = self.config
         origins, rotations = self.torso.link_world_poses(links.tolist())
         _spread_points(
-            forces, points, links, origins, rotations, f_eff, contacts.link_a, contacts.link_b,
-            contacts.position_a, contacts.position_b, contacts.normal_on_b, contacts.distance,
-            self._link_first, self._link_stop, self.taxel_position, self.taxel_normal,
-            self._taxel_sq, cfg.contact_margin, 1.0 / (2.0 * cfg.spread_sigma**2),
+            forces, points, links, origins, rotations, f_eff, ids, values, self._link_rows,
+            self._taxel_table, cfg.contact_margin, 1.0 / (2.0 * cfg.spread_sigma**2),
             cfg.cos_max_angle, self._felt_force,
         )  # fmt: skip
         return forces
+
+    def _analyse(self, contacts: ContactArrays) -> tuple | None:
+        """One compiled pass over the contacts (memoized for the last ContactArrays): effective
+        forces, the points that press skin links, those links, the touched part-pair codes,
+        and the packed arrays. None without numba, for no contacts, or for arrays of other
+        dtypes than PyBullet's (the numpy path then handles them)."""
+        if not HAVE_NUMBA or len(contacts) == 0:
+            return None
+        memo = self._analysed
+        if memo is not None and memo[0] is contacts and memo[1] is self.config:
+            return memo[2]
+        ids, values = contacts.packed_ids, contacts.packed_values
+        if ids is None or values is None:
+            ids = np.column_stack(
+                [contacts.body_a, contacts.body_b, contacts.link_a, contacts.link_b]
+            )
+            values = np.column_stack(
+                [contacts.position_a, contacts.position_b, contacts.normal_on_b,
+                 contacts.distance, contacts.force]
+            )  # fmt: skip
+        cfg = self.config
+        try:
+            f_eff, packed = _analyse_contacts(
+                self.torso.body, ids, values, self._link_has_skin, self._link_part_code,
+                self._external_code, len(self._link_part_names), cfg.contact_margin,
+                cfg.stiffness, self._felt_force,
+            )  # fmt: skip
+        except TypeError:  # arrays of other dtypes than PyBullet's (int64 ids, float64 values)
+            return None
+        m, n_links = int(packed[0]), int(packed[1])
+        analysis = (
+            f_eff, packed[3 : 3 + m], packed[3 + m : 3 + m + n_links],
+            packed[3 + m + n_links :], ids, values,
+        )  # fmt: skip
+        self._analysed = (contacts, self.config, analysis)
+        return analysis
 
     def _taxel_forces_numpy(self, contacts: ContactArrays) -> np.ndarray:
         """`taxel_forces` in numpy (the reference, and the path without numba)."""
@@ -223,16 +257,13 @@ class Skin:
                 pairs,
             )
         if HAVE_NUMBA:
-            values, on, chip_flat = _activate(
-                forces, cfg.saturation_force, cfg.touch_threshold, self._taxel_chip_flat,
-                self._chip_flat_offset[-1],
-            )  # fmt: skip
+            n_active, chip_flat = self._activate_compiled(forces)
+            flat = np.zeros(self._port_offset[-1])
             if cfg.mode == "icubsim":
-                flat = _icubsim_ports(chip_flat, self._taxel_chip_flat, self._port_index,
-                                      self._port_offset[-1])  # fmt: skip
+                _icubsim_ports(chip_flat, self._taxel_chip_flat, self._port_index, flat)
             else:
-                noise = self.rng.normal(0.0, cfg.noise_std, size=len(on))  # sensor noise
-                flat = _pressure_ports(values, on, noise, self._port_index, self._port_offset[-1])
+                noise = self.rng.normal(0.0, cfg.noise_std, size=n_active)  # sensor noise
+                _pressure_ports(self._values, self._active, noise, self._port_index, flat)
             ports = {
                 part: flat[self._port_offset[p] : self._port_offset[p + 1]]
                 for p, part in enumerate(SKIN_PARTS)
@@ -274,32 +305,28 @@ class Skin:
         if forces is None:
             forces = self.taxel_forces(contacts)
         if HAVE_NUMBA:
-            cfg = self.config
-            chip_flat = _activate(
-                forces, cfg.saturation_force, cfg.touch_threshold, self._taxel_chip_flat,
-                self._chip_flat_offset[-1],
-            )[2]  # fmt: skip
-            return self._split_chips(chip_flat)
+            return self._split_chips(self._activate_compiled(forces)[1])
         return self._split_chips(self._activation(forces)[2])
+
+    def _activate_compiled(self, forces: np.ndarray) -> tuple[int, np.ndarray]:
+        """`_activation` in a kernel: the number of active taxels (their rows in
+        `self._active[:n]`, values in `self._values`) and a fresh flat chip vector."""
+        cfg = self.config
+        chip_flat = np.zeros(self._chip_flat_offset[-1], dtype=bool)
+        n_active = _activate(
+            forces, cfg.saturation_force, cfg.touch_threshold, self._taxel_chip_flat,
+            self._values, self._active, chip_flat,
+        )  # fmt: skip
+        return n_active, chip_flat
 
     def touched_part_pairs(self, contacts: ContactArrays) -> set[tuple[str, str]]:
         """Body parts pressing on each other (F > 0); other bodies are called 'external'."""
         if len(contacts) == 0:
             return set()
-        if HAVE_NUMBA:
-            cfg = self.config
-            try:
-                codes = _pair_codes(
-                    self.torso.body, contacts.body_a, contacts.body_b, contacts.link_a,
-                    contacts.link_b, contacts.distance, contacts.force, self._link_part_code,
-                    self._external_code, len(self._link_part_names), cfg.contact_margin,
-                    cfg.stiffness, self._felt_force,
-                )  # fmt: skip
-            except TypeError:  # arrays of other dtypes than PyBullet's
-                pass
-            else:
-                names = self._pair_names
-                return {names[c] for c in codes.tolist()}
+        analysis = self._analyse(contacts)
+        if analysis is not None:
+            names = self._pair_names
+            return {names[c] for c in analysis[3].tolist()}
         f_eff = self.effective_forces(contacts)
         body = self.torso.body
         part = self.torso.link_part
@@ -313,6 +340,9 @@ class Skin:
 
 # -- compiled kernels (numba) ------------------------------------------------------------------
 if HAVE_NUMBA:
+    _I1, _I2 = nt.int64[:], nt.int64[:, :]
+    _F1, _F2, _F3 = nt.float64[:], nt.float64[:, :], nt.float64[:, :, :]
+    _F, _B1 = nt.float64, nt.boolean[:]
 
     @njit(cache=True, nogil=True)
     def _maximum(a: float, b: float) -> float:
@@ -329,54 +359,68 @@ if HAVE_NUMBA:
         pressed = stiffness * _maximum(0.0, -distance)
         return _maximum(_maximum(force, pressed), felt)
 
-    _I1, _F1, _F2, _F3 = nt.int64[:], nt.float64[:], nt.float64[:, :], nt.float64[:, :, :]
-    _F = nt.float64
-
     # Explicit argument types (any strides): one compiled version, loaded from the cache at import.
-    @njit((nt.int64, _I1, _I1, _I1, _I1, _F1, _F1, nt.boolean[:], _F, _F, _F), cache=True,
+    @njit((nt.int64, _I2, _F2, _B1, _I1, nt.int64, nt.int64, _F, _F, _F), cache=True,
           nogil=True)  # fmt: skip
-    def _pressing_points(
-        body, body_a, body_b, link_a, link_b, distance, force, has_skin, margin, stiffness, felt
+    def _analyse_contacts(
+        body, ids, values, has_skin, part_code, external, n_codes, margin, stiffness, felt
     ):
-        """Effective force per contact (as `Skin.effective_forces`) and the contact points that
-        press a skin link: code i for side A of contact i, -(i + 1) for side B, all A sides
-        first (contact order), then all B sides; and the pressed links, ascending."""
-        n = len(distance)
+        """Effective force per contact (`Skin.effective_forces`) and, packed in one int array
+        [m, n_links, n_pairs, points (m), links (n_links), pairs (n_pairs)]:
+
+        - the contact points that press a skin link: i for side A of contact i, -(i + 1) for
+          side B; all A sides first (contact order), then all B sides (as the numpy path);
+        - the pressed links, ascending;
+        - the codes lo * n_codes + hi (lo <= hi) of the body-part pairs in contact with F > 0,
+          ascending (`Skin.touched_part_pairs`; 'external' for other bodies).
+        ids columns: body_a, body_b, link_a, link_b; values column 9: distance, 10: force.
+        """
+        n = len(ids)
         f_eff = np.empty(n)
         for i in range(n):
-            f_eff[i] = _effective_force(distance[i], force[i], margin, stiffness, felt)
+            f_eff[i] = _effective_force(values[i, 9], values[i, 10], margin, stiffness, felt)
         points = np.empty(2 * n, dtype=np.int64)
         used = np.zeros(len(has_skin), dtype=np.bool_)
+        seen = np.zeros(n_codes * n_codes, dtype=np.bool_)
         m = 0
         for side in range(2):
             for i in range(n):
-                if side == 0:
-                    on_robot, row = body_a[i] == body, link_a[i] + 1
-                else:
-                    on_robot, row = body_b[i] == body, link_b[i] + 1
+                on_robot, row = ids[i, side] == body, ids[i, 2 + side] + 1
                 if on_robot and f_eff[i] > 0 and has_skin[row]:
                     points[m] = i if side == 0 else -(i + 1)
                     used[row] = True
                     m += 1
+        for i in range(n):
+            if f_eff[i] > 0:
+                a = part_code[ids[i, 2] + 1] if ids[i, 0] == body else external
+                b = part_code[ids[i, 3] + 1] if ids[i, 1] == body else external
+                seen[min(a, b) * n_codes + max(a, b)] = True
         links = np.flatnonzero(used) - 1
-        return f_eff, points[:m], links
+        pairs = np.flatnonzero(seen)
+        packed = np.empty(3 + m + len(links) + len(pairs), dtype=np.int64)
+        packed[0], packed[1], packed[2] = m, len(links), len(pairs)
+        packed[3 : 3 + m] = points[:m]
+        packed[3 + m : 3 + m + len(links)] = links
+        packed[3 + m + len(links) :] = pairs
+        return f_eff, packed
 
-    @njit((_F1, _I1, _I1, _F2, _F3, _F1, _I1, _I1, _F2, _F2, _F2, _F1, _I1, _I1, _F2, _F2, _F1,
-           _F, _F, _F, _F), cache=True, nogil=True)  # fmt: skip
+    @njit((_F1, _I1, _I1, _F2, _F3, _F1, _I2, _F2, _I2, _F2, _F, _F, _F, _F), cache=True,
+          nogil=True)  # fmt: skip
     def _spread_points(
-        forces, points, links, origins, rotations, f_eff, link_a, link_b, position_a,
-        position_b, normal_on_b, distance, link_first, link_stop, taxel_position,
-        taxel_normal, taxel_sq, margin, inv_two_sigma2, cos_max, felt,
+        forces, points, links, origins, rotations, f_eff, ids, values, link_rows, taxels,
+        margin, inv_two_sigma2, cos_max, felt,
     ):  # fmt: skip
         """Add the Gaussian footprint of every pressing point to `forces` (the kernel equation of
-        the module doc), link by link, as `Skin._taxel_forces_numpy` does."""
+        the module doc), link by link, as `Skin._taxel_forces_numpy` does. values columns:
+        position_a 0-2, position_b 3-5, normal_on_b 6-8, distance 9; taxels columns: position
+        0-2, normal 3-5, |position|^2 6."""
         m = len(points)
         for k in range(len(links)):
             li = links[k]
             kc = 0
             for j in range(m):
                 code = points[j]
-                kc += (link_a[code] if code >= 0 else link_b[-code - 1]) == li
+                kc += (ids[code, 2] if code >= 0 else ids[-code - 1, 3]) == li
             p_local = np.empty((kc, 3))
             n_local = np.empty((kc, 3))
             p_sq = np.empty(kc)
@@ -385,45 +429,47 @@ if HAVE_NUMBA:
             c = 0
             for j in range(m):
                 code = points[j]
-                if code >= 0:
-                    i = code
-                    if link_a[i] != li:
+                if code >= 0:  # side A, pressed along -n_B
+                    i, col0, sign = code, 0, -1.0
+                    if ids[i, 2] != li:
                         continue
-                    point = position_a[i]
-                    sign = -1.0  # side A is pressed along -n_B
                 else:
-                    i = -code - 1
-                    if link_b[i] != li:
+                    i, col0, sign = -code - 1, 3, 1.0
+                    if ids[i, 3] != li:
                         continue
-                    point = position_b[i]
-                    sign = 1.0
-                d0 = point[0] - origins[k, 0]
-                d1 = point[1] - origins[k, 1]
-                d2 = point[2] - origins[k, 2]
-                n0 = sign * normal_on_b[i, 0]
-                n1 = sign * normal_on_b[i, 1]
-                n2 = sign * normal_on_b[i, 2]
+                d0 = values[i, col0] - origins[k, 0]
+                d1 = values[i, col0 + 1] - origins[k, 1]
+                d2 = values[i, col0 + 2] - origins[k, 2]
+                n0 = sign * values[i, 6]
+                n1 = sign * values[i, 7]
+                n2 = sign * values[i, 8]
                 for col in range(3):  # into the link frame: (p - origin) R, n R
                     r0, r1, r2 = rotations[k, 0, col], rotations[k, 1, col], rotations[k, 2, col]
                     p_local[c, col] = d0 * r0 + d1 * r1 + d2 * r2
                     n_local[c, col] = n0 * r0 + n1 * r1 + n2 * r2
                 p_sq[c] = p_local[c, 0] ** 2 + p_local[c, 1] ** 2 + p_local[c, 2] ** 2
                 f[c] = f_eff[i]
-                close[c] = distance[i] <= margin
+                close[c] = values[i, 9] <= margin
                 c += 1
-            first, stop = link_first[li + 1], link_stop[li + 1]
+            first, stop = link_rows[li + 1, 0], link_rows[li + 1, 1]
             weights = np.empty((stop - first, kc))
             w_max = np.empty(kc)
             for t in range(first, stop):
-                tp = taxel_position[t]
-                tn = taxel_normal[t]
+                tx, ty, tz = taxels[t, 0], taxels[t, 1], taxels[t, 2]
+                nx, ny, nz = taxels[t, 3], taxels[t, 4], taxels[t, 5]
                 for c in range(kc):
                     # |t - p|^2 = |t|^2 - 2 t.p + |p|^2
-                    dot = 2.0 * tp[0] * p_local[c, 0] + 2.0 * tp[1] * p_local[c, 1]
-                    dot += 2.0 * tp[2] * p_local[c, 2]
-                    dist2 = taxel_sq[t] - dot + p_sq[c]
-                    cos = tn[0] * n_local[c, 0] + tn[1] * n_local[c, 1] + tn[2] * n_local[c, 2]
-                    w = np.exp(-dist2 * inv_two_sigma2) * (1.0 if cos >= cos_max else 0.0)
+                    dot = 2.0 * tx * p_local[c, 0] + 2.0 * ty * p_local[c, 1]
+                    dot += 2.0 * tz * p_local[c, 2]
+                    dist2 = taxels[t, 6] - dot + p_sq[c]
+                    cos = nx * n_local[c, 0] + ny * n_local[c, 1] + nz * n_local[c, 2]
+                    x = -dist2 * inv_two_sigma2
+                    if cos >= cos_max:
+                        w = np.exp(x)  # kernel
+                    elif x <= 700.0:  # exp(x) * 0 is exactly 0 (x = NaN fails the test)
+                        w = 0.0
+                    else:
+                        w = np.exp(x) * 0.0
                     weights[t - first, c] = w
                     w_max[c] = w if t == first else _maximum(w_max[c], w)
             for c in range(kc):
@@ -436,55 +482,34 @@ if HAVE_NUMBA:
                     acc += weights[t - first, c] * f[c]
                 forces[t] += acc
 
-    @njit((_F1, _F, _F, _I1, nt.int64), cache=True, nogil=True)
-    def _activate(forces, saturation_force, touch_threshold, taxel_chip_flat, n_chips):
-        """Noise-free taxel values (sensor equation), the active taxels (ascending) and the
-        active chips (flat over all parts), as `Skin._activation`."""
-        n = len(forces)
-        values = np.empty(n)
-        on = np.empty(n, dtype=np.int64)
-        chips = np.zeros(n_chips, dtype=np.bool_)
+    @njit((_F1, _F, _F, _I1, _F1, _I1, _B1), cache=True, nogil=True)
+    def _activate(forces, saturation_force, touch_threshold, taxel_chip_flat, values, active,
+                  chips):  # fmt: skip
+        """`Skin._activation` into buffers: noise-free taxel values (sensor equation), the
+        active taxels' rows (ascending) and active chips (flat); returns the active count."""
         m = 0
-        for t in range(n):
-            v = 255.0 * (1.0 - np.exp(-forces[t] / saturation_force))  # sensor
+        for t in range(len(forces)):
+            f = forces[t]
+            v = 0.0 if f == 0.0 else 255.0 * (1.0 - np.exp(-f / saturation_force))  # sensor
             values[t] = v
             if v >= touch_threshold:
-                on[m] = t
+                active[m] = t
                 m += 1
                 chips[taxel_chip_flat[t]] = True
-        return values, on[:m], chips
+        return m
 
-    @njit((_F1, _I1, _F1, _I1, nt.int64), cache=True, nogil=True)
-    def _pressure_ports(values, on, noise, port_index, size):
-        """All four ports in one buffer: noisy active taxels, 8-bit quantized, 0 elsewhere."""
-        out = np.zeros(size)
-        for j in range(len(on)):
-            t = on[j]
-            v = np.rint(values[t] + noise[j])  # 8-bit quantization, clipped to [1, 255]
+    @njit((_F1, _I1, _F1, _I1, _F1), cache=True, nogil=True)
+    def _pressure_ports(values, active, noise, port_index, out):
+        """All four ports in one buffer `out` (zeros): the first len(noise) active taxels with
+        their noise, 8-bit quantized and clipped to [1, 255]."""
+        for j in range(len(noise)):
+            t = active[j]
+            v = np.rint(values[t] + noise[j])  # 8-bit quantization
             out[port_index[t]] = min(max(v, 1.0), 255.0) if v == v else v
-        return out
 
-    @njit((nt.boolean[:], _I1, _I1, nt.int64), cache=True, nogil=True)
-    def _icubsim_ports(chips, taxel_chip_flat, port_index, size):
-        """iCub_SIM ports: 255 on every taxel of an active chip."""
-        out = np.zeros(size)
+    @njit((_B1, _I1, _I1, _F1), cache=True, nogil=True)
+    def _icubsim_ports(chips, taxel_chip_flat, port_index, out):
+        """iCub_SIM ports into `out` (zeros): 255 on every taxel of an active chip."""
         for t in range(len(taxel_chip_flat)):
             if chips[taxel_chip_flat[t]]:
                 out[port_index[t]] = 255.0
-        return out
-
-    @njit((nt.int64, _I1, _I1, _I1, _I1, _F1, _F1, _I1, nt.int64, nt.int64, _F, _F, _F),
-          cache=True, nogil=True)  # fmt: skip
-    def _pair_codes(
-        body, body_a, body_b, link_a, link_b, distance, force, part_code, external, n_codes,
-        margin, stiffness, felt,
-    ):  # fmt: skip
-        """Codes lo * n_codes + hi (lo <= hi) of the body-part pairs with a contact of F > 0,
-        unique, ascending, as `Skin.touched_part_pairs`."""
-        seen = np.zeros(n_codes * n_codes, dtype=np.bool_)
-        for i in range(len(distance)):
-            if _effective_force(distance[i], force[i], margin, stiffness, felt) > 0:
-                a = part_code[link_a[i] + 1] if body_a[i] == body else external
-                b = part_code[link_b[i] + 1] if body_b[i] == body else external
-                seen[min(a, b) * n_codes + max(a, b)] = True
-        return np.flatnonzero(seen)

@@ -9,7 +9,7 @@ ring and little phalanges). The conversion degrees <-> radians happens here and 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,6 +35,10 @@ class ContactArrays:
     link_a/link_b: link indices (-1 = base) on body_a/body_b; position_a/position_b (n, 3) in
     world metres; normal_on_b (n, 3) points from B to A; distance (m, < 0 = penetration);
     force: normal force (N, 0 in kinematic mode).
+
+    `packed_ids` (n, 4) int64 (body_a, body_b, link_a, link_b) and `packed_values` (n, 11)
+    float64 (position_a, position_b, normal_on_b, distance, force): the two arrays the fields
+    above are views of, when built from PyBullet (the compiled skin kernels read these).
     """
 
     body_a: np.ndarray
@@ -46,22 +50,23 @@ class ContactArrays:
     normal_on_b: np.ndarray
     distance: np.ndarray
     force: np.ndarray
+    packed_ids: np.ndarray | None = field(default=None, repr=False, compare=False)
+    packed_values: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.distance)
 
 
 def contacts_from_pybullet(points) -> ContactArrays:
-    if not points:
-        z = np.zeros(0)
-        zi = np.zeros(0, dtype=np.int64)
-        z3 = np.zeros((0, 3))
-        return ContactArrays(zi, zi, zi, zi, z3, z3, z3, z, z)
-    ids = np.array([p[1:5] for p in points], dtype=np.int64)
-    vec = np.array([p[5] + p[6] + p[7] + p[8:10] for p in points], dtype=float)
+    if points:
+        ids = np.array([p[1:5] for p in points], dtype=np.int64)
+        vec = np.array([p[5] + p[6] + p[7] + p[8:10] for p in points], dtype=float)
+    else:
+        ids = np.zeros((0, 4), dtype=np.int64)
+        vec = np.zeros((0, 11))
     return ContactArrays(
         ids[:, 0], ids[:, 1], ids[:, 2], ids[:, 3],
-        vec[:, 0:3], vec[:, 3:6], vec[:, 6:9], vec[:, 9], vec[:, 10],
+        vec[:, 0:3], vec[:, 3:6], vec[:, 6:9], vec[:, 9], vec[:, 10], ids, vec,
     )  # fmt: skip
 
 
