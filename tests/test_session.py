@@ -83,6 +83,28 @@ def test_same_seed_same_bytes(reference, tmp_path):
         np.testing.assert_array_equal(groundtruth_arrays(out)[key], value)
 
 
+def test_compiled_and_numpy_paths_write_the_same_bytes(tmp_path, monkeypatch):
+    """The numba kernels of the dynamic path (skin spread and readout, part pairs, health
+    check, encoder reading) and their numpy references record the same dumps and labels."""
+    from devrobot.sim import scene as scene_module
+    from devrobot.sim import skin as skin_module
+
+    if not (skin_module.HAVE_NUMBA and scene_module.HAVE_NUMBA):
+        pytest.skip("numba not installed")
+    config = replace(SHORT, duration=4.0, seed=5)  # hands together, left forearm touched
+    compiled = run(config, tmp_path / "compiled")
+    assert min(compiled.touch_samples[p] for p in ("left_hand", "left_forearm", "right_hand")) > 20
+    monkeypatch.setattr(skin_module, "HAVE_NUMBA", False)
+    monkeypatch.setattr(scene_module, "HAVE_NUMBA", False)
+    reference_run = run(config, tmp_path / "numpy")
+    assert not reference_run.scene._one_joint_per_motor  # really the numpy path
+    assert dump_bytes(tmp_path / "compiled") == dump_bytes(tmp_path / "numpy")
+    a, b = groundtruth_arrays(tmp_path / "compiled"), groundtruth_arrays(tmp_path / "numpy")
+    assert a.keys() == b.keys() and a["chips_touched"].any()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+
+
 def test_other_seed_other_dumps(reference, tmp_path):
     out = tmp_path / "other"
     run(replace(SHORT, seed=8), out)

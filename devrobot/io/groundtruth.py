@@ -52,9 +52,11 @@ def pair_vector(pairs: set[tuple[str, str]]) -> np.ndarray:
     """Bool vector over PART_PAIRS for a set of touching (sorted) part-name pairs."""
     out = np.zeros(len(PART_PAIRS), dtype=bool)
     for pair in pairs:
-        index = _PAIR_INDEX.get((min(pair), max(pair)))
+        index = _PAIR_INDEX.get(pair) if type(pair) is tuple else None  # sorted already
         if index is None:
-            raise ValueError(f"unknown body-part pair {pair}; parts are {BODY_PARTS}")
+            index = _PAIR_INDEX.get((min(pair), max(pair)))
+            if index is None:
+                raise ValueError(f"unknown body-part pair {pair}; parts are {BODY_PARTS}")
         out[index] = True
     return out
 

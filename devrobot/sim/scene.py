@@ -57,6 +57,11 @@ class SelfTouchScene:
         self._version = 0
         self._cache: dict[str, tuple[tuple[int, int], object]] = {}
         self._kinematic_dirty = False
+        # Every motor reads at most one joint (hand joints frozen): the compiled decoding then
+        # gives the same bits as the matrix product (one rounded product per motor, exact zeros).
+        self._one_joint_per_motor = HAVE_NUMBA and bool(
+            ((self.torso.decoding != 0).sum(axis=1) <= 1).all()
+        )
 
     # -- clock and commands ---------------------------------------------------------------------
     @property
@@ -140,7 +145,12 @@ class SelfTouchScene:
 
         def compute():
             q, dq = self.joint_states()
-            return self.torso.joint_rad_to_motor_deg(q), self.torso.joint_vel_to_motor_deg_s(dq)
+            torso = self.torso
+            if not self._one_joint_per_motor:
+                return torso.joint_rad_to_motor_deg(q), torso.joint_vel_to_motor_deg_s(dq)
+            motors, velocities = np.empty(self.n_motors), np.empty(self.n_motors)
+            _decode_motors(torso.decoding, q, dq, torso.locked_reading_deg, motors, velocities)
+            return motors, velocities
 
         return self._cached("motors", compute)
 
@@ -235,3 +245,18 @@ if HAVE_NUMBA:
             if q[k] < lo[k] - tol or q[k] > hi[k] + tol:
                 return _OUT_OF_LIMITS
         return _HEALTHY
+
+    @njit(cache=True, nogil=True)
+    def _decode_motors(decoding, q, dq, locked_reading_deg, motors, velocities):
+        """`Torso.joint_rad_to_motor_deg` and `joint_vel_to_motor_deg_s` into `motors` (deg)
+        and `velocities` (deg/s): the products with every joint, zeros included (so NaN and
+        inf spread as in the matrix product), summed in order."""
+        deg = np.pi / 180.0
+        for m in range(decoding.shape[0]):
+            position = 0.0
+            velocity = 0.0
+            for j in range(decoding.shape[1]):
+                position += decoding[m, j] * q[j]
+                velocity += decoding[m, j] * dq[j]
+            motors[m] = position / deg + locked_reading_deg[m]
+            velocities[m] = velocity / deg

@@ -161,3 +161,87 @@ def test_restore_recovers_from_a_blowup(healthy):
     # contacts are not served from before the restore
     assert len(scene.contacts()) == 0
     scene.backend.remove_state(snapshot[0])
+
+
+def test_file_snapshot_restores_the_same_world_as_an_in_memory_one(healthy):
+    """`save_state(to_file=True)` (what sessions take for blow-up recovery) and the in-memory
+    snapshot restore the same state: the replays after them agree bit for bit, contacts too."""
+    scene = healthy
+    torso = scene.torso
+    target = torso.rest_motors_deg.copy()
+    target[3:7] = (0.0, 0.0, 80.0, 106.0)  # forearms swung onto the chest, hands together
+    target[19:23] = (0.0, 10.0, 80.0, 106.0)
+    torso.set_position_targets(target, max_velocity_deg=80.0)
+    for _ in range(400):
+        scene.advance(1)
+        if len(scene.contacts()) >= 2:
+            break
+    step0 = scene.backend.step_count
+    memory = scene.save_state()
+    on_file = scene.save_state(to_file=True)
+    assert on_file[0] < 0 <= memory[0] and on_file[1] == memory[1] == step0
+
+    def replay(snapshot):
+        scene.restore_state(snapshot)
+        torso.set_position_targets(target, max_velocity_deg=80.0)
+        assert scene.backend.step_count == step0
+        states = []
+        for _ in range(30):
+            scene.advance(1)
+            contacts = scene.contacts()
+            states.append((*torso.joint_states(), contacts.packed_ids, contacts.packed_values))
+        return states
+
+    first, second, third = replay(memory), replay(on_file), replay(on_file)
+    assert any(len(s[2]) for s in first), "the replay should include contacts"
+    for a, b, c in zip(first, second, third):
+        for x, y, z in zip(a, b, c):
+            np.testing.assert_array_equal(x, y)
+            np.testing.assert_array_equal(y, z)
+    path = scene.backend._file_states[on_file[0]]
+    assert path.exists()
+    scene.backend.remove_state(on_file[0])
+    scene.backend.remove_state(memory[0])
+    assert not path.exists()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_health_verdicts_match_the_numpy_check(scene, seed):
+    from devrobot.sim import scene as scene_module
+
+    if not scene_module.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(seed)
+    lo, hi = scene.torso.joint_limits[:, 0], scene.torso.joint_limits[:, 1]
+    tol = float(np.radians(TOL))
+    specials = [np.nan, np.inf, -np.inf, 0.0, -0.0]
+    seen = set()
+    for _ in range(2000):
+        q = rng.uniform(lo - 2 * tol, hi + 2 * tol)
+        dq = rng.normal(0.0, np.radians(MAX_V) * rng.choice([0.1, 0.5, 1.2]), size=len(q))
+        if rng.random() < 0.2:
+            (q if rng.random() < 0.5 else dq)[rng.integers(len(q))] = rng.choice(specials)
+        verdict = scene_module._health_verdict(q, dq, lo, hi, tol, float(MAX_V))
+        assert verdict == scene_module._health_verdict_numpy(q, dq, lo, hi, tol, float(MAX_V))
+        seen.add(verdict)
+    assert seen == {0, 1, 2, 3}
+
+
+@pytest.mark.parametrize("hand_joints", ["none", "all"])
+def test_motor_state_decodes_as_the_torso_does(hand_joints):
+    """The scene's compiled encoder reading (one joint per motor) gives the torso's bits."""
+    scene = SelfTouchScene(torso=TorsoConfig(hand_joints=hand_joints))
+    try:
+        torso = scene.torso
+        target = torso.rest_motors_deg.copy()
+        target[3:10] = (-40, 30, 20, 70, 30, -20, 10)
+        torso.set_position_targets(target, max_velocity_deg=60.0)
+        for _ in range(5):
+            scene.advance(2)
+            motors, velocities = scene.motor_state()
+            q, dq = torso.joint_states()
+            np.testing.assert_array_equal(motors, torso.joint_rad_to_motor_deg(q))
+            np.testing.assert_array_equal(velocities, torso.joint_vel_to_motor_deg_s(dq))
+        assert np.abs(velocities).max() > 1.0
+    finally:
+        scene.close()

@@ -31,6 +31,12 @@ N_CHIPS = {"hand": 9, "forearm": 23}
 PORT = {"hand": 192, "forearm": 384}
 
 
+def skin_module_has_numba() -> bool:
+    import devrobot.sim.skin as skin_module
+
+    return skin_module.HAVE_NUMBA
+
+
 def dead_mask(kind: str) -> np.ndarray:
     """Slots that must always read 0: dead ranges, plus thermal pads 6 and 10 of every chip."""
     dead = np.zeros(PORT[kind], dtype=bool)
@@ -370,3 +376,76 @@ def test_sphere_pushed_by_a_constraint_is_felt_with_its_force(rig, part, chip):
         assert_dead_slots_zero(reading.ports)
         readings.append(values[slot])
     assert readings[1] > readings[0] + 20  # pressing harder reads higher
+
+
+# -- compiled kernels vs the numpy reference -----------------------------------------------------
+def assert_same_readout(skin: Skin, contacts, monkeypatch) -> np.ndarray:
+    """The compiled path (numba) and the numpy reference agree: forces to ~1e-12 relative (they
+    differ only in how the 3-term dot products round), readings, chips and pairs exactly.
+    Returns the forces."""
+    import devrobot.sim.skin as skin_module
+
+    forces = skin.taxel_forces(contacts)
+    skin.rng = np.random.default_rng(3)
+    reading = skin.read(contacts)
+    chips = skin.chips_touched(contacts)
+    with monkeypatch.context() as m:
+        m.setattr(skin_module, "HAVE_NUMBA", False)
+        reference = skin.taxel_forces(contacts)
+        skin.rng = np.random.default_rng(3)
+        expected = skin.read(contacts)
+        expected_chips = skin.chips_touched(contacts)
+    np.testing.assert_allclose(forces, reference, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(forces == 0, reference == 0)
+    for part in SKIN_PARTS:
+        np.testing.assert_array_equal(reading.ports[part], expected.ports[part])
+        np.testing.assert_array_equal(reading.chips_touched[part], expected.chips_touched[part])
+        np.testing.assert_array_equal(chips[part], expected_chips[part])
+    assert reading.touched_part_pairs == expected.touched_part_pairs
+    return forces
+
+
+@pytest.mark.skipif(not skin_module_has_numba(), reason="numba not installed")
+@pytest.mark.parametrize("mode", ["pressure", "icubsim"])
+def test_compiled_readout_matches_the_numpy_reference_on_probes(rig, mode, monkeypatch):
+    scenes, probes, _, _ = rig
+    scene, probe = scenes[mode], probes[mode]
+    for part, chip in [("left_hand", 4), ("left_forearm", 12), ("right_hand", 0),
+                       ("right_forearm", 20)]:  # fmt: skip
+        contacts = probe.press(*probe.taxel(part, centre_slot(part, chip)))
+        forces = assert_same_readout(scene.skin, contacts, monkeypatch)
+        assert forces.any()
+        assert ("external", part) in scene.skin.touched_part_pairs(contacts)
+        probe.park()
+
+
+@pytest.mark.skipif(not skin_module_has_numba(), reason="numba not installed")
+def test_compiled_readout_matches_the_numpy_reference_on_self_contact(monkeypatch):
+    """Hands pressed together and forearms on the chest: skin links on both sides A and B."""
+    scene = SelfTouchScene(skin=SkinConfig(mode="pressure"))
+    try:
+        target = scene.torso.rest_motors_deg.copy()
+        target[3:7] = (0.0, 0.0, 80.0, 106.0)
+        target[19:23] = (0.0, 10.0, 80.0, 106.0)
+        scene.torso.set_position_targets(target, max_velocity_deg=60.0)
+        seen_b_side = False
+        for _ in range(12):
+            scene.advance(20)
+            contacts = scene.torso.contacts()
+            seen_b_side |= bool(np.isin(contacts.link_b, list(scene.skin.link_taxels)).any())
+            assert_same_readout(scene.skin, contacts, monkeypatch)
+        assert seen_b_side and len(scene.skin.touched_part_pairs(contacts)) >= 3
+        # arrays of other dtypes than PyBullet's go the numpy way, with the same result
+        from devrobot.sim.torso import ContactArrays
+
+        narrow = ContactArrays(
+            *(a.astype(np.int32) for a in (contacts.body_a, contacts.body_b,
+                                           contacts.link_a, contacts.link_b)),
+            contacts.position_a, contacts.position_b, contacts.normal_on_b, contacts.distance,
+            contacts.force,
+        )  # fmt: skip
+        forces = scene.skin.taxel_forces(contacts)
+        np.testing.assert_allclose(scene.skin.taxel_forces(narrow), forces, rtol=1e-12, atol=1e-12)
+        assert scene.skin.touched_part_pairs(narrow) == scene.skin.touched_part_pairs(contacts)
+    finally:
+        scene.close()
