@@ -39,6 +39,7 @@ RECORDED_PEER = {
     "what": "SPEC figure for pyCub 1.3.1 (ray-cast skin, self-collision off) on this machine",
 }
 PEER_MARK = "PEER_JSON "
+RATIO_GOAL = 15.0  # ours / pyCub steps per second, in the same run
 
 # Runs inside the peer's venv. Our own driver: it only uses pyCub's public constructor, config
 # file format and update_simulation().
@@ -141,10 +142,13 @@ def run_peer(
 def compare(ours: dict, peer: dict | None) -> dict:
     mine = ours["dynamic"]["steps_per_s"]
     if peer is not None:
+        ratio = mine / peer["steps_per_s"]
         return {
             "ours_steps_per_s": mine,
             "peer_steps_per_s": peer["steps_per_s"],
-            "ratio_ours_over_peer": mine / peer["steps_per_s"],
+            "ratio_ours_over_peer": ratio,
+            "ratio_goal": RATIO_GOAL,
+            "ratio_goal_met": ratio >= RATIO_GOAL,
             "peer_source": peer["source"],
         }
     lo, hi = RECORDED_PEER["steps_per_s_range"]
@@ -152,6 +156,7 @@ def compare(ours: dict, peer: dict | None) -> dict:
         "ours_steps_per_s": mine,
         "peer_steps_per_s_range": [lo, hi],
         "ratio_ours_over_peer_range": [mine / hi, mine / lo],
+        "ratio_goal": RATIO_GOAL,
         "peer_source": RECORDED_PEER["source"],
     }
 
@@ -170,7 +175,10 @@ def format_comparison(ours: dict, peer: dict | None, why: str, comparison: dict)
             f"{peer['skin_taxels']:,} ray-cast taxels: {peer['steps_per_s']:8,.0f} steps/s  "
             f"(RTF {peer['rtf']:.2f}; skin off {peer['steps_per_s_skin_off']:,.0f} steps/s)"
         )
-        lines.append(f"  ratio ours / peer: {comparison['ratio_ours_over_peer']:.1f} x")
+        lines.append(
+            f"  ratio ours / peer: {comparison['ratio_ours_over_peer']:.1f} x  (goal >= "
+            f"{RATIO_GOAL:g} x: {'met' if comparison['ratio_goal_met'] else 'NOT met'})"
+        )
     else:
         lo, hi = RECORDED_PEER["steps_per_s_range"]
         lines.append(f"  peer NOT re-measured: {why}")
