@@ -6,11 +6,13 @@ where ``--base`` is another checkout of devrobot (e.g. ``git worktree add /tmp/w
 that checkout, pinned to one core (``--cpu``, default 0): it runs a 2 s warm-up session
 (imports, compiled-kernel cache, file system), then the timed one, the figure config of
 ``devrobot bench sim`` (random-step babbling, skin and self-collision on, 240 Hz, dumps +
-ground truth + checkpoints; seed 0). Base and ours alternate for ``--rounds`` rounds; the
-figure is the fastest run of each (slower runs only add other processes' noise), as wall time
-(RTF) and as CPU time of the process (less sensitive to a loaded machine). The timed sessions
-of the last round are then compared file by file (every dump and checkpoint byte for byte,
-ground-truth arrays exactly; summary.json without its wall time): ``same_output``.
+ground truth + checkpoints; seed 0), then the skin-readout figure of ``bench sim`` (median
+``Skin.read(Torso.contacts())`` on the contact pose and at rest). Base and ours alternate for
+``--rounds`` rounds; each figure is the best run of each side (slower runs only add other
+processes' noise), the session as wall time (RTF) and as CPU time of the process (less
+sensitive to a loaded machine). The timed sessions of the last round are then compared file
+by file (every dump and checkpoint byte for byte, ground-truth arrays exactly; summary.json
+without its wall time): ``same_output``.
 
 Results go to ``benchmarks/results/dynamic_ab.json`` (``--out``).
 """
@@ -54,15 +56,24 @@ def session(seconds, out):
 
 session(2.0, Path(args["out"]).with_name("warmup"))
 wall, cpu, sim, steps, blowups = session(args["seconds"], args["out"])
+from devrobot.bench.sim import bench_skin
+
+skin = bench_skin(args["skin_reads"])
 import devrobot
 print("AB_JSON " + json.dumps({"wall_s": wall, "cpu_s": cpu, "sim_s": sim, "steps": steps,
-                               "blowups": blowups, "devrobot": devrobot.__file__}), flush=True)
+                               "blowups": blowups, "devrobot": devrobot.__file__,
+                               "skin_read_us_contacts": skin["read_us_contacts"],
+                               "skin_read_us_no_contact": skin["read_us_no_contact"],
+                               "skin_contact_points": skin["contact_points"]}), flush=True)
 """
 
 
-def run_checkout(checkout: Path, seconds: float, seed: int, cpu: int | None, out: Path) -> dict:
-    """One timed session of `checkout` in a fresh interpreter; raises with its stderr tail."""
-    args = {"seconds": seconds, "seed": seed, "cpu": cpu, "out": str(out)}
+def run_checkout(
+    checkout: Path, seconds: float, seed: int, cpu: int | None, out: Path, skin_reads: int = 2000
+) -> dict:
+    """One timed session of `checkout` in a fresh interpreter (+ its skin-readout figure);
+    raises with its stderr tail."""
+    args = {"seconds": seconds, "seed": seed, "cpu": cpu, "out": str(out), "skin_reads": skin_reads}
     env = {**os.environ, "PYTHONPATH": str(checkout)}
     proc = subprocess.run(
         [sys.executable, "-c", CHILD, json.dumps(args)],
@@ -131,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
         problems = compare_runs(Path(tmp) / f"base-{rounds - 1}" / "run",
                                 Path(tmp) / f"ours-{rounds - 1}" / "run")  # fmt: skip
     load_after = os.getloadavg()
-    best = {name: {k: min(x[k] for x in rs) for k in ("wall_s", "cpu_s")}
-            for name, rs in runs.items()}  # fmt: skip
+    keys = ("wall_s", "cpu_s", "skin_read_us_contacts", "skin_read_us_no_contact")
+    best = {name: {k: min(x[k] for x in rs) for k in keys} for name, rs in runs.items()}
     result = {
         "sim_seconds": seconds,
         "seed": args.seed,
@@ -145,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
         "rtf_cpu_time": {n: seconds / b["cpu_s"] for n, b in best.items()},
         "speedup_wall": best["base"]["wall_s"] / best["ours"]["wall_s"],
         "speedup_cpu": best["base"]["cpu_s"] / best["ours"]["cpu_s"],
+        "skin_read_us_contacts": {n: b["skin_read_us_contacts"] for n, b in best.items()},
+        "skin_read_us_no_contact": {n: b["skin_read_us_no_contact"] for n, b in best.items()},
         "runs": runs,
         "same_output": not problems,
         "differences": problems,
@@ -154,7 +167,9 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"best RTF base {result['rtf']['base']:.2f}, ours {result['rtf']['ours']:.2f}: "
           f"x {result['speedup_wall']:.2f} (CPU time: {result['rtf_cpu_time']['base']:.2f} -> "
-          f"{result['rtf_cpu_time']['ours']:.2f}, x {result['speedup_cpu']:.2f}); same output: "
+          f"{result['rtf_cpu_time']['ours']:.2f}, x {result['speedup_cpu']:.2f}); skin read with "
+          f"contacts {best['base']['skin_read_us_contacts']:.0f} -> "
+          f"{best['ours']['skin_read_us_contacts']:.0f} us; same output: "
           f"{'yes' if not problems else 'NO ' + '; '.join(problems)}; load average "
           f"{load_before[0]:.1f} -> {load_after[0]:.1f}")  # fmt: skip
     args.out.parent.mkdir(parents=True, exist_ok=True)

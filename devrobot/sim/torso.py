@@ -57,17 +57,22 @@ class ContactArrays:
         return len(self.distance)
 
 
-def contacts_from_pybullet(points) -> ContactArrays:
-    if points:
-        ids = np.array([p[1:5] for p in points], dtype=np.int64)
-        vec = np.array([p[5] + p[6] + p[7] + p[8:10] for p in points], dtype=float)
-    else:
-        ids = np.zeros((0, 4), dtype=np.int64)
-        vec = np.zeros((0, 11))
+def _packed_contacts(ids: np.ndarray, vec: np.ndarray) -> ContactArrays:
     return ContactArrays(
         ids[:, 0], ids[:, 1], ids[:, 2], ids[:, 3],
         vec[:, 0:3], vec[:, 3:6], vec[:, 6:9], vec[:, 9], vec[:, 10], ids, vec,
     )  # fmt: skip
+
+
+_NO_CONTACTS = _packed_contacts(np.zeros((0, 4), dtype=np.int64), np.zeros((0, 11)))
+
+
+def contacts_from_pybullet(points) -> ContactArrays:
+    if not points:
+        return _NO_CONTACTS  # (empty arrays: nothing to share)
+    ids = np.array([p[1:5] for p in points], dtype=np.int64)
+    vec = np.array([p[5] + p[6] + p[7] + p[8:10] for p in points], dtype=float)
+    return _packed_contacts(ids, vec)
 
 
 HAND_MOTORS = ARM_MOTORS[7:]
