@@ -96,7 +96,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
     base = SelfTouchConfig()
     config = replace(base, name="demo", seeds=(args.seed,), workers=1,
-                     session=replace(base.session, samples=args.samples))  # fmt: skip
+                     session=replace(base.session, samples=args.samples),
+                     check_duration=base.check_duration if args.check_duration is None
+                     else args.check_duration)  # fmt: skip
     progress = (lambda line: None) if args.no_progress else print_progress
     progress(f"demo: the settings of devrobot.config.SelfTouchConfig (experiments/selftouch.toml)"
              f" with 1 seed ({args.seed}) and {args.samples:,} babbling moves")  # fmt: skip
@@ -334,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="runs/demo")
     d.add_argument("--samples", type=int, default=4000,
                    help="kinematic babbling moves (settled poses) of the one seed")  # fmt: skip
+    d.add_argument("--check-duration", type=float,
+                   help="simulated s of dynamic babbling that check the labels (0: none; "
+                   "default: the experiment's)")  # fmt: skip
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--no-progress", action="store_true")
     d.set_defaults(func=cmd_demo)
