@@ -448,21 +448,45 @@ def to_dict(config: Any) -> dict:
     return dataclasses.asdict(config)
 
 
-def _coerce(tp: Any, value: Any, where: str) -> Any:
+class _Place(typing.NamedTuple):
+    """Where a value sits in a config source: the source (file), the table path, the key."""
+
+    source: str
+    table: tuple[str, ...] = ()
+    key: str | None = None
+
+    def __str__(self) -> str:
+        text = self.source
+        if self.table:
+            text += f", table [{'.'.join(self.table)}]"
+        return text if self.key is None else f"{text}, key {self.key}"
+
+    def at(self, key: str) -> _Place:
+        return self._replace(key=key)
+
+    def item(self, index: int) -> _Place:
+        return self._replace(key=f"{self.key}[{index}]")
+
+    def inside(self) -> _Place:
+        """The table that the value at this key opens."""
+        return _Place(self.source, (*self.table, str(self.key)))
+
+
+def _coerce(tp: Any, value: Any, where: _Place) -> Any:
     origin = typing.get_origin(tp)
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(f"{where}: expected a table, got {type(value).__name__}")
-        return from_dict(tp, value, where)
+        return _from_dict(tp, value, where.inside())
     if origin is tuple:
         args = typing.get_args(tp)
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{where}: expected a list, got {type(value).__name__}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+            return tuple(_coerce(args[0], v, where.item(i)) for i, v in enumerate(value))
         if len(args) != len(value):
             raise ConfigError(f"{where}: expected {len(args)} values, got {len(value)}")
-        return tuple(_coerce(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(_coerce(a, v, where.item(i)) for i, (a, v) in enumerate(zip(args, value)))
     if origin in (typing.Union, types.UnionType):
         errors = []
         for arg in typing.get_args(tp):
@@ -495,13 +519,22 @@ def _coerce(tp: Any, value: Any, where: str) -> Any:
 
 
 def from_dict(cls: type, data: dict, where: str = "config") -> Any:
-    """Build dataclass `cls` from a dict, checking keys and types; errors name `where.key`."""
+    """Build dataclass `cls` from a dict, checking keys and types.
+
+    Errors name the source `where` (a file name), the table and the key, e.g.
+    `my.toml, table [skin]: unknown key(s) ['colour']; expected some of [...]` or
+    `my.toml, table [skin], key mode: expected a string, got 1`.
+    """
+    return _from_dict(cls, data, _Place(where))
+
+
+def _from_dict(cls: type, data: dict, where: _Place) -> Any:
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - names)
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {unknown}; expected some of {sorted(names)}")
-    kwargs = {k: _coerce(hints[k], v, f"{where}.{k}") for k, v in data.items()}
+    kwargs = {k: _coerce(hints[k], v, where.at(k)) for k, v in data.items()}
     try:
         return cls(**kwargs)
     except ConfigError as exc:
