@@ -72,6 +72,8 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
+from devrobot.progress import Progress, current
+
 try:  # optional accelerator; without it the numpy blocks below compute the same online rule
     from numba import njit
 
@@ -872,11 +874,13 @@ class BAL(BaseEstimator):
             if not low < high:
                 raise ValueError(f"enhancement needs low < high, got low={low}, high={high}")
 
-    def fit(self, X, Y, validation: tuple | None = None) -> BAL:
+    def fit(self, X, Y, validation: tuple | None = None, progress: Progress | None = None) -> BAL:
         """Train on inputs X (n_samples, n_features) and binary targets Y (n_samples, n_outputs).
 
         ``validation=(X_val, Y_val)`` adds validation curves to ``history_`` and is required by
-        ``early_stopping``.
+        ``early_stopping``. ``progress(done, epochs)`` (see ``devrobot.progress``; default: the
+        enclosing ``reporting`` block's) is called once per epoch recorded in ``history_``; it
+        does not change the result.
         """
         self._check_params()
         X, Y = validate_data(self, X, Y, multi_output=True, dtype=np.float64)
@@ -915,7 +919,7 @@ class BAL(BaseEstimator):
         self.n_epochs_ = 0
         # the block products are small: BLAS threads only add overhead
         with threadpool_limits(limits=1, user_api="blas"):
-            self._train(runner, rng, _Split(X, Y), validation)
+            self._train(runner, rng, _Split(X, Y), validation, current(progress))
         return self
 
     def _rates(self) -> tuple[float, float]:
@@ -923,7 +927,9 @@ class BAL(BaseEstimator):
         alpha, backward = float(self.learning_rate), self.learning_rate_backward
         return alpha, alpha if backward is None else float(backward)
 
-    def _train(self, runner, rng, train: _Split, validation: _Split | None) -> None:
+    def _train(
+        self, runner, rng, train: _Split, validation: _Split | None, progress: Progress | None
+    ) -> None:
         """Run the epochs; each epoch's history is computed while the next epoch trains.
 
         The history of epoch e needs only a copy of its weights, so a worker thread computes
@@ -960,16 +966,18 @@ class BAL(BaseEstimator):
                     future = Future()
                     future.set_result(scores(weights))
                 if pending is not None:
-                    stop = self._append_history(pending[1])
+                    stop = self._append_history(pending[1], progress)
                     best = self._better(best, pending[0])
                     if stop:
                         final = pending[0]
                         break
                 pending = (weights, future)
             else:
-                self._append_history(pending[1])
+                self._append_history(pending[1], progress)
                 best = self._better(best, pending[0])
                 final = pending[0]
+        if progress is not None and self.n_epochs_ < n_epochs:  # stopped early: that is all
+            progress(self.n_epochs_, self.n_epochs_)
         if self.restore_best:
             final = best[1]
             self.best_epoch_ = best[2]
@@ -988,13 +996,15 @@ class BAL(BaseEstimator):
             return (error, weights, self.n_epochs_)
         return best
 
-    def _append_history(self, future) -> bool:
+    def _append_history(self, future, progress: Progress | None) -> bool:
         """Record one finished epoch; True if the early-stopping rule stops after it."""
         history = self.history_
         for name, values in future.result():
             for key, value in zip(HISTORY_KEYS, values):
                 history[key.replace("train_", f"{name}_")].append(value)
         self.n_epochs_ += 1
+        if progress is not None:
+            progress(self.n_epochs_, int(self.epochs))
         # thesis rule (seed §5.6.3): stop once validation accuracy >= target after at least
         # half of the epochs
         if (

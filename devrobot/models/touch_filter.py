@@ -25,6 +25,15 @@ architecture, compiled optimizer), plus the JSON sidecar ``<name>.keras.json``::
      "metadata": {...}}
 
 No pickle: the archive is loaded with Keras' ``safe_mode=True`` (no lambda deserialization).
+
+TensorFlow's start-up chatter: this module is the one place that imports TensorFlow (through
+``_keras``). Before the import it sets ``TF_CPP_MIN_LOG_LEVEL=2`` (TensorFlow's C++ INFO and
+WARNING lines off, errors kept) unless the environment already sets it, and while TensorFlow
+starts and trains it drops the few start-up lines that say nothing about the run and that the
+level does not reach (``_TF_STARTUP_NOISE``: the absl pre-init notice, oneDNN and CPU-feature
+notes, ``failed call to cuInit`` on a machine without a usable GPU, the ``NodeDef mentions
+attribute`` version note); every other line of the process's stderr passes unchanged.
+``TF_CPP_MIN_LOG_LEVEL=0`` in the environment shows TensorFlow's output unfiltered.
 """
 
 from __future__ import annotations
@@ -32,6 +41,11 @@ from __future__ import annotations
 import json
 import numbers
 import os
+import re
+import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +57,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from devrobot.icub import SKIN_PARTS
 from devrobot.io.atomic import atomic_write_json, fsync_dir
 from devrobot.models.persist import ModelFileError, check_header
+from devrobot.progress import Progress, current
 
 __all__ = [
     "FORMAT_VERSION",
@@ -60,11 +75,85 @@ HIDDEN_ACTIVATION = "relu"
 _KERAS_SUFFIX = ".keras"
 
 
+_TF_STARTUP_NOISE = re.compile(
+    rb"All log messages before absl::InitializeLog\(\) is called are written to STDERR"
+    rb"|oneDNN custom operations are on"
+    rb"|This TensorFlow binary is optimized to use available CPU instructions"
+    rb"|To enable the following instructions: .*rebuild TensorFlow"
+    rb"|failed call to cuInit"
+    rb"|NodeDef mentions attribute \S+ which is not in the op definition"
+)
+"""TensorFlow start-up lines that carry no information about the run (dropped from stderr)."""
+_TF_NOISE_CONTINUATION = re.compile(rb"^\s*$|^=== Source Location Trace|^\s*\S+\.(cc|h):\d+\s*$")
+"""Lines that continue a dropped message (cuInit's source location trace)."""
+
+
 def _keras():
-    """Import Keras lazily, so importing devrobot.models stays cheap."""
+    """Import Keras lazily, so importing devrobot.models stays cheap (and TensorFlow quiet)."""
+    if "keras" not in sys.modules:
+        os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
+        with _quiet_tensorflow():
+            import keras
     import keras
 
     return keras
+
+
+@contextmanager
+def _quiet_tensorflow() -> Iterator[None]:
+    """Pass the process's stderr (file descriptor 2) through a thread that drops the lines of
+    ``_TF_STARTUP_NOISE`` (TensorFlow's C++ code writes to the descriptor, not to sys.stderr);
+    a no-op when ``TF_CPP_MIN_LOG_LEVEL`` is 0 or the descriptor is unusable."""
+    if os.environ.get("TF_CPP_MIN_LOG_LEVEL") == "0":
+        yield
+        return
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield
+        return
+    read_end, write_end = os.pipe()
+    os.dup2(write_end, 2)
+    os.close(write_end)
+    pump = threading.Thread(target=_forward_stderr, args=(read_end, saved), daemon=True)
+    pump.start()
+    try:
+        yield
+    finally:
+        try:
+            sys.stderr.flush()
+        finally:
+            os.dup2(saved, 2)  # closes the pipe's last write end: the pump reads to EOF
+            pump.join(timeout=10.0)
+            os.close(saved)
+
+
+def _forward_stderr(read_end: int, out: int) -> None:
+    """Copy whole lines from `read_end` to `out` except TensorFlow's start-up noise; a partial
+    line with a carriage return (a progress bar redraw) goes through at once."""
+
+    def write(data: bytes) -> None:
+        while data:
+            data = data[os.write(out, data) :]
+
+    pending, dropping = b"", False
+    with open(read_end, "rb", buffering=0) as source:
+        try:
+            while chunk := source.read(65536):
+                *lines, pending = (pending + chunk).split(b"\n")
+                for line in lines:
+                    if _TF_STARTUP_NOISE.search(line):
+                        dropping = True
+                    elif not (dropping and _TF_NOISE_CONTINUATION.match(line)):
+                        dropping = False
+                        write(line + b"\n")
+                if b"\r" in pending:
+                    write(pending)
+                    pending = b""
+            write(pending)
+        except OSError:  # the saved descriptor went away: nothing left to forward to
+            pass
 
 
 def sidecar_path(path: str | os.PathLike[str]) -> Path:
@@ -181,8 +270,12 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
         return model
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, X, y):
-        """Train the MLP on (X, y) with two classes; returns self."""
+    def fit(self, X, y, progress: Progress | None = None):
+        """Train the MLP on (X, y) with two classes; returns self.
+
+        ``progress(done, epochs)`` (see ``devrobot.progress``; default: the enclosing
+        ``reporting`` block's) is called after each Keras epoch; it does not change the result.
+        """
         hidden = self._check_params()
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_min_samples=2)
         check_classification_targets(y)
@@ -193,6 +286,13 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
                 f"{classes.tolist()!r}"
             )
         keras = _keras()
+        with _quiet_tensorflow():
+            self._fit_keras(keras, X, y_index, hidden, current(progress))
+        self.classes_ = classes
+        return self
+
+    def _fit_keras(self, keras, X, y_index, hidden, progress: Progress | None) -> None:
+        """Seed, split off the validation rows, build and train the Keras model."""
         if self.random_state is not None:
             import tensorflow as tf
 
@@ -213,19 +313,26 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
             validation = (X32[held], y32[held])
             X32, y32 = X32[kept], y32[kept]
         model = self._build_model(X.shape[1], hidden)
+        epochs = int(self.epochs)
+        callbacks = []
+        if progress is not None:  # watches the epochs, draws no random numbers
+            callbacks.append(
+                keras.callbacks.LambdaCallback(
+                    on_epoch_end=lambda epoch, logs: progress(epoch + 1, epochs)
+                )
+            )
         history = model.fit(
             X32,
             y32,
-            epochs=int(self.epochs),
+            epochs=epochs,
             batch_size=int(self.batch_size),
             validation_data=validation,
             shuffle=True,
             verbose=self.verbose,
+            callbacks=callbacks,
         )
         self.model_ = model
         self.history_ = {key: [float(v) for v in values] for key, values in history.history.items()}
-        self.classes_ = classes
-        return self
 
     # ------------------------------------------------------------------ inference
     def predict_proba(self, X):
@@ -317,7 +424,8 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
             raise ModelFileError(f"{side}: expected 2 classes, found {header['classes']!r}")
         keras = _keras()
         try:
-            model = keras.saving.load_model(path, compile=True, safe_mode=True)
+            with _quiet_tensorflow():
+                model = keras.saving.load_model(path, compile=True, safe_mode=True)
         except Exception as exc:  # Keras raises many types for damaged archives
             raise ModelFileError(
                 f"{path}: cannot read touch filter model ({type(exc).__name__}: {exc})"

@@ -495,3 +495,35 @@ def test_learning_rate_decay_schedule():
     )
     with pytest.raises(ValueError, match="learning_rate_decay"):
         BAL(learning_rate_decay=0.0).fit(X, X)
+
+
+@pytest.mark.parametrize("thread", [False, True])
+def test_progress_reports_each_epoch_and_changes_nothing(thread, monkeypatch):
+    monkeypatch.setattr(bal_module, "_HISTORY_THREAD_MIN_SIZE", 0 if thread else math.inf)
+    X, Y, _ = touch_task()
+    calls = []
+    watched = BAL(hidden=10, epochs=7, random_state=2).fit(
+        X, Y, progress=lambda *a: calls.append(a)
+    )
+    plain = BAL(hidden=10, epochs=7, random_state=2).fit(X, Y)
+    assert calls == [(e, 7) for e in range(1, 8)]
+    for a, b in zip(weights_of(watched), weights_of(plain), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert watched.history_ == plain.history_
+    # early stopping: one call per recorded epoch, then (done, done)
+    calls.clear()
+    stops = BAL(hidden=8, epochs=21, early_stopping=True, early_stopping_target=0.0)
+    stops.fit(X, Y, validation=(X, Y), progress=lambda *a: calls.append(a))
+    assert calls == [(e, 21) for e in range(1, 12)] + [(11, 11)]
+
+
+def test_progress_from_an_enclosing_reporting_block():
+    from devrobot.progress import reporting
+
+    X, Y, _ = touch_task()
+    calls, explicit = [], []
+    with reporting(lambda *a: calls.append(a)):
+        BAL(hidden=6, epochs=3, random_state=0).fit(X, Y)
+        BAL(hidden=6, epochs=2, random_state=0).fit(X, Y, progress=lambda *a: explicit.append(a))
+    BAL(hidden=6, epochs=2, random_state=0).fit(X, Y)  # outside the block: nobody listens
+    assert calls == [(1, 3), (2, 3), (3, 3)] and explicit == [(1, 2), (2, 2)]

@@ -224,3 +224,62 @@ def test_touch_labels_from_dataset():
     assert y.dtype == np.int64
     np.testing.assert_array_equal(split, frame["split"].to_numpy())
     assert X[split == "train"].shape == (4, 32)
+
+
+def test_progress_reports_each_keras_epoch_and_changes_nothing(task):
+    X_train, y_train, X_test, _ = task
+    calls = []
+    params = dict(hidden=(8,), epochs=3, batch_size=256, random_state=5)
+    watched = TouchFilter(**params).fit(X_train, y_train, progress=lambda *a: calls.append(a))
+    plain = TouchFilter(**params).fit(X_train, y_train)
+    assert calls == [(1, 3), (2, 3), (3, 3)]
+    for a, b in zip(watched.model_.get_weights(), plain.model_.get_weights(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(watched.predict_proba(X_test), plain.predict_proba(X_test))
+
+
+def _forwarded(chunks: list[bytes]) -> bytes:
+    import os
+    import threading
+
+    from devrobot.models.touch_filter import _forward_stderr
+
+    source_r, source_w = os.pipe()
+    sink_r, sink_w = os.pipe()
+    pump = threading.Thread(target=_forward_stderr, args=(source_r, sink_w))
+    pump.start()
+    for chunk in chunks:
+        os.write(source_w, chunk)
+    os.close(source_w)
+    pump.join(timeout=10)
+    os.close(sink_w)
+    with open(sink_r, "rb") as sink:
+        return sink.read()
+
+
+def test_stderr_filter_drops_tensorflow_startup_noise_and_keeps_the_rest():
+    noise = (
+        b"WARNING: All log messages before absl::InitializeLog() is called are written to STDERR\n"
+        b"I0000 00:00:1.5 1 port.cc:153] oneDNN custom operations are on. You may see ...\n"
+        b"E0000 00:00:1.6 1 cuda_platform.cc:57] failed call to cuInit: INTERNAL: CUDA error\n"
+        b"=== Source Location Trace: === \n"
+        b"external/xla/xla/stream_executor/cuda/cuda_status.cc:50\n"
+        b"\n"
+        b"E0000 00:00:1.7 1 node_def_util.cc:684] NodeDef mentions attribute use_unbounded_"
+        b"threadpool which is not in the op definition: Op<name=MapDataset>\n"
+    )
+    real = b"E0000 00:00:1.8 1 cuda_driver.cc:1] out of memory on device 0\nTraceback: boom\n"
+    out = _forwarded([noise[:50], noise[50:], real, b"\rbar  50%", b"\rbar 100%\n"])
+    assert out == real + b"\rbar  50%\rbar 100%\n"
+
+
+def test_quiet_tensorflow_passes_other_stderr_lines_through(capfd):
+    import os
+
+    from devrobot.models.touch_filter import _quiet_tensorflow
+
+    with _quiet_tensorflow():
+        os.write(2, b"a real error\n")
+        os.write(2, b"I0 port.cc:153] oneDNN custom operations are on.\n")
+    os.write(2, b"after\n")
+    assert capfd.readouterr().err == "a real error\nafter\n"
