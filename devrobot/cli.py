@@ -1,27 +1,49 @@
-"""The `devrobot` command.
+"""The `devrobot` command: babble, report, demo, dataset, train, evaluate, experiment, bench
+(`EXAMPLES` lists one line of each; `devrobot --help` prints them).
 
-    devrobot babble --duration 600 --seed 1 --out runs/babble1
-    devrobot babble --mode sinusoidal --arm left --duration 60 --out runs/sin1
-    devrobot babble --mode kinematic --samples 100000 --seed 1 --out runs/kin1
-    devrobot babble --resume runs/babble1
-    devrobot report runs/babble1
-    devrobot demo --out runs/demo            # short babbling session + report (the main job)
-    devrobot train som|mrfsom|bal|filter ...   # one self-touch model from a dataset
-    devrobot evaluate selftouch DATASET --models DIR --out DIR
-    devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
-    devrobot bench sim|parse|som [--json] [--quick]
+Every long command shows progress on stderr (`--no-progress` silences it) and ends with a
+one-line summary of what it wrote on stdout. Errors are one line on stderr, exit code 2; an
+interrupted command says how to continue.
 
-Every long command shows progress and ends with a one-line summary of what it wrote.
+Each command and action has its own sub-parser (`build_parser`); adding an action is one
+`_command(...)` call with its options and the function that runs it.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
+import shlex
 import sys
+import textwrap
+from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
+from typing import Any
 
-from devrobot.config import ConfigError, SessionConfig, load_config, replace
+from devrobot.config import ConfigError, SelfTouchConfig, SessionConfig, load_config, replace
+from devrobot.icub import CHAIN_JOINTS, SIDES, SKIN_PARTS
+
+EXAMPLES = """\
+  devrobot babble --duration 600 --seed 1 --out runs/babble1
+  devrobot babble --mode sinusoidal --arm left --duration 60 --out runs/sin1
+  devrobot babble --mode kinematic --samples 100000 --seed 1 --out runs/kin1
+  devrobot babble --resume runs/babble1
+  devrobot report runs/babble1
+  devrobot demo --out runs/demo          # short babbling session -> dataset -> models -> report
+  devrobot dataset build|info|validate|export|regenerate PATH ...
+  devrobot train som|mrfsom|bal|filter ...   # one self-touch model from a dataset
+  devrobot evaluate selftouch DATASET --models DIR --out DIR
+  devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
+  devrobot bench sim|parse|som [--json] [--quick]"""
+
+DESCRIPTION = (
+    "Developmental robotics in PyBullet: an iCub-like torso with per-chip skin babbles and "
+    "touches itself, its ports are recorded as yarpdatadumper dumps, the dumps become a "
+    "dataset, and the self-touch models of the offline pipeline (SOM, MRF-SOM, BAL, touch "
+    "filter) are trained and evaluated on it."
+)
 
 _OVERRIDES = {  # command-line option -> SessionConfig field (dotted for nested configs)
     "mode": "mode",
@@ -137,13 +159,28 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+_GRID = re.compile(r"^\s*([+-]?\d+)\s*[xX]\s*([+-]?\d+)\s*$")
+
+
 def _grid(text: str | None) -> tuple[int, int] | None:
+    """`--grid ROWSxCOLS` -> (rows, cols); both sides must be >= 1."""
     if text is None:
         return None
-    rows, sep, cols = text.lower().partition("x")
-    if not sep or not rows.isdigit() or not cols.isdigit() or min(int(rows), int(cols)) < 1:
+    match = _GRID.match(text)
+    if match is None:
         raise ConfigError(f"--grid takes ROWSxCOLS (e.g. 9x12), not {text!r}")
-    return int(rows), int(cols)
+    rows, cols = int(match.group(1)), int(match.group(2))
+    bad = [f"{name} {value}" for name, value in (("rows", rows), ("cols", cols)) if value < 1]
+    if bad:
+        raise ConfigError(f"--grid {text}: each side must be >= 1, got {' and '.join(bad)}")
+    return rows, cols
+
+
+def _stderr_lines(enabled: bool) -> Callable[[str], None]:
+    """A stage's progress lines on stderr (stdout keeps the summary), or nothing."""
+    if not enabled:
+        return lambda line: None
+    return lambda line: print(line, file=sys.stderr, flush=True)
 
 
 def _settings_changes(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
@@ -166,7 +203,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         args.model, args.dataset, out=args.out, part=args.touched or args.part,
         models_dir=args.models, config_file=args.config,
         overrides=_settings_changes(args, names), grid=_grid(args.grid), seed=args.seed,
-        progress=lambda line: print(line, file=sys.stderr, flush=True),
+        progress=_stderr_lines(not args.no_progress),
     )  # fmt: skip
     print("\n".join(lines))
     return 0
@@ -216,6 +253,45 @@ def _mapping(pairs: list[str] | None) -> dict[str, str] | None:
     return out
 
 
+_RUN_FOLDER = "a run folder with one yarpdatadumper folder per port (as `devrobot babble` writes)"
+
+
+def cmd_dataset_build(args: argparse.Namespace) -> int:
+    """Synchronize and preprocess the dumps of a run folder into a dataset folder."""
+    from devrobot.data.preprocess import PreprocessConfig
+    from devrobot.data.sync import MissingStreamsError
+    from devrobot.io.dataset_files import DatasetExistsError
+    from devrobot.io.yarpdump import PortMappingError
+    from devrobot.pipeline.datasets import build_from_dumps
+
+    source = Path(args.path)
+    if not source.is_dir():
+        what = "is not a folder" if source.exists() else "does not exist"
+        raise ConfigError(f"dataset build: {source} {what}; expected {_RUN_FOLDER}")
+    config = PreprocessConfig(
+        normalization=args.normalization, mirror=not args.no_mirror,
+        drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
+        test_fraction=args.test_fraction, val_fraction=args.val_fraction,
+    )  # fmt: skip
+    try:
+        result = build_from_dumps(
+            source, args.out, method=args.sync, preprocess=config,
+            mapping=_mapping(args.map), strict=args.strict, overwrite=args.overwrite,
+        )  # fmt: skip
+    except DatasetExistsError as exc:  # the library's words are Python's (overwrite=True)
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except MissingStreamsError as exc:
+        raise ConfigError(
+            f"{source}: no dump found for {exc.missing} among ports {exc.ports or 'none'}; "
+            f"expected {_RUN_FOLDER}; if the port names differ, name each part's port with "
+            f"--map PART=PORT (e.g. --map left_hand=/icub/skin/left_hand)"
+        ) from None
+    except PortMappingError as exc:
+        raise ConfigError(f"--map: {exc}") from None
+    print(result.line())
+    return 0
+
+
 # --- dataset regenerate (issue 9): datasets/<name>.toml recipes, checked against their lock ---
 def cmd_dataset_regenerate(args: argparse.Namespace) -> int:
     """Re-run a dataset recipe and check the result against its lock (exit 1, naming every
@@ -231,52 +307,50 @@ def cmd_dataset_regenerate(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_dataset(args: argparse.Namespace) -> int:
-    from devrobot.data.preprocess import PreprocessConfig
+def cmd_dataset_info(args: argparse.Namespace) -> int:
+    """Print the dataset card."""
+    from devrobot.data.dataset import dataset_info
 
-    if args.action == "regenerate":
-        return cmd_dataset_regenerate(args)
-    if args.action == "build":
-        from devrobot.pipeline.datasets import build_from_dumps
-
-        if not args.out:
-            raise ConfigError("dataset build needs --out DIR")
-        config = PreprocessConfig(
-            normalization=args.normalization, mirror=not args.no_mirror,
-            drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
-            test_fraction=args.test_fraction, val_fraction=args.val_fraction,
-        )  # fmt: skip
-        result = build_from_dumps(
-            args.path, args.out, method=args.sync, preprocess=config,
-            mapping=_mapping(args.map), strict=args.strict, overwrite=args.overwrite,
-        )  # fmt: skip
-        print(result.line())
-    elif args.action == "info":
-        from devrobot.data.dataset import dataset_info
-
-        print(dataset_info(args.path))
-    elif args.action == "export":
-        from devrobot.pipeline.datasets import export_thesis_json
-
-        out = Path(args.out) if args.out else Path(args.path) / "thesis.json"
-        path = export_thesis_json(args.path, out)
-        print(f"export: thesis-json -> {path}")
-    else:
-        return _validate(args)
+    print(dataset_info(args.path))
     return 0
 
 
-def _validate(args: argparse.Namespace) -> int:
+def cmd_dataset_export(args: argparse.Namespace) -> int:
+    """Write the dataset in the thesis' JSON layout."""
+    from devrobot.pipeline.datasets import export_thesis_json
+
+    out = Path(args.out) if args.out else Path(args.path) / "thesis.json"
+    path = export_thesis_json(args.path, out)
+    print(f"export: thesis-json -> {path}")
+    return 0
+
+
+def _validate_out(dataset_dir: Path, out: str | None) -> Path:
+    """The replay's output folder: `out`, default runs/validate-<dataset name>; never inside
+    the dataset (a dataset folder holds what its build wrote, nothing else)."""
+    folder = Path(out) if out else Path("runs") / f"validate-{dataset_dir.resolve().name}"
+    if folder.resolve().is_relative_to(dataset_dir.resolve()):
+        raise ConfigError(
+            f"--out {folder} is inside the dataset {dataset_dir}; validation output goes to "
+            f"another folder (default runs/validate-<dataset name>)"
+        )
+    return folder
+
+
+def cmd_dataset_validate(args: argparse.Namespace) -> int:
+    """Check schema and card; with --replay re-feel the labels in simulation and give a
+    verdict (exit 1 when the replay check fails)."""
     from devrobot.io.dataset_files import read_dataset
 
-    dataset = read_dataset(args.path)
-    print(f"{args.path}: schema and card consistent, {len(dataset):,} samples")
+    dataset_dir = Path(args.path)
+    dataset = read_dataset(dataset_dir)
+    print(f"{dataset_dir}: schema and card consistent, {len(dataset):,} samples")
     if not args.replay:
         return 0
+    out = _validate_out(dataset_dir, args.out)
     import numpy as np
 
-    from devrobot.icub import SKIN_PARTS
-    from devrobot.io.atomic import atomic_write_text
+    from devrobot.io.atomic import atomic_write_json, atomic_write_text
     from devrobot.sim.replay import replay_labels
 
     rows = np.arange(len(dataset))
@@ -284,6 +358,8 @@ def _validate(args: argparse.Namespace) -> int:
         rows = np.sort(np.random.default_rng(0).choice(rows, size=args.limit, replace=False))
     chips = np.hstack([dataset.chips(p) for p in SKIN_PARTS])[rows]
     result = replay_labels(dataset.joints[rows], chips, rows=rows)
+    touch_tolerance, part_tolerance = args.max_touch / 100.0, args.max_parts / 100.0
+    passed = result.passes(touch_tolerance, part_tolerance)
     worst = result.worst(args.worst)
     lines = ["row,time,label_touch,replay_touch,chips_disagreeing"]
     for k in worst:
@@ -292,146 +368,431 @@ def _validate(args: argparse.Namespace) -> int:
             f"{row},{dataset.frame['time'].iat[row]:.6f},{int(result.label_touch[k])},"
             f"{int(result.replay_touch[k])},{int(result.chip_disagreements[k])}"
         )
-    out = Path(args.path) / "replay_worst.csv"
-    atomic_write_text(out, "\n".join(lines) + "\n")
+    out.mkdir(parents=True, exist_ok=True)
+    worst_csv = atomic_write_text(out / "replay_worst.csv", "\n".join(lines) + "\n")
+    atomic_write_json(out / "replay.json", {
+        "dataset": str(dataset_dir.resolve()), "samples": int(len(rows)), "limit": args.limit,
+        "passed": passed,
+        "touch_disagreement_rate": result.touch_disagreement_rate,
+        "part_disagreement_rate": result.part_disagreement_rate,
+        "chip_disagreement_rate": result.chip_disagreement_rate,
+        "touch_tolerance": touch_tolerance, "part_tolerance": part_tolerance,
+    })  # fmt: skip
     print(
-        f"replay: {len(rows):,} samples; disagreement: touch {result.touch_disagreement_rate:.2%}"
-        f", touched parts {result.part_disagreement_rate:.2%}, some chip "
-        f"{result.chip_disagreement_rate:.2%}; worst {len(worst)} -> {out}"
+        f"replay: {len(rows):,} samples; worst {len(worst)} -> {worst_csv}, {out / 'replay.json'}"
     )
-    return 0
+    print(result.verdict(touch_tolerance, part_tolerance))
+    return 0 if passed else 1
+
+
+# ----------------------------------------------------------------------------------------------
+# The parser: one sub-parser per command and per action, each with only its own options
+# ----------------------------------------------------------------------------------------------
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Prose wrapped to the terminal, example blocks (lines indented by two spaces) as
+    written; an option's default after its help (none for flags and for options whose default
+    is unset: their help says where the value comes from)."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        blocks = []
+        for block in text.split("\n\n"):
+            if "\n  " in block or block.startswith("  "):
+                blocks.append(textwrap.indent(block, indent))
+            else:
+                prose = " ".join(block.split())
+                blocks.append(
+                    textwrap.fill(
+                        prose, width, initial_indent=indent, subsequent_indent=indent,
+                        break_on_hyphens=False,
+                    )
+                )  # fmt: skip
+        return "\n\n".join(blocks)
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or not action.help:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _command(
+    sub: argparse._SubParsersAction,
+    name: str,
+    func: Callable[[argparse.Namespace], int] | None,
+    summary: str,
+    description: str = "",
+    *,
+    parents: tuple[argparse.ArgumentParser, ...] = (),
+    progress: tuple[str, str] | None = None,
+    epilog: str | None = None,
+) -> argparse.ArgumentParser:
+    """Add the sub-command `name` that runs `func` (None: a command with actions below it);
+    `summary` is its line in the parent's help, `description` its own help text;
+    `progress=(label, unit)` shows a bar for the long loops it runs (see `devrobot.progress`)
+    unless --no-progress."""
+    parser = sub.add_parser(
+        name, help=summary, description=description or f"{summary[0].upper()}{summary[1:]}.",
+        epilog=epilog, parents=list(parents), formatter_class=_HelpFormatter,
+    )  # fmt: skip
+    if func is not None:
+        parser.set_defaults(func=func, progress_bar=progress)
+    return parser
+
+
+def _actions(parser: argparse.ArgumentParser, dest: str) -> argparse._SubParsersAction:
+    return parser.add_subparsers(dest=dest, required=True, metavar=dest.upper())
+
+
+def _flag_parser(*flags: tuple[str, str]) -> argparse.ArgumentParser:
+    parent = argparse.ArgumentParser(add_help=False)
+    for flag, text in flags:
+        parent.add_argument(flag, action="store_true", help=text)
+    return parent
+
+
+_NO_PROGRESS = _flag_parser(("--no-progress", "no progress bar on stderr"))
+_CHAINS = [f"{side}_{kind}" for side in SIDES for kind in CHAIN_JOINTS]
+_MRF_REGIONS = {"forearm": "quadrants", "hand": "fingers_palm"}  # = pipeline.selftouch's
+
+
+def _add_babble(sub: argparse._SubParsersAction) -> None:
+    c = SessionConfig()
+    b = _command(
+        sub, "babble", cmd_babble, "run a babbling session that records yarpdatadumper dumps",
+        "Run a motor babbling session of the simulated torso and record every port as a "
+        "yarpdatadumper dump (one folder per port), with a ground-truth sidecar, config.json "
+        "and checkpoints. Options override the --config file; an option left out keeps the "
+        "file's value, or the default shown.",
+        parents=(_NO_PROGRESS,),
+        epilog="examples:\n  devrobot babble --duration 600 --seed 1 --out runs/babble1\n"
+        "  devrobot babble --resume runs/babble1 --duration 1200   # extend a finished session",
+    )  # fmt: skip
+    b.add_argument("--out", help="output folder (one yarpdatadumper folder per port inside)")
+    b.add_argument("--resume", metavar="DIR",
+                   help="continue a killed session, or extend a finished one with a longer "
+                   "--duration / --samples")  # fmt: skip
+    b.add_argument("--config", help="TOML file with SessionConfig tables ([skin], [babbling], ...)")
+    b.add_argument("--mode", choices=["random", "sinusoidal", "kinematic"],
+                   help=f"babbling controller (default: {c.mode})")  # fmt: skip
+    b.add_argument(
+        "--duration",
+        type=float,
+        help=f"simulated seconds, random and sinusoidal (default: {c.duration:g})",
+    )
+    b.add_argument("--samples", type=int,
+                   help=f"configurations, kinematic (default: {c.samples})")  # fmt: skip
+    b.add_argument("--seed", type=int, help=f"seed of every random stream (default: {c.seed})")
+    b.add_argument("--arm", choices=["left", "right", "both", "alternate"],
+                   help=f"arms that babble (default: {c.babbling.arms}; sinusoidal: left or "
+                   f"right, default {c.sinusoidal.arm})")  # fmt: skip
+    b.add_argument(
+        "--part",
+        choices=["arm", "hand"],
+        help=f"sinusoidal: joints 0-6 or 7-15 (default: {c.sinusoidal.part})",
+    )
+    b.add_argument("--skin-mode", choices=["pressure", "icubsim"],
+                   help=f"pressure: force spread over taxels; icubsim: a touched chip reads 255 "
+                   f"(default: {c.skin.mode})")  # fmt: skip
+    b.add_argument(
+        "--hand-joints",
+        choices=["all", "spread", "none"],
+        help=f"articulated finger links (default: {c.torso.hand_joints})",
+    )
+    b.add_argument("--stamp", choices=["tx", "rx", "tx+rx"],
+                   help=f"data.log time stamps (default: {c.ports.stamp})")  # fmt: skip
+    b.add_argument("--gui", action="store_true", help="show the PyBullet window (real time)")
+
+
+def _add_dataset(sub: argparse._SubParsersAction) -> None:
+    ds = _command(sub, "dataset", None, "build, describe, validate, export or regenerate a dataset",
+                  "Datasets: synchronized, preprocessed samples (joints + skin chips + labels) "
+                  "built from the dumps of a run folder.")  # fmt: skip
+    actions = _actions(ds, "action")
+
+    b = _command(
+        actions, "build", cmd_dataset_build, "build a dataset from the dumps of a run folder",
+        "Read the yarpdatadumper folders of a run (found by the port name in each info.log; "
+        "/icub/... and /icubSim/... both work), synchronize and preprocess them, measure the "
+        "mislabel rate against the ground-truth sidecar when there is one, and write "
+        "data.parquet, card.json / card.md, build.json and schema_version.",
+        epilog="example:\n  devrobot dataset build runs/babble1 --out datasets/selftouch-v1",
+    )  # fmt: skip
+    b.add_argument("path", help="run folder with one yarpdatadumper folder per port")
+    b.add_argument("--out", required=True, help="dataset folder to write")
+    b.add_argument(
+        "--sync",
+        choices=["interpolate", "thesis"],
+        default="interpolate",
+        help="interpolate: joints at each skin sample; thesis: 3-decimal merge",
+    )
+    b.add_argument("--normalization", choices=["thesis", "icubsim"], default="thesis",
+                   help="joint ranges the normalized columns use")  # fmt: skip
+    b.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrors")
+    b.add_argument("--drop-duplicates", action="store_true", help="drop repeated samples")
+    b.add_argument("--seed", type=int, default=0, help="train/val/test split seed")
+    b.add_argument(
+        "--rows",
+        choices=["settled", "all"],
+        default="settled",
+        help="one row per babbling move (its settled pose) or every skin sample",
+    )
+    b.add_argument("--test-fraction", type=float, default=0.2,
+                   help="share of the moves held out for test")  # fmt: skip
+    b.add_argument("--val-fraction", type=float, default=0.2,
+                   help="share of the remaining moves held out for val")  # fmt: skip
+    b.add_argument(
+        "--map",
+        action="append",
+        metavar="PART=PORT",
+        help="explicit port of a part, repeatable (e.g. left_hand=/icub/skin/left_hand)",
+    )
+    b.add_argument("--strict", action="store_true", help="any bad dump line is an error")
+    b.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+
+    i = _command(actions, "info", cmd_dataset_info, "print a dataset's card")
+    i.add_argument("path", help="dataset folder")
+
+    from devrobot.sim.replay import PART_TOLERANCE, TOUCH_TOLERANCE  # no pybullet at import
+
+    v = _command(
+        actions, "validate", cmd_dataset_validate, "check a dataset; --replay re-feels its labels",
+        "Check the schema and the card. With --replay, put the simulated robot into each "
+        "sample's joint configuration (kinematic, no dynamics) and compare the skin it feels "
+        "with the sample's labels. The dataset passes when the replay contradicts the touch "
+        "label of at most --max-touch % of the samples and the touched parts of at most "
+        "--max-parts %; exit code 1 when it fails. Chips that differ while the parts agree "
+        "are the pressure footprint the force-free replay does not feel, not label errors. "
+        "The offenders (replay_worst.csv) and the rates (replay.json) go to --out, never "
+        "into the dataset.",
+        parents=(_NO_PROGRESS,), progress=("replay", "sample"),
+    )  # fmt: skip
+    v.add_argument("path", help="dataset folder")
+    v.add_argument("--replay", action="store_true", help="re-check the labels in simulation")
+    v.add_argument("--limit", type=int, help="replay at most this many samples (drawn at random)")
+    v.add_argument("--worst", type=int, default=20, help="offenders written to replay_worst.csv")
+    v.add_argument("--out", help="output folder (default: runs/validate-<dataset name>)")
+    v.add_argument("--max-touch", type=float, default=100 * TOUCH_TOLERANCE, metavar="PERCENT",
+                   help="pass: touch / no-touch disagreement at most this share")  # fmt: skip
+    v.add_argument("--max-parts", type=float, default=100 * PART_TOLERANCE, metavar="PERCENT",
+                   help="pass: touched-part disagreement at most this share")  # fmt: skip
+
+    g = _command(
+        actions, "regenerate", cmd_dataset_regenerate, "re-run a dataset recipe, check its lock",
+        "Re-run the babbling and build of a dataset recipe (datasets/NAME.toml) into --out (a "
+        "killed run resumes) and check the result against datasets/NAME.lock.json: exit code 1, "
+        "naming every difference, when it differs. --write-lock (re)writes the lock instead.",
+    )  # fmt: skip
+    g.add_argument("path", metavar="RECIPE", help="dataset recipe (datasets/NAME.toml)")
+    g.add_argument("--out", help="output folder (default: runs/datasets/NAME)")
+    g.add_argument("--write-lock", action="store_true", help="(re)write the lock, do not check")
+
+    e = _command(actions, "export", cmd_dataset_export, "write a dataset in another format",
+                 "Write the dataset in the thesis' JSON layout (both arms' joints with the 32 "
+                 "compressed chip values of the four skin parts per sample).")  # fmt: skip
+    e.add_argument("path", help="dataset folder")
+    e.add_argument("--format", choices=["thesis-json"], default="thesis-json",
+                   help="output format")  # fmt: skip
+    e.add_argument("--out", help="output file (default: PATH/thesis.json)")
+
+
+def _add_train(sub: argparse._SubParsersAction) -> None:
+    t = _command(sub, "train", None, "train one self-touch model (SOM, MRF-SOM, BAL, filter)",
+                 "Train the models of one stage of the self-touch pipeline with the experiment's "
+                 "settings (devrobot.config.SelfTouchConfig, or --config), overridden by the "
+                 "options given, and write them (NPZ + JSON header; the filter: .keras + JSON "
+                 "sidecar). The same --seed as an experiment trains the same models.")  # fmt: skip
+    models = _actions(t, "model")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults, "
+                        "which experiments/selftouch.toml uses)")  # fmt: skip
+    common.add_argument(
+        "--seed",
+        type=int,
+        default=1,
+        help="run seed (the experiment's seed S trains the same models)",
+    )
+    common.add_argument("--out", required=True,
+                        help="model file (.npz; filter: .keras; the suffix is added), or a "
+                        "folder when the stage writes several models")  # fmt: skip
+    parents = (common, _NO_PROGRESS)
+    defaults = SelfTouchConfig()
+    som, mrf, bal, flt = defaults.som, defaults.mrfsom, defaults.bal, defaults.filter
+
+    def grid_help(settings: Any) -> str:
+        forearm, hand = ("x".join(map(str, g)) for g in (settings.forearm_grid, settings.hand_grid))
+        return f"map size (default: {forearm} forearm, {hand} hand)"
+
+    def unset(parser: argparse.ArgumentParser, *names: str) -> None:
+        """Options the other stages have: unset here (`cmd_train` reads every one)."""
+        parser.set_defaults(**dict.fromkeys(names))
+
+    s = _command(models, "som", cmd_train, "the SOMs of the arm chains' joints",
+                 "Fit the self-organizing map of each chain (forearm = joints 0-4 of an arm, "
+                 "hand = joints 5-15) on the dataset's training rows.",
+                 parents=parents)  # fmt: skip
+    s.add_argument("dataset", help="dataset folder")
+    s.add_argument("--part", choices=[*_CHAINS, "all"], help="one chain (default: all four)")
+    s.add_argument("--grid", metavar="ROWSxCOLS", help=grid_help(som))
+    s.add_argument("--topology", choices=["rectangular", "hexagonal"],
+                   help=f"grid topology (default: {som.topology})")  # fmt: skip
+    s.add_argument("--algorithm", choices=["online", "batch"],
+                   help=f"training rule (default: {som.algorithm})")  # fmt: skip
+    s.add_argument("--epochs", type=int, help=f"training epochs (default: {som.epochs})")
+    unset(s, "touched", "models")
+
+    m = _command(models, "mrfsom", cmd_train, "the MRF-SOMs of the skin kinds' touches",
+                 "Fit the MRF-SOM of the forearm and / or the hand skin on every synthetic touch "
+                 "of the configured patch sizes (no dataset needed).",
+                 parents=parents)  # fmt: skip
+    m.add_argument("--part", choices=[*_MRF_REGIONS, "all"], help="one skin kind (default: both)")
+    m.add_argument("--grid", metavar="ROWSxCOLS", help=grid_help(mrf))
+    m.add_argument("--mask", choices=sorted(set(_MRF_REGIONS.values())),
+                   help="regions; must be the part's own (forearm: quadrants, hand: "
+                   "fingers_palm)")  # fmt: skip
+    m.add_argument("--epochs", type=int, help=f"training epochs (default: {mrf.epochs})")
+    unset(m, "dataset", "touched", "models")
+
+    a = _command(models, "bal", cmd_train, "the BAL associators of the touched skin parts",
+                 "Fit the bidirectional associator from the four SOM codes to a skin part's "
+                 "touch code on the training rows with a touch; needs the SOMs and MRF-SOMs in "
+                 "--models.",
+                 parents=parents, progress=("train bal", "epoch"))  # fmt: skip
+    a.add_argument("dataset", help="dataset folder")
+    a.add_argument("--touched", "--part", choices=[*SKIN_PARTS, "all"], dest="touched",
+                   help="the touched skin part it predicts (default: all four)")  # fmt: skip
+    a.add_argument("--hidden", type=int, help=f"hidden units (default: {bal.hidden})")
+    a.add_argument("--epochs", type=int, help=f"training epochs (default: {bal.epochs})")
+    a.add_argument("--models", help="folder with the SOMs and MRF-SOMs (default: --out's folder)")
+    unset(a, "part", "grid")
+
+    f = _command(models, "filter", cmd_train, "the touch / no-touch filter (Keras MLP)",
+                 "Fit the touch filter, a Keras MLP on both arms' joints, on every training row.",
+                 parents=parents, progress=("train filter", "epoch"))  # fmt: skip
+    f.add_argument("dataset", help="dataset folder")
+    f.add_argument("--epochs", type=int, help=f"training epochs (default: {flt.epochs})")
+    unset(f, "part", "touched", "grid", "models")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="devrobot", description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(
+        prog="devrobot", description=DESCRIPTION, formatter_class=_HelpFormatter,
+        epilog=f"examples:\n{EXAMPLES}\n\n`devrobot COMMAND --help` shows a command's options "
+        "and defaults.",
+    )  # fmt: skip
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_babble(sub)
 
-    b = sub.add_parser("babble", help="run a babbling session that records yarpdatadumper dumps")
-    b.add_argument("--out", help="output folder (one yarpdatadumper folder per port inside)")
-    b.add_argument("--resume", metavar="DIR", help="continue a killed or finished session")
-    b.add_argument("--config", help="TOML file with SessionConfig tables")
-    b.add_argument("--mode", choices=["random", "sinusoidal", "kinematic"])
-    b.add_argument("--duration", type=float, help="simulated seconds (random, sinusoidal)")
-    b.add_argument("--samples", type=int, help="configurations (kinematic)")
-    b.add_argument("--seed", type=int)
-    b.add_argument("--arm", choices=["left", "right", "both", "alternate"])
-    b.add_argument("--part", choices=["arm", "hand"], help="sinusoidal: joints 0-6 or 7-15")
-    b.add_argument("--skin-mode", choices=["pressure", "icubsim"])
-    b.add_argument("--hand-joints", choices=["all", "spread", "none"])
-    b.add_argument("--stamp", choices=["tx", "rx", "tx+rx"], help="data.log time stamps")
-    b.add_argument("--gui", action="store_true", help="show the PyBullet window (real time)")
-    b.add_argument("--no-progress", action="store_true")
-    b.set_defaults(func=cmd_babble)
+    r = _command(sub, "report", cmd_report, "write report.md with figures for a run folder",
+                 "Write report.md, its PNG figures and report.json for one babbling run folder "
+                 "(finished or partly written): ports, touch statistics, skin touch map, joint "
+                 "trajectories, touch timeline, renders.")  # fmt: skip
+    r.add_argument("run", help="run folder (as `devrobot babble --out` writes it)")
+    r.add_argument("--out", help="report folder (default: RUN/report)")
 
-    r = sub.add_parser("report", help="write report.md with figures for a run folder")
-    r.add_argument("run")
-    r.add_argument("--out", help="report folder (default RUN/report)")
-    r.set_defaults(func=cmd_report)
-
-    d = sub.add_parser(
-        "demo", help="main job: short babbling session -> dataset -> every model -> report"
-    )
-    d.add_argument("--out", default="runs/demo")
+    d = _command(
+        sub, "demo", cmd_demo, "main job: babbling session -> dataset -> every model -> report",
+        "The main job on defaults: one seed of the self-touch experiment with fewer babbling "
+        "moves: kinematic self-touch babbling, its dataset, every model of the pipeline trained "
+        "with the experiment's settings (devrobot.config.SelfTouchConfig) and evaluated, and a "
+        "report (OUT/report.md, OUT/results.json). Running it again on the same --out resumes "
+        "it.",
+        parents=(_NO_PROGRESS,),
+    )  # fmt: skip
+    d.add_argument("--out", default="runs/demo", help="output folder")
     d.add_argument("--samples", type=int, default=4000,
                    help="kinematic babbling moves (settled poses) of the one seed")  # fmt: skip
-    d.add_argument("--seed", type=int, default=1)
-    d.add_argument("--no-progress", action="store_true")
-    d.set_defaults(func=cmd_demo)
+    d.add_argument("--seed", type=int, default=1, help="seed of the session and the models")
 
-    ds = sub.add_parser("dataset", help="build, describe, validate or export a dataset")
-    ds.add_argument("action", choices=["build", "info", "validate", "export", "regenerate"])
-    ds.add_argument("path", help="build: a run folder with dumps; else: a dataset folder")
-    ds.add_argument("--out", help="build: dataset folder; export: output file")
-    ds.add_argument("--sync", choices=["interpolate", "thesis"], default="interpolate")
-    ds.add_argument("--normalization", choices=["thesis", "icubsim"], default="thesis")
-    ds.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrors")
-    ds.add_argument("--drop-duplicates", action="store_true")
-    ds.add_argument("--seed", type=int, default=0, help="train/val/test split seed")
-    ds.add_argument("--rows", choices=["settled", "all"], default="settled",
-                    help="build: one row per babbling move (its settled pose) or every skin "
-                    "sample")  # fmt: skip
-    ds.add_argument("--test-fraction", type=float, default=0.2,
-                    help="build: share of the moves held out for test")  # fmt: skip
-    ds.add_argument("--val-fraction", type=float, default=0.2,
-                    help="build: share of the remaining moves held out for val")  # fmt: skip
-    ds.add_argument("--map", action="append", metavar="PART=PORT", help="explicit port of a part")
-    ds.add_argument("--strict", action="store_true", help="any bad dump line is an error")
-    ds.add_argument("--overwrite", action="store_true")
-    ds.add_argument("--replay", action="store_true", help="validate: re-check labels in sim")
-    ds.add_argument("--limit", type=int, help="validate --replay: at most this many samples")
-    ds.add_argument("--worst", type=int, default=20, help="validate: offenders to write")
-    ds.add_argument("--format", choices=["thesis-json"], default="thesis-json")
-    # dataset regenerate RECIPE (devrobot.pipeline.recipes): one block
-    ds.add_argument(
-        "--write-lock", action="store_true", help="regenerate: (re)write the lock, do not check"
-    )
-    ds.epilog = (
-        "regenerate RECIPE [--out DIR] [--write-lock]: re-run the babbling and build of a "
-        "dataset recipe (datasets/NAME.toml) into DIR (default runs/datasets/NAME; a killed run "
-        "resumes) and check the result against datasets/NAME.lock.json"
-    )
-    ds.set_defaults(func=cmd_dataset)
+    _add_dataset(sub)
+    _add_train(sub)
 
-    t = sub.add_parser("train", help="train one self-touch model (SOM, MRF-SOM, BAL, filter)")
-    t.add_argument("model", choices=["som", "mrfsom", "bal", "filter"])
-    t.add_argument("dataset", nargs="?", help="dataset folder (not needed for mrfsom)")
-    t.add_argument("--part", help="som: left_forearm|left_hand|right_forearm|right_hand|all; "
-                   "mrfsom: forearm|hand|all; bal: a skin part or all (default all)")  # fmt: skip
-    t.add_argument("--touched", help="bal: the touched skin part it predicts (or all)")
-    t.add_argument("--grid", help="map size ROWSxCOLS (som, mrfsom)")
-    t.add_argument("--mask", choices=["quadrants", "fingers_palm"], help="mrfsom regions")
-    t.add_argument("--topology", choices=["rectangular", "hexagonal"])
-    t.add_argument("--algorithm", choices=["online", "batch"])
-    t.add_argument("--epochs", type=int)
-    t.add_argument("--hidden", type=int, help="bal: hidden units")
-    t.add_argument("--models", help="bal: folder with the SOMs and MRF-SOMs (default: --out's)")
-    t.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults, "
-                   "which experiments/selftouch.toml uses)")  # fmt: skip
-    t.add_argument("--seed", type=int, default=1, help="run seed (the experiment's seed S "
-                   "trains the same models)")  # fmt: skip
-    t.add_argument("--out", help="model file (.npz; filter: .keras), or a folder with --part all")
-    t.set_defaults(func=cmd_train)
-
-    ev = sub.add_parser("evaluate", help="score trained models on a dataset, with figures")
-    ev.add_argument("what", choices=["selftouch"])
-    ev.add_argument("dataset")
-    ev.add_argument("--models", required=True, help="folder with every model file")
-    ev.add_argument("--out", required=True, help="report folder")
-    ev.add_argument("--no-renders", action="store_true", help="skip the PyBullet renders")
-    ev.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults)")
-    ev.add_argument(
+    ev = _command(sub, "evaluate", None, "score trained models on a dataset, with figures")
+    what = _actions(ev, "what")
+    s = _command(what, "selftouch", cmd_evaluate, "score the self-touch models on a dataset",
+                 "Score a folder of self-touch models on a dataset: results.json (flat stable "
+                 "keys), report.md with tables and figures.")  # fmt: skip
+    s.add_argument("dataset", help="dataset folder")
+    s.add_argument("--models", required=True, help="folder with every model file")
+    s.add_argument("--out", required=True, help="report folder")
+    s.add_argument("--no-renders", action="store_true", help="skip the PyBullet renders")
+    s.add_argument("--config", help="SelfTouchConfig TOML (default: the built-in defaults)")
+    s.add_argument(
         "--readout", choices=["winner", "threshold"],
-        help="BAL output rule (default: the config's); threshold = the thesis' (every unit "
-        "above 0.4)",
+        help=f"BAL output rule (default: the config's, {SelfTouchConfig().bal.readout}); "
+        "threshold = the thesis' (every unit above 0.4)",
     )  # fmt: skip
-    ev.set_defaults(func=cmd_evaluate)
 
-    ex = sub.add_parser("experiment", help="run an experiment config end to end")
-    ex.add_argument("action", choices=["run"])
-    ex.add_argument("config", help="TOML file (see experiments/selftouch.toml)")
-    ex.add_argument("--out", help="output folder (default runs/<name>); a killed run resumes")
-    ex.add_argument("--seeds", help="comma-separated seeds replacing the config's")
-    ex.add_argument("--no-figures", action="store_true", help="results.json only, no report")
-    ex.set_defaults(func=cmd_experiment)
+    ex = _command(sub, "experiment", None, "run an experiment config end to end")
+    action = _actions(ex, "action")
+    x = _command(action, "run", cmd_experiment, "run every seed of an experiment config",
+                 "Babble, build the dataset, train and evaluate every model for each seed of "
+                 "the config, aggregate mean / std into results.json and write report.md. A "
+                 "killed run resumes where it stopped when started again.")  # fmt: skip
+    x.add_argument("config", help="TOML file (see experiments/selftouch.toml)")
+    x.add_argument("--out", help="output folder (default: runs/<config name>)")
+    x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
+    x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
 
-    be = sub.add_parser("bench", help="measure the performance figures")
-    be.add_argument("what", choices=["sim", "parse", "som"])
-    be.add_argument("--json", action="store_true", help="machine-readable output")
-    be.add_argument("--quick", action="store_true", help="smaller sizes (seconds, not a minute)")
-    be.set_defaults(func=cmd_bench)
+    be = _command(sub, "bench", None, "measure the performance figures")
+    what = _actions(be, "what")
+    flags = _flag_parser(("--json", "machine-readable output"),
+                         ("--quick", "smaller sizes (seconds, not a minute)"))  # fmt: skip
+    _command(what, "sim", cmd_bench, "simulator speed (real-time factor)", parents=(flags,))
+    _command(what, "parse", cmd_bench, "dump parsing speed (MB/s)", parents=(flags,))
+    _command(what, "som", cmd_bench, "SOMs against minisom / somoclu", parents=(flags,))
     return parser
+
+
+# ----------------------------------------------------------------------------------------------
+# Running a command
+# ----------------------------------------------------------------------------------------------
+
+_DASH_VALUES = ("--grid",)  # options whose value may start with '-' (a negative side)
+
+
+def _attach_dash_values(argv: list[str]) -> list[str]:
+    """`--grid -3x5` -> `--grid=-3x5`, so that argparse takes the value instead of reading an
+    option and the grid check can say what is wrong with it."""
+    out: list[str] = []
+    for token in argv:
+        if out and out[-1] in _DASH_VALUES and re.match(r"^-\d", token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
+def _interrupted(args: argparse.Namespace) -> str | None:
+    """What to run to continue an interrupted command (with the run's own paths)."""
+    command = getattr(args, "command", None)
+    if command == "babble" and (args.resume or args.out):
+        path = shlex.quote(str(args.resume or args.out))
+        return f"`devrobot babble --resume {path}` continues the session"
+    if command == "demo":
+        return f"`devrobot demo --out {shlex.quote(str(args.out))}` again resumes it"
+    if command == "experiment":
+        out = f" --out {shlex.quote(str(args.out))}" if args.out else ""
+        return f"`devrobot experiment run {shlex.quote(str(args.config))}{out}` again resumes it"
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
+    args = parser.parse_args(_attach_dash_values(sys.argv[1:] if argv is None else list(argv)))
+    from devrobot.progress import ProgressBar, reporting
+
+    label = getattr(args, "progress_bar", None)
+    bar = ProgressBar(*label, enabled=not args.no_progress) if label else None
+    try:  # the bar closes (leaving the with block) before a message is printed
+        with bar or nullcontext(), reporting(bar):
+            return args.func(args)
     except (ConfigError, FileExistsError, FileNotFoundError, ValueError) as exc:
         print(f"devrobot: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("devrobot: interrupted; `devrobot babble --resume DIR` continues", file=sys.stderr)
+        hint = _interrupted(args)
+        print(f"devrobot: interrupted{'; ' + hint if hint else ''}", file=sys.stderr)
         return 130
 
 

@@ -143,6 +143,15 @@ def part_kind(part: str) -> str:
     return part.split("_", 1)[1]
 
 
+def chip_names(part: str, n_chips: int) -> list[str]:
+    """Tick labels per chip: fingertip and palm names on a hand, indices on a forearm."""
+    if part_kind(part) == "hand":
+        names = [f"{k} {f}" for k, f in enumerate(FINGERTIP_ORDER)]
+        names += [f"{k} palm {k - len(FINGERTIP_ORDER)}" for k in range(len(names), n_chips)]
+        return names[:n_chips]
+    return [str(k) for k in range(n_chips)]
+
+
 def live_slot_mask(kind: str) -> np.ndarray:
     """Boolean mask over a port vector: True for the slots that can ever be non-zero."""
     mask = np.zeros(PORT_SIZE[kind], dtype=bool)

@@ -31,7 +31,7 @@ import numpy as np
 
 from devrobot import __version__
 from devrobot.config import ConfigError, SessionConfig, from_dict
-from devrobot.icub import CHIP_SLOTS, PORT_SIZE, SIDES, SKIN_PARTS, part_kind
+from devrobot.icub import CHIP_SLOTS, PORT_SIZE, SIDES, SKIN_PARTS, chip_names, part_kind
 from devrobot.io.atomic import atomic_write_json, atomic_write_text
 from devrobot.io.groundtruth import read_groundtruth
 from devrobot.io.yarpdump import (
@@ -42,12 +42,14 @@ from devrobot.io.yarpdump import (
     find_port_dumps,
     read_port_dump,
 )
+from devrobot.sim.skin_layout import chip_touch_counts
 
 __all__ = [
     "FIGURE_FILES",
     "REPORT_FILE",
     "STATS_FILE",
     "GroundTruthStats",
+    "NotARunFolderError",
     "PortStats",
     "RunData",
     "SkinStats",
@@ -89,6 +91,26 @@ class RunData:
     notes: list[str] = field(default_factory=list)
 
 
+class NotARunFolderError(ValueError):
+    """The folder holds no babbling run: no yarpdatadumper port folder and no session
+    checkpoint. The message says what the folder looks like instead, when it can tell."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.run_dir = run_dir
+        message = (
+            f"{run_dir}: not a babbling run folder; expected one yarpdatadumper folder per port "
+            f"(each with info.log and data.log) beside config.json, as `devrobot babble --out` "
+            f"writes them"
+        )
+        if (run_dir / "schema_version").is_file() or (run_dir / "data.parquet").is_file():
+            message += f"; this is a dataset folder: `devrobot dataset info {run_dir}` describes it"
+        elif sorted(run_dir.glob("seed-*/babble")):
+            message += f"; this is an experiment folder: its sessions are {run_dir}/seed-*/babble"
+        elif not any(run_dir.iterdir()):
+            message += "; the folder is empty"
+        super().__init__(message)
+
+
 def _read_json(path: Path, notes: list[str]) -> dict | None:
     if not path.is_file():
         return None
@@ -104,7 +126,10 @@ def _read_json(path: Path, notes: list[str]) -> dict | None:
 
 
 def load_run(run_dir: str | Path) -> RunData:
-    """Read config.json, summary.json, every port dump and the ground-truth sidecar."""
+    """Read config.json, summary.json, every port dump and the ground-truth sidecar.
+
+    Raises FileNotFoundError for a missing folder and `NotARunFolderError` for a folder with
+    neither port dumps nor a session checkpoint (a dataset folder, say)."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"{run_dir}: no such run folder")
@@ -121,6 +146,8 @@ def load_run(run_dir: str | Path) -> RunData:
     summary = _read_json(run_dir / "summary.json", notes)
     dump_warnings: list[str] = []
     folders = find_port_dumps(run_dir, warnings_out=dump_warnings)
+    if not folders and not (run_dir / "checkpoint.json").is_file():
+        raise NotARunFolderError(run_dir)
     notes += [f"dumps: {w}" for w in dump_warnings]
     dumps = {port: read_port_dump(folder) for port, folder in sorted(folders.items())}
     groundtruth = None
@@ -240,8 +267,6 @@ class SkinStats:
 
 def skin_stats(part: str, port: str, values: np.ndarray) -> SkinStats:
     """Touch statistics of (n, port_size) skin port vectors of `part`."""
-    from devrobot.viz.skin_map import chip_touch_counts
-
     values = np.asarray(values)
     return SkinStats(
         part=part,
@@ -546,8 +571,6 @@ def _touch_lines(
 
 
 def _chip_count_lines(skin: dict[str, SkinStats]) -> list[str]:
-    from devrobot.viz.session_plots import chip_names
-
     lines = []
     for part, st in skin.items():
         names = chip_names(part, st.chip_counts.size)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from devrobot import __version__
-from devrobot.config import SessionConfig, from_dict, to_dict
+from devrobot.config import ConfigError, SessionConfig, from_dict, to_dict
 from devrobot.config import replace as config_replace
 from devrobot.control.babbling import RandomStepBabbler, SinusoidalBabbler
 from devrobot.control.kinematic import KinematicSampler
@@ -165,6 +165,7 @@ class BabbleSession:
                 f"{out_dir}: not a resumable session ({exc.filename})"
             ) from None
         config = from_dict(SessionConfig, saved["config"], str(out_dir / "config.json"))
+        _check_resume_target(out_dir, config, checkpoint, duration, samples)
         changes = {}
         if duration is not None:
             changes["duration"] = duration
@@ -431,6 +432,30 @@ class BabbleSession:
         )
         atomic_write_json(self.out_dir / "summary.json", summary.__dict__)
         return summary
+
+
+def _check_resume_target(
+    out_dir: Path, config: SessionConfig, checkpoint: dict, duration: float | None,
+    samples: int | None,
+) -> None:  # fmt: skip
+    """A resume continues a session: a new target below what is already recorded is an error
+    naming the recorded amount (simulated seconds, or configurations in kinematic mode)."""
+    if config.mode == "kinematic":
+        done = int(checkpoint["counters"]["configurations"])
+        if samples is not None and samples < done:
+            raise ConfigError(
+                f"{out_dir}: {done:,} configurations are already recorded (target "
+                f"{config.samples:,}); a resume cannot shorten a session to {samples:,}: give "
+                f"samples above {done:,}, or none to finish the recorded target"
+            )
+        return
+    done = int(checkpoint["step_count"]) * config.physics.physics_dt
+    if duration is not None and duration < done - 1e-9:
+        raise ConfigError(
+            f"{out_dir}: {done:g} s are already recorded (target {config.duration:g} s); a "
+            f"resume cannot shorten a session to {duration:g} s: give a duration above "
+            f"{done:g} s, or none to finish the recorded target"
+        )
 
 
 class _Progress:

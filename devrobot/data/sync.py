@@ -45,6 +45,7 @@ __all__ = [
     "HOLD_MODES",
     "JOINT_MODES",
     "STREAM_PARTS",
+    "MissingStreamsError",
     "Streams",
     "chip_activity",
     "streams_from_dumps",
@@ -68,6 +69,19 @@ def _width(part: str) -> int:
 # --------------------------------------------------------------------------------------------
 # Input
 # --------------------------------------------------------------------------------------------
+
+
+class MissingStreamsError(ValueError):
+    """A recording lacks the dump of some of the six streams (`missing` parts; `ports`: the
+    port names that were found)."""
+
+    def __init__(self, missing: list[str], ports: list[str]) -> None:
+        self.missing = list(missing)
+        self.ports = list(ports)
+        super().__init__(
+            f"no dump found for {self.missing} among ports {self.ports}; pass mapping= "
+            f"({{part: port}}) if the names differ"
+        )
 
 
 @dataclass
@@ -180,10 +194,7 @@ def streams_from_dumps(
     ignored = sorted(set(folders) - {port for port, _ in chosen.values()})
     missing = [p for p in STREAM_PARTS if p not in chosen]
     if missing:
-        raise ValueError(
-            f"no dump found for {missing} among ports {sorted(folders)}; pass mapping= "
-            f"({{part: port}}) if the names differ"
-        )
+        raise MissingStreamsError(missing, sorted(folders))
     stamps, values, kinds, ports, problems = {}, {}, {}, {}, {}
     for part in STREAM_PARTS:
         port, folder = chosen[part]

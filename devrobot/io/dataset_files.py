@@ -71,6 +71,7 @@ __all__ = [
     "TOUCHED_COLUMNS",
     "Dataset",
     "DatasetError",
+    "DatasetExistsError",
     "chip_columns",
     "frame_columns",
     "raw_chip_columns",
@@ -130,6 +131,14 @@ def frame_columns(raw_chips: bool) -> dict[str, str]:
 class DatasetError(ValueError):
     """A dataset directory or one of its files is missing, corrupt or of another schema; the
     message names the file."""
+
+
+class DatasetExistsError(FileExistsError):
+    """The output folder of a dataset build already exists (and overwriting was not asked)."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        super().__init__(f"{self.path} already exists; pass overwrite=True to replace it")
 
 
 @dataclass
@@ -292,7 +301,7 @@ def write_dataset(
     out = Path(out)
     validate_frame(frame, f"{out / DATA_FILE} (about to be written)")
     if out.exists() and not overwrite:
-        raise FileExistsError(f"{out} already exists; pass overwrite=True to replace it")
+        raise DatasetExistsError(out)
     if out.exists() and not (out / SCHEMA_FILE).is_file():
         raise FileExistsError(f"{out} exists and is not a dataset directory; not replacing it")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -274,6 +274,28 @@ def read_part_layout(part: str, path: str | Path) -> PartLayout:
     return PartLayout(part, positions, normals, tuple(links), chip_of_slot)
 
 
+def chip_touch_counts(values: np.ndarray, part: str) -> np.ndarray:
+    """Messages in which each chip of `part` had any non-zero taxel.
+
+    `values`: (n_messages, port_size) skin port vectors (port units); returns (n_chips,) int64
+    in chip order (hand: index, middle, ring, little, thumb, palm 0-3; forearm: 23 triangles).
+    """
+    layout = part_layout(part)
+    values = np.asarray(values)
+    if values.ndim != 2 or values.shape[1] != layout.chip_of_slot.size:
+        raise ValueError(
+            f"{part}: expected (n, {layout.chip_of_slot.size}) port vectors, got {values.shape}"
+        )
+    slots = layout.taxel_slots
+    chip_of_taxel = layout.chip_of_slot[slots]
+    taxel_active = values[:, slots] != 0
+    chip_active = np.stack(
+        [taxel_active[:, chip_of_taxel == chip].any(axis=1) for chip in range(layout.n_chips)],
+        axis=1,
+    )
+    return chip_active.sum(axis=0).astype(np.int64)
+
+
 if __name__ == "__main__":
     REPO_POSITIONS_DIR.mkdir(parents=True, exist_ok=True)
     for skin_part in SKIN_PARTS:

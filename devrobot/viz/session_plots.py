@@ -1,7 +1,7 @@
 """Session plots: arm joint trajectories with touch shading, and a per-chip touch timeline.
 
-Inputs are arrays (times in simulated seconds, angles in degrees); files are read elsewhere
-(`devrobot.report`). No pybullet here.
+Inputs are arrays (times in simulated seconds, angles in degrees); the callers read the files
+(the session report, `devrobot report`). No pybullet here.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from devrobot.icub import ARM_MOTORS, FINGERTIP_ORDER, SKIN_PARTS, part_kind
+from devrobot.icub import ARM_MOTORS, SKIN_PARTS, chip_names
 from devrobot.viz import new_figure
 
 if TYPE_CHECKING:
@@ -54,15 +54,6 @@ def touch_spans(time: np.ndarray, touched: np.ndarray, step: float | None = None
     first, last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     start = time[first] - step
     return np.stack([start, time[last] - start], axis=1)
-
-
-def chip_names(part: str, n_chips: int) -> list[str]:
-    """Tick labels per chip: fingertip and palm names on a hand, indices on a forearm."""
-    if part_kind(part) == "hand":
-        names = [f"{k} {f}" for k, f in enumerate(FINGERTIP_ORDER)]
-        names += [f"{k} palm {k - len(FINGERTIP_ORDER)}" for k in range(len(names), n_chips)]
-        return names[:n_chips]
-    return [str(k) for k in range(n_chips)]
 
 
 def _shade(ax: Axes, spans: np.ndarray) -> None:

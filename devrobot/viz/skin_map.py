@@ -25,7 +25,7 @@ import numpy as np
 
 from devrobot.icub import FINGERTIP_ORDER, part_kind
 from devrobot.sim import body_model as bm
-from devrobot.sim.skin_layout import part_layout
+from devrobot.sim.skin_layout import chip_touch_counts, part_layout
 from devrobot.viz import new_figure
 
 if TYPE_CHECKING:
@@ -63,28 +63,6 @@ class ChipShape:
     taxels: np.ndarray
     centre: np.ndarray
     name: str = ""
-
-
-def chip_touch_counts(values: np.ndarray, part: str) -> np.ndarray:
-    """Messages in which each chip of `part` had any non-zero taxel.
-
-    `values`: (n_messages, port_size) skin port vectors (port units); returns (n_chips,) int64
-    in chip order (hand: index, middle, ring, little, thumb, palm 0-3; forearm: 23 triangles).
-    """
-    layout = part_layout(part)
-    values = np.asarray(values)
-    if values.ndim != 2 or values.shape[1] != layout.chip_of_slot.size:
-        raise ValueError(
-            f"{part}: expected (n, {layout.chip_of_slot.size}) port vectors, got {values.shape}"
-        )
-    slots = layout.taxel_slots
-    chip_of_taxel = layout.chip_of_slot[slots]
-    taxel_active = values[:, slots] != 0
-    chip_active = np.stack(
-        [taxel_active[:, chip_of_taxel == chip].any(axis=1) for chip in range(layout.n_chips)],
-        axis=1,
-    )
-    return chip_active.sum(axis=0).astype(np.int64)
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:

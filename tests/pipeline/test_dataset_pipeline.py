@@ -73,13 +73,33 @@ def test_thesis_sync_builds_too(run_dir, tmp_path):
     assert card["sync"]["mislabel_rate"] == card["sync"]["mislabel_rate_thesis"]
 
 
-def test_replay_validation_agrees_with_the_labels(all_rows_dir, capsys):
-    assert main(["dataset", "validate", str(all_rows_dir), "--replay", "--limit", "400"]) == 0
-    out = capsys.readouterr().out
-    touch = float(out.split("touch ")[1].split("%")[0])
-    assert touch < 2.0, out  # touch / no-touch labels are re-felt in simulation
-    worst = (all_rows_dir / "replay_worst.csv").read_text().splitlines()
+def test_replay_validation_agrees_with_the_labels(all_rows_dir, tmp_path, capsys):
+    out = tmp_path / "validate"
+    argv = ["dataset", "validate", str(all_rows_dir), "--replay", "--limit", "400", "--out"]
+    assert main([*argv, str(out), "--no-progress"]) == 0
+    verdict = capsys.readouterr().out.strip().splitlines()[-1]
+    assert verdict.startswith("PASS"), verdict
+    record = json.loads((out / "replay.json").read_text())
+    assert record["touch_disagreement_rate"] < 0.02  # touch / no-touch labels are re-felt
+    worst = (out / "replay_worst.csv").read_text().splitlines()
     assert worst[0] == "row,time,label_touch,replay_touch,chips_disagreeing"
+    assert not (all_rows_dir / "replay_worst.csv").exists()  # never written into the dataset
+
+
+def test_replay_of_a_sample_does_not_depend_on_the_samples_before_it(all_rows_dir):
+    """PyBullet keeps contact points across teleports: each sample must be replayed as in a
+    fresh world, whatever configuration came before."""
+    from devrobot.sim.replay import replay_labels
+
+    dataset = read_dataset(all_rows_dir)
+    chips = np.hstack([dataset.chips(p) for p in SKIN_PARTS])
+    rows = np.arange(len(dataset))  # consecutive samples: close configurations
+    in_order = replay_labels(dataset.joints[rows], chips[rows]).replay_chips
+    backwards = replay_labels(dataset.joints[rows[::-1]], chips[rows[::-1]]).replay_chips[::-1]
+    np.testing.assert_array_equal(in_order, backwards)
+    for k in (0, len(rows) // 2, len(rows) - 1):
+        alone = replay_labels(dataset.joints[rows[[k]]], chips[rows[[k]]]).replay_chips[0]
+        np.testing.assert_array_equal(in_order[k], alone)
 
 
 def test_replay_catches_labels_paired_with_the_wrong_joints(all_rows_dir):

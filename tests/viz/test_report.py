@@ -219,3 +219,31 @@ def test_select_touch_rows_one_per_move_spread_over_time() -> None:
     rows = select_touch_rows(gt, 6)
     assert list(np.asarray(gt["move"])[rows]) == [0, 1, 2, 3]  # one per touching move
     assert len(select_touch_rows(gt, 2)) == 2 and len(select_touch_rows(gt, 0)) == 0
+
+
+def test_viz_does_not_import_the_report_or_the_pipeline_above_it() -> None:
+    """Layers: the report and the pipeline draw with viz/; viz/ imports neither, and the
+    report's statistics (chip counts, chip names) come from below both (sim/, icub)."""
+    import ast
+
+    import devrobot.viz
+
+    above = ("devrobot.report", "devrobot.pipeline", "devrobot.cli", "devrobot.session")
+    for path in sorted(Path(devrobot.viz.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                assert not name.startswith(above), f"{path.name} imports {name}"
+    report = Path(devrobot.viz.__file__).parent.parent / "report.py"
+    from_viz = {
+        alias.name
+        for node in ast.walk(ast.parse(report.read_text()))
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("devrobot.viz")
+        for alias in node.names
+    }
+    assert from_viz <= {"render", "save_figure", "plot_joint_trajectories",
+                        "plot_touch_timeline", "plot_skin_touch_map"}, from_viz  # fmt: skip
