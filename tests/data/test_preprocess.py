@@ -356,5 +356,5 @@ def test_preprocess_config_validates_with_clear_messages():
     assert custom.ranges[0] == (0.0, 10.0) and not custom.mirror
     with pytest.raises(ConfigError, match="preprocess: unknown key"):
         PreprocessConfig.from_dict({"mirorr": True})
-    with pytest.raises(ConfigError, match="preprocess.mirror: expected true or false"):
+    with pytest.raises(ConfigError, match="preprocess, key mirror: expected true or false"):
         PreprocessConfig.from_dict({"mirror": "yes"})
