@@ -130,14 +130,14 @@ def test_each_action_has_its_own_help_with_defaults(capsys):
     assert "--replay" in validate and "--sync" not in validate
     assert "runs/validate-<dataset name>" in validate and "exit code 1" in validate
     som = _help(["train", "som"], capsys)
-    assert "--topology" in som and "(default: left_forearm)" in som and "(default: 500)" in som
+    assert "--topology" in som and "(default: all four)" in som and "(default: 500)" in som
     assert "--hidden" not in som and "--touched" not in som and "--mask" not in som
     bal = _help(["train", "bal"], capsys)
     assert "--hidden" in bal and "(default: 350)" in bal and "--no-progress" in bal
     assert "--grid" not in bal and "--topology" not in bal
     demo = _help(["demo"], capsys)
     assert "The main job on defaults" in demo
-    assert "(default: runs/demo)" in demo and "(default: 120.0)" in demo and "(default: 1)" in demo
+    assert "(default: runs/demo)" in demo and "(default: 4000)" in demo and "(default: 1)" in demo
     assert "(default: None)" not in demo + som + bal + build + validate
 
 
@@ -254,26 +254,39 @@ def test_validate_replay_fails_labels_paired_with_the_wrong_joints(
 
 
 @pytest.mark.physics
-def test_train_bal_and_filter_show_progress_and_no_tensorflow_chatter(run_and_dataset, tmp_path,
-                                                                       capsys):  # fmt: skip
+def test_train_bal_and_filter_show_progress_and_no_tensorflow_chatter(
+    run_and_dataset, tmp_path, capsys
+):
     import subprocess
     import sys
 
     _, dataset = run_and_dataset
-    models = tmp_path / "models"
-    for chain in ("left_forearm", "left_hand", "right_forearm", "right_hand"):
-        assert main(["train", "som", str(dataset), "--part", chain, "--grid", "3x3",
-                     "--epochs", "3", "--out", str(models / f"som-{chain}")]) == 0  # fmt: skip
-    for kind, grid in (("forearm", "4x3"), ("hand", "3x3")):
-        assert main(["train", "mrfsom", "--part", kind, "--grid", grid, "--epochs", "1",
-                     "--out", str(models / f"mrfsom-{kind}")]) == 0  # fmt: skip
+    from devrobot.config import MRFSOMSettings, SOMSettings
+    from devrobot.io.dataset_files import read_dataset
+    from devrobot.pipeline import selftouch as st
+
+    models = tmp_path / "models"  # tiny maps for the associator to read
+    models.mkdir()
+    data = st.touch_data(read_dataset(dataset))
+    for chain in st.CHAINS:
+        som = st.train_som(data, chain, SOMSettings(hand_grid=(3, 3), forearm_grid=(3, 3),
+                                                   epochs=3), seed=0)  # fmt: skip
+        st.save_som(models / f"som-{chain}.npz", som, chain)
+    for kind in st.MRF_REGIONS:
+        mrf = st.train_mrfsom(
+            kind,
+            MRFSOMSettings(forearm_grid=(4, 3), hand_grid=(3, 3), forearm_sizes=(1, 2), epochs=1),
+            seed=0,
+        )
+        st.save_mrfsom(models / f"mrfsom-{kind}.npz", mrf, kind)
     capsys.readouterr()
-    bal = ["train", "bal", str(dataset), "--hidden", "8", "--epochs", "4",
-           "--out", str(models / "bal-right_hand")]  # fmt: skip
+    bal = ["train", "bal", str(dataset), "--touched", "right_hand", "--hidden", "8",
+           "--epochs", "4", "--out", str(models / "bal-right_hand")]  # fmt: skip
     assert main(bal) == 0
     captured = capsys.readouterr()
-    assert "train bal" in captured.err and "4/4" in captured.err and "epoch" in captured.err
-    assert captured.out.startswith("train bal: right_hand, hidden 8, 4 epochs")
+    epochs = int(captured.out.split(" epochs, validation accuracy")[0].rsplit(" ", 1)[1])
+    assert "train bal: right_hand, encoding" in captured.out and 1 <= epochs <= 4
+    assert "train bal" in captured.err and f"{epochs}/{epochs}" in captured.err
     assert main([*bal, "--no-progress"]) == 0
     assert capsys.readouterr().err == ""
     # the filter in a fresh process, as a user runs it: TensorFlow's start-up lines are gone
@@ -283,7 +296,7 @@ def test_train_bal_and_filter_show_progress_and_no_tensorflow_chatter(run_and_da
         capture_output=True, text=True, cwd=REPO, timeout=300,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    assert done.stdout.startswith("train filter: 2 epochs, test accuracy")
+    assert "\ntrain filter: 2 epochs, validation accuracy" in done.stdout
     for noise in ("cuInit", "NodeDef", "oneDNN", "absl", "cpu_feature_guard"):
         assert noise not in done.stderr, done.stderr
     assert "train filter" in done.stderr and "2/2" in done.stderr  # only the progress bar
