@@ -56,14 +56,17 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def run_and_dataset(tmp_path_factory) -> tuple[Path, Path]:
-    """A 6-s babbling run and its dataset (about 5 s)."""
+    """A 6-s babbling run and its dataset with every skin sample as a row (about 5 s)."""
     from devrobot.config import SessionConfig
     from devrobot.session import BabbleSession
 
     root = tmp_path_factory.mktemp("cli")
     BabbleSession(SessionConfig(duration=6.0, seed=2), root / "run", progress=False).run()
-    assert main(["dataset", "build", str(root / "run"), "--out", str(root / "dataset")]) == 0
-    return root / "run", root / "dataset"
+    dataset = root / "dataset"
+    assert (
+        main(["dataset", "build", str(root / "run"), "--out", str(dataset), "--rows", "all"]) == 0
+    )
+    return root / "run", dataset
 
 
 def test_report_on_a_folder_that_is_not_a_run_is_an_error(tmp_path, capsys):
