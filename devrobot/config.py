@@ -518,14 +518,15 @@ def _coerce(tp: Any, value: Any, where: _Place) -> Any:
     return value
 
 
-def from_dict(cls: type, data: dict, where: str = "config") -> Any:
+def from_dict(cls: type, data: dict, where: str = "config", table: tuple[str, ...] = ()) -> Any:
     """Build dataclass `cls` from a dict, checking keys and types.
 
     Errors name the source `where` (a file name), the table and the key, e.g.
     `my.toml, table [skin]: unknown key(s) ['colour']; expected some of [...]` or
-    `my.toml, table [skin], key mode: expected a string, got 1`.
+    `my.toml, table [skin], key mode: expected a string, got 1`; `table`: the path of the table
+    `data` is within the source, when it is not the top level (("session",) -> [session.skin]).
     """
-    return _from_dict(cls, data, _Place(where))
+    return _from_dict(cls, data, _Place(where, tuple(table)))
 
 
 def _from_dict(cls: type, data: dict, where: _Place) -> Any:

@@ -179,7 +179,7 @@ class Recipe:
             return cls(
                 name=checked.name,
                 seeds=checked.seeds,
-                session=from_dict(SessionConfig, dict(session), f"{where}.session"),
+                session=from_dict(SessionConfig, dict(session), where, table=("session",)),
                 build=BuildOptions.from_dict(build, f"{where}.build"),
                 description=checked.description,
             )

@@ -11,11 +11,15 @@ different robot model (dumps of a real iCub). Touch means surfaces within
 The verdict (`ReplayResult.verdict`): a dataset passes when the replay contradicts the touch /
 no-touch label of at most `TOUCH_TOLERANCE` of the samples and the set of touched skin parts of
 at most `PART_TOLERANCE`. Labels paired with the wrong joints fail by far (a no-touch pose under
-touch labels disagrees on > 90 % of the samples); honest recordings stay below (the 120-s
-demo session, seed 1: touch 0.3 %, parts 0.9 %). The share
-of samples where some chip differs is not part of the rule: in pressure mode the dynamic
-contact presses a footprint over neighbouring chips that the force-free replay (geometry only)
-does not reach, so it is high on correct labels too.
+touch labels disagrees on > 90 % of the samples); honest recordings stay below (a 120-s
+random babbling session, seed 1, every skin sample: touch 0.3 %, parts 0.9 %). The share of
+samples where some chip differs is not part of the rule: in pressure mode the dynamic contact
+presses a footprint over neighbouring chips that the force-free replay (geometry only) does not
+reach, so it is high on correct labels too.
+
+Each sample is replayed from the rest pose, as in a fresh world: PyBullet keeps a pair's contact
+points across teleports while the pair stays within the breaking threshold, so replaying the
+samples one after the other would let a sample inherit near-contacts of the one before.
 """
 
 from __future__ import annotations
