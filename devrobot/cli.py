@@ -451,7 +451,7 @@ def _flag_parser(*flags: tuple[str, str]) -> argparse.ArgumentParser:
     return parent
 
 
-_NO_PROGRESS = _flag_parser(("--no-progress", "no progress bar on stderr"))
+_NO_PROGRESS = _flag_parser(("--no-progress", "no progress bars or lines on stderr"))
 _CHAINS = [f"{side}_{kind}" for side in SIDES for kind in CHAIN_JOINTS]
 _MRF_REGIONS = {"forearm": "quadrants", "hand": "fingers_palm"}  # = pipeline.selftouch's
 
@@ -660,6 +660,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
                  parents=parents, progress=("train bal", "epoch"))  # fmt: skip
     a.add_argument("dataset", help="dataset folder")
     a.add_argument("--touched", "--part", choices=[*SKIN_PARTS, "all"], dest="touched",
+                   metavar="PART",
                    help="the touched skin part it predicts (default: all four)")  # fmt: skip
     a.add_argument("--hidden", type=int, help=f"hidden units (default: {bal.hidden})")
     a.add_argument("--epochs", type=int, help=f"training epochs (default: {bal.epochs})")
