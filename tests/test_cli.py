@@ -124,6 +124,8 @@ def _help(argv: list[str], capsys) -> str:
 
 
 def test_each_action_has_its_own_help_with_defaults(capsys):
+    from devrobot.config import SelfTouchConfig
+
     top = _help([], capsys)
     assert "The `devrobot` command." not in top and "Developmental robotics in PyBullet" in top
     build = _help(["dataset", "build"], capsys)
@@ -136,7 +138,8 @@ def test_each_action_has_its_own_help_with_defaults(capsys):
     assert "--topology" in som and "(default: all four)" in som and "(default: 500)" in som
     assert "--hidden" not in som and "--touched" not in som and "--mask" not in som
     bal = _help(["train", "bal"], capsys)
-    assert "--hidden" in bal and "(default: 350)" in bal and "--no-progress" in bal
+    hidden = SelfTouchConfig().bal.hidden  # the help shows the experiment's settings
+    assert "--hidden" in bal and f"(default: {hidden})" in bal and "--no-progress" in bal
     assert "--grid" not in bal and "--topology" not in bal
     demo = _help(["demo"], capsys)
     assert "The main job on defaults" in demo
