@@ -133,9 +133,10 @@ def train_stage(
             som = st.train_som(data, chain, settings, seeds[f"som {chain}"], grid=grid)
             path = st.save_som(_model_file(out, stage, chain, len(parts) > 1), som, chain)
             rows = st.som_rows(data, "val", settings)
-            qe = som.quantization_error(data.joints[rows][:, list(st.CHAINS[chain])])
+            qe = (f"{som.quantization_error(data.joints[rows][:, list(st.CHAINS[chain])]):.5f}"
+                  if len(rows) else "n/a (no validation row)")  # fmt: skip
             lines.append(f"train som: {chain} {som.grid[0]}x{som.grid[1]}, {settings.epochs} "
-                         f"epochs, quantization error val {qe:.5f} -> {path}")  # fmt: skip
+                         f"epochs, quantization error val {qe} -> {path}")  # fmt: skip
         return lines
     first = _model_file(out, stage, parts[0], len(parts) > 1)
     maps_dir = Path(models_dir) if models_dir else first.parent
