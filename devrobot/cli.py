@@ -263,7 +263,7 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
     from devrobot.data.preprocess import PreprocessConfig
     from devrobot.data.sync import MissingStreamsError
     from devrobot.io.dataset_files import DatasetExistsError
-    from devrobot.io.yarpdump import PortMappingError
+    from devrobot.io.dump_parts import PortMappingError
     from devrobot.pipeline.datasets import build_from_dumps
 
     source = Path(args.path)

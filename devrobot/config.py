@@ -151,14 +151,16 @@ class PortsConfig:
     epoch_offset: float = 1_700_000_000.0  # added to sim time so stamps look like UNIX time
     prefix: str = "/icubSim"
     stamp: str = "tx"  # data.log stamps: "tx", "rx" or "tx+rx" (yarpdatadumper --txTime --rxTime)
+    # data.log numbers: "repr" (shortest round trip), "g15" (%.15g), "yarp2" (%f, zeros
+    # stripped) or "yarp3" (%.21g as YARP >= 3.3.3 writes); see dump_writer.format_floats
     float_style: str = "repr"
 
     def __post_init__(self) -> None:
         if self.stamp not in ("tx", "rx", "tx+rx"):
             raise ConfigError(f"ports.stamp must be 'tx', 'rx' or 'tx+rx', got {self.stamp!r}")
-        if self.float_style not in ("repr", "g15", "yarp2"):
+        if self.float_style not in ("repr", "g15", "yarp2", "yarp3"):
             raise ConfigError(
-                f"ports.float_style must be repr, g15 or yarp2, got {self.float_style!r}"
+                f"ports.float_style must be repr, g15, yarp2 or yarp3, got {self.float_style!r}"
             )
         if not self.prefix.startswith("/"):
             raise ConfigError(f"ports.prefix must start with '/', got {self.prefix!r}")

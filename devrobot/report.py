@@ -33,15 +33,9 @@ from devrobot import __version__
 from devrobot.config import ConfigError, SessionConfig, from_dict
 from devrobot.icub import CHIP_SLOTS, PORT_SIZE, SIDES, SKIN_PARTS, chip_names, part_kind
 from devrobot.io.atomic import atomic_write_json, atomic_write_text
+from devrobot.io.dump_problems import FLAG_KINDS, REJECT_KINDS, STREAM_KINDS
+from devrobot.io.dump_reader import PortDump, find_port_dumps, read_port_dump
 from devrobot.io.groundtruth import read_groundtruth
-from devrobot.io.yarpdump import (
-    FLAG_KINDS,
-    REJECT_KINDS,
-    STREAM_KINDS,
-    PortDump,
-    find_port_dumps,
-    read_port_dump,
-)
 from devrobot.sim.skin_layout import chip_touch_counts
 
 __all__ = [

@@ -33,8 +33,8 @@ from devrobot.control.babbling import RandomStepBabbler, SinusoidalBabbler
 from devrobot.control.kinematic import KinematicSampler
 from devrobot.icub import SKIN_PARTS, skin_port_name
 from devrobot.io.atomic import atomic_write_json
+from devrobot.io.dump_writer import DumpSet
 from devrobot.io.groundtruth import GroundTruthWriter, pair_vector
-from devrobot.io.yarpdump import DumpSet
 from devrobot.rng import generator_state, make_rngs, set_generator_state
 from devrobot.sim.scene import SelfTouchScene
 from devrobot.sim.sensors import Sample, SensorStreams

@@ -11,8 +11,9 @@ import pytest
 
 from devrobot.config import SessionConfig, replace
 from devrobot.icub import SKIN_PARTS, skin_port_name
+from devrobot.io.dump_reader import find_port_dumps, read_port_dump
+from devrobot.io.dump_writer import DumpSet
 from devrobot.io.groundtruth import read_groundtruth
-from devrobot.io.yarpdump import DumpSet, find_port_dumps, read_port_dump
 from devrobot.session import BabbleSession
 
 pytestmark = pytest.mark.physics

@@ -32,7 +32,7 @@ JOINT_WIDTH = 16
 
 def make_skin_log(n_lines: int = 20000, width: int = 384, seed: int = 0) -> bytes:
     """A skin port's data.log: ``n_lines`` messages of ``width`` taxels 0..255, ~90 % zeros."""
-    from devrobot.io.yarpdump import format_floats
+    from devrobot.io.dump_writer import format_floats
 
     rng = np.random.default_rng(seed)
     active = rng.random((n_lines, width)) < 0.1
@@ -44,7 +44,7 @@ def make_skin_log(n_lines: int = 20000, width: int = 384, seed: int = 0) -> byte
 
 def make_joint_log(n_lines: int = 100000, width: int = JOINT_WIDTH, seed: int = 0) -> bytes:
     """An arm ``state:o`` data.log: ``width`` full-precision joint angles (deg) per message."""
-    from devrobot.io.yarpdump import format_floats
+    from devrobot.io.dump_writer import format_floats
 
     rng = np.random.default_rng(seed)
     values = rng.uniform(-90.0, 90.0, size=(n_lines, width))
@@ -55,7 +55,7 @@ def make_joint_log(n_lines: int = 100000, width: int = JOINT_WIDTH, seed: int = 
 
 def _time_parse(blob: bytes, n_lines: int, width: int, repeat: int) -> dict[str, Any]:
     """Parse ``blob`` ``repeat`` times; the fastest run gives the figure."""
-    from devrobot.io.yarpdump import parse_data_log
+    from devrobot.io.dump_reader import parse_data_log
 
     runs: list[float] = []
     for _ in range(repeat):

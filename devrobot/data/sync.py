@@ -166,7 +166,7 @@ def streams_from_dumps(
 
     ``run_dir_or_mapping``: a run directory (searched with ``find_port_dumps``) or an already
     found ``{port name: dump folder}`` mapping. Ports are assigned to parts by
-    :func:`devrobot.io.yarpdump.map_ports_to_parts` (by name; ``mapping`` ``{part: port}``
+    :func:`devrobot.io.dump_parts.map_ports_to_parts` (by name; ``mapping`` ``{part: port}``
     overrides it; every port not used is reported in ``notes``).
 
     Stamps are the tx stamp when the dump has one (``Stamp: tx`` or ``tx+rx``), else its single
@@ -175,7 +175,8 @@ def streams_from_dumps(
     takes the rx stamp of ``tx+rx`` dumps instead (to study rx-only synchronization). The reader's
     problem reports are kept in ``Streams.problems`` (nothing is dropped silently).
     """
-    from devrobot.io.yarpdump import find_port_dumps, map_ports_to_parts, read_port_dump
+    from devrobot.io.dump_parts import map_ports_to_parts
+    from devrobot.io.dump_reader import find_port_dumps, read_port_dump
 
     if prefer not in ("tx", "rx"):
         raise ValueError(f"prefer must be 'tx' or 'rx', got {prefer!r}")

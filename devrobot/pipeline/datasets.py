@@ -26,8 +26,9 @@ from devrobot.data.sync import Streams, streams_from_dumps, sync_interpolate, sy
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
 from devrobot.io.atomic import atomic_write_text
 from devrobot.io.dataset_files import read_dataset
+from devrobot.io.dump_problems import DumpFormatError
+from devrobot.io.dump_reader import find_port_dumps
 from devrobot.io.groundtruth import GROUNDTRUTH_DIR, read_groundtruth
-from devrobot.io.yarpdump import DumpFormatError, find_port_dumps
 
 SYNC_METHODS = ("interpolate", "thesis")
 

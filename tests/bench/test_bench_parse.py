@@ -19,7 +19,7 @@ from devrobot.bench.parse import (
     make_skin_log,
     run_parse_bench,
 )
-from devrobot.io.yarpdump import parse_data_log
+from devrobot.io.dump_reader import parse_data_log
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -28,7 +28,8 @@ from devrobot.icub import (
     SLOTS_PER_CHIP,
     part_kind,
 )
-from devrobot.io.yarpdump import PortDumpWriter, part_of_port
+from devrobot.io.dump_parts import part_of_port
+from devrobot.io.dump_writer import PortDumpWriter
 
 EPOCH = 1_700_000_000.0
 

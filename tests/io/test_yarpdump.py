@@ -19,22 +19,20 @@ from devrobot.io.atomic import (
     atomic_write_json,
     atomic_write_text,
 )
-from devrobot.io.yarpdump import (
-    PARTS,
-    DumpFormatError,
-    DumpSet,
-    DumpWarning,
-    PortDumpWriter,
-    PortMappingError,
-    dump_folder_name,
+from devrobot.io.dump_parts import PARTS, PortMappingError, map_ports_to_parts, part_of_port
+from devrobot.io.dump_problems import DumpFormatError, DumpWarning
+from devrobot.io.dump_reader import (
     find_port_dumps,
-    format_floats,
-    map_ports_to_parts,
     parse_data_log,
     parse_info_log,
-    part_of_port,
     read_info_log,
     read_port_dump,
+)
+from devrobot.io.dump_writer import (
+    DumpSet,
+    PortDumpWriter,
+    dump_folder_name,
+    format_floats,
     unique_dump_folder,
 )
 

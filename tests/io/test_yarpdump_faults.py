@@ -20,7 +20,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from devrobot.io.yarpdump import DumpFormatError, read_port_dump
+from devrobot.io.dump_problems import DumpFormatError
+from devrobot.io.dump_reader import read_port_dump
 
 PORT = "/icub/skin/left_hand_comp"
 WIDTH = 4

@@ -30,7 +30,7 @@ from devrobot.icub import (
     skin_port_name,
     torso_port_name,
 )
-from devrobot.io.yarpdump import dump_folder_name
+from devrobot.io.dump_writer import dump_folder_name
 from devrobot.report import select_touch_rows, write_report
 from devrobot.viz.session_plots import touch_spans
 from devrobot.viz.skin_map import convex_hull
