@@ -33,7 +33,7 @@ import math
 import os
 import re
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -170,7 +170,9 @@ class ParsedLog:
     """Arrays parsed from one ``data.log``; row ``i`` came from line ``line_numbers[i]``.
 
     ``stamp`` is ``tx`` when present, else ``rx``, else the single stamp of unknown kind
-    (``stamp_mode`` None). Times are seconds; ``values`` has shape ``(n, width)``.
+    (``stamp_mode`` None). Times are seconds; ``values`` has shape ``(n, width)``, float64 in
+    column-major order (each value's time series contiguous, as the C parser delivers its
+    columns; ``np.ascontiguousarray(values)`` gives rows contiguous), whichever engine parsed.
     """
 
     seq: np.ndarray
@@ -185,6 +187,10 @@ class ParsedLog:
     #: ``(line_number, text)`` of metadata lines (early dumpers wrote ``Type:`` / ``Source:``
     #: lines into data.log); they are not data and not problems.
     metadata: list[tuple[int, str]] = field(default_factory=list)
+    #: How the lines were read: ``"c"`` (pandas' C parser took the clean lines) or
+    #: ``"careful"`` (every line here); ``careful_lines`` lines took the careful path.
+    engine: str = "careful"
+    careful_lines: int = 0
 
     def __len__(self) -> int:
         return int(self.seq.shape[0])
@@ -348,29 +354,133 @@ def _guess_n_stamps(lines: Sequence[str]) -> int:
 
 def _majority(widths: np.ndarray) -> int:
     """Most common width; ties go to the width that appears first."""
+    if widths.size and widths.min() == widths.max():
+        return int(widths[0])
     uniq, first, counts = np.unique(widths, return_index=True, return_counts=True)
     order = np.lexsort((first, -counts))
     return int(uniq[order[0]])
 
 
+@dataclass
+class _Rows:
+    """Accepted rows: 0-based line ``idx``, ``head`` (seq and stamps), ``values`` (payload)."""
+
+    idx: np.ndarray
+    head: np.ndarray
+    values: np.ndarray
+
+    @classmethod
+    def empty(cls, header: int, width: int) -> _Rows:
+        return cls(
+            np.zeros(0, dtype=np.int64),
+            np.zeros((0, header), dtype=np.float64),
+            np.zeros((0, width), dtype=np.float64),
+        )
+
+    @classmethod
+    def from_table(cls, idx: np.ndarray, table: np.ndarray, header: int) -> _Rows:
+        """Rows of a ``(n, header + width)`` float table."""
+        return cls(np.asarray(idx, dtype=np.int64), table[:, :header], table[:, header:])
+
+    def take(self, keep: np.ndarray) -> _Rows:
+        return _Rows(self.idx[keep], self.head[keep], self.values[keep])
+
+    @staticmethod
+    def merge(parts: list[_Rows]) -> _Rows:
+        """All rows of ``parts`` in line order."""
+        parts = [p for p in parts if p.idx.size] or parts[:1]
+        if len(parts) == 1:
+            return parts[0]
+        idx = np.concatenate([p.idx for p in parts])
+        order = np.argsort(idx, kind="stable")
+        head = np.concatenate([p.head for p in parts])[order]
+        values = np.concatenate([p.values for p in parts])[order]
+        return _Rows(idx[order], head, values)
+
+
+class _CleanLines:
+    """Lines already converted by a C parser (see :mod:`devrobot.io.dump_fastpath`).
+
+    Every one of them holds exactly ``width`` plain numbers separated by single spaces (or
+    whitespace the careful path also splits on), no metadata, no nested bottle: the careful path
+    would count and convert them the same way. The interface the parser needs: ``idx``
+    (sorted 0-based line indices), ``width``, ``head(k)`` (the first ``k`` columns as a
+    float64 ``(m, k)`` array), ``values(k)`` (the other columns, ``(m, width - k)``) and
+    ``text(j)`` (the text of the ``j``-th of these lines).
+    """
+
+    idx: np.ndarray
+    width: int
+
+    def head(self, k: int) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def values(self, k: int) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def text(self, j: int) -> str:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class _CleanWidthMismatch(Exception):
+    """The C-parsed lines do not have the majority width: parse everything carefully."""
+
+
+@dataclass
+class _Lines:
+    """The lines of one data.log: ``dirty`` ones as text for the careful path, ``clean`` ones
+    already converted (``clean`` None: every line is dirty, the careful path alone).
+
+    ``dirty_text`` is the dirty lines' text (any joining: it only answers "is there a tab,
+    ``(``, ``:`` ... anywhere"); ``terminated`` tells whether the file ended with a newline
+    (if not, the last line is dirty).
+    """
+
+    n: int
+    terminated: bool
+    dirty_idx: np.ndarray
+    dirty: list[str]
+    dirty_text: str
+    clean: _CleanLines | None = None
+
+    def __post_init__(self) -> None:
+        self.dirty_pos = np.full(self.n, -1, dtype=np.int64)
+        self.dirty_pos[self.dirty_idx] = np.arange(self.dirty_idx.size)
+        self.clean_pos = None
+        if self.clean is not None:
+            self.clean_pos = np.full(self.n, -1, dtype=np.int64)
+            self.clean_pos[self.clean.idx] = np.arange(self.clean.idx.size)
+
+    @classmethod
+    def from_text(cls, text: str) -> _Lines:
+        """All lines of ``text`` (already ``\\r\\n`` -> ``\\n``) for the careful path."""
+        lines = text.split("\n")
+        terminated = lines[-1] == ""
+        if terminated:
+            lines.pop()
+        return cls(len(lines), terminated, np.arange(len(lines)), lines, text)
+
+    def text(self, i: int) -> str:
+        j = int(self.dirty_pos[i])
+        if j >= 0:
+            return self.dirty[j]
+        assert self.clean is not None and self.clean_pos is not None
+        return self.clean.text(int(self.clean_pos[i]))
+
+
 def _empty_parsed(
     report: ProblemReport, n_stamps: int, stamp_mode: str | None, width: int, source: str
 ) -> ParsedLog:
-    rows = np.zeros((0, 1 + n_stamps + width), dtype=np.float64)
-    return _assemble(rows, np.zeros(0, dtype=np.int64), n_stamps, stamp_mode, report, source)
+    rows = _Rows.empty(1 + n_stamps, width)
+    return _assemble(rows, n_stamps, stamp_mode, report, source)
 
 
 def _assemble(
-    rows: np.ndarray,
-    line_numbers: np.ndarray,
-    n_stamps: int,
-    stamp_mode: str | None,
-    report: ProblemReport,
-    source: str,
+    rows: _Rows, n_stamps: int, stamp_mode: str | None, report: ProblemReport, source: str
 ) -> ParsedLog:
-    seq = rows[:, 0].astype(np.int64)
-    stamps = [np.ascontiguousarray(rows[:, 1 + k]) for k in range(n_stamps)]
-    values = np.ascontiguousarray(rows[:, 1 + n_stamps :])
+    seq = rows.head[:, 0].astype(np.int64)
+    stamps = [np.ascontiguousarray(rows.head[:, 1 + k]) for k in range(n_stamps)]
+    values = np.asfortranarray(rows.values, dtype=np.float64)
     tx = rx = None
     if stamp_mode == "tx+rx":
         tx, rx = stamps
@@ -379,7 +489,7 @@ def _assemble(
     elif stamp_mode == "rx":
         rx = stamps[0]
     main = tx if tx is not None else rx if rx is not None else stamps[0]
-    report.n_accepted = int(rows.shape[0])
+    report.n_accepted = int(rows.idx.size)
     return ParsedLog(
         seq=seq,
         tx=tx,
@@ -387,10 +497,14 @@ def _assemble(
         stamp=main,
         values=values,
         problems=report,
-        line_numbers=line_numbers.astype(np.int64),
+        line_numbers=rows.idx.astype(np.int64) + 1,
         stamp_mode=stamp_mode,
         source=source,
     )
+
+
+#: ``engine`` values of :func:`parse_data_log`.
+ENGINES = ("auto", "c", "careful")
 
 
 def parse_data_log(
@@ -399,6 +513,7 @@ def parse_data_log(
     stamp: str | None = None,
     source: str = "<data.log>",
     strict: bool = False,
+    engine: str = "auto",
 ) -> ParsedLog:
     """Parse ``data.log`` text into arrays, counting every bad line in ``problems``.
 
@@ -418,60 +533,102 @@ def parse_data_log(
     ``Type:`` / ``Stamp:`` / ``Source: /port [connected]`` / ``[t] /port [connected]`` lines
     (early yarpdatadumpers wrote them into data.log) are metadata: kept in ``metadata``,
     counted in ``problems.n_metadata`` and noted, not parsed as data.
-    Flat numeric lines are converted in bulk; lines with ``(`` or ``"`` use a slower
-    tokenizer that flattens numeric leaves (see :func:`_flatten_bottle`).
     With ``strict`` the first problem raises :class:`DumpFormatError` ``"source:line: ..."``.
+
+    ``engine``: ``"c"`` hands the plainly clean lines to pandas' C parser and only the other
+    lines to the careful path (:mod:`devrobot.io.dump_fastpath`), ``"careful"`` parses every
+    line here (flat numeric lines in bulk with ``np.loadtxt``, lines with ``(`` or ``"`` with a
+    tokenizer that flattens numeric leaves, see :func:`_flatten_bottle`), ``"auto"`` (default)
+    is ``"c"`` for inputs large enough to repay pandas' fixed cost. All give the same arrays,
+    line numbers and problem report; the C route falls back to the careful one whenever it
+    cannot vouch for that (pandas missing, its float conversion not exact, too few clean
+    lines of the majority width).
     """
     if stamp is not None:
         check_stamp(stamp)
-    if isinstance(data, (bytes, bytearray, memoryview)):
-        text = bytes(data).decode("utf-8", errors="replace")
-    else:
-        text = data
-    if "\r" in text:
-        text = text.replace("\r\n", "\n")
-    parsed = _parse(text, stamp, source, exact=False)
-    if parsed is None:  # the cheap token counts were misleading: count tokens exactly
-        parsed = _parse(text, stamp, source, exact=True)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    parsed = None
+    if engine != "careful":
+        from devrobot.io import dump_fastpath
+
+        blob = dump_fastpath.as_bytes(data)
+        if blob is not None and (engine == "c" or dump_fastpath.worth_it(blob)):
+            lines = dump_fastpath.split_lines(blob)
+            if lines is not None:
+                parsed = _parse_lines(lines, stamp, source)
+            if parsed is not None:
+                parsed.engine, parsed.careful_lines = "c", len(lines.dirty)
+    if parsed is None:
+        if isinstance(data, (bytes, bytearray, memoryview)):
+            text = bytes(data).decode("utf-8", errors="replace")
+        else:
+            text = data
+        if "\r" in text:
+            text = text.replace("\r\n", "\n")
+        parsed = _parse_lines(_Lines.from_text(text), stamp, source)
         assert parsed is not None
+        parsed.careful_lines = parsed.problems.n_lines
     if strict:
         parsed.problems.raise_first()
     return parsed
 
 
-def _token_counts(lines: list[str], text: str, exact: bool) -> np.ndarray:
+def _parse_lines(lines: _Lines, stamp: str | None, source: str) -> ParsedLog | None:
+    """:func:`_parse`, rerun with exact token counts when the cheap ones misled it; None when
+    C-parsed lines cannot be used (the caller then parses everything carefully)."""
+    try:
+        parsed = _parse(lines, stamp, source, exact=False)
+        if parsed is None:  # the cheap token counts were misleading: count tokens exactly
+            parsed = _parse(lines, stamp, source, exact=True)
+            assert parsed is not None
+    except _CleanWidthMismatch:
+        return None
+    return parsed
+
+
+def _token_counts(lines: _Lines, exact: bool) -> np.ndarray:
     """Tokens per line. Cheap path (single spaces assumed) unless ``exact`` or odd whitespace.
 
     The cheap count overestimates lines with doubled or edge spaces; lines that disagree with
-    the majority are recounted here, and the bulk converter catches the rest.
+    the majority are recounted here, and the bulk converter catches the rest. C-parsed lines
+    hold exactly ``clean.width`` tokens (their cheap count is exact).
     """
-    n = len(lines)
+    n = lines.n
+    dirty, idx, text = lines.dirty, lines.dirty_idx, lines.dirty_text
+    m = len(dirty)
+    counts = np.zeros(n, dtype=np.int64)
+    if lines.clean is not None:
+        counts[lines.clean.idx] = lines.clean.width
     if exact or not text.isascii() or any(ch in text for ch in _IRREGULAR_WS):
-        return np.fromiter((len(ln.split()) for ln in lines), dtype=np.int64, count=n)
-    counts = np.fromiter((ln.count(" ") for ln in lines), dtype=np.int64, count=n) + 1
-    counts[np.fromiter(map(len, lines), dtype=np.int64, count=n) == 0] = 0
+        counts[idx] = np.fromiter((len(ln.split()) for ln in dirty), dtype=np.int64, count=m)
+        return counts
+    cheap = np.fromiter((ln.count(" ") for ln in dirty), dtype=np.int64, count=m) + 1
+    cheap[np.fromiter(map(len, dirty), dtype=np.int64, count=m) == 0] = 0
+    counts[idx] = cheap
     nonzero = counts > 0
     if nonzero.any():
         w0 = _majority(counts[nonzero])
-        for i in np.flatnonzero(counts != w0):
-            counts[i] = len(lines[i].split())
+        for j in np.flatnonzero(cheap != w0):
+            counts[idx[j]] = len(dirty[j].split())
     return counts
 
 
-def _metadata_lines(lines: list[str], text: str) -> dict[int, str]:
+def _metadata_lines(lines: _Lines) -> dict[int, str]:
     """``{0-based line: text}`` of the metadata lines early yarpdatadumpers put in data.log."""
     # Every metadata line holds ':' or ']', numbers never do; one-character searches are fast.
+    text = lines.dirty_text
     if ":" not in text and "]" not in text:
         return {}
     return {
-        i: ln.strip()
-        for i, ln in enumerate(lines)
+        int(lines.dirty_idx[j]): ln.strip()
+        for j, ln in enumerate(lines.dirty)
         if (":" in ln or "]" in ln) and _HEADER_LINE.match(ln)
     }
 
 
 def _rescue_unenveloped(
-    lines: list[str], candidates: np.ndarray, width: int
+    lines: _Lines, candidates: np.ndarray, width: int
 ) -> tuple[list[int], list[list[float]]]:
     """Lines ``-1 0.000000 <rx> <payload>`` among ``candidates`` (one time too many).
 
@@ -482,7 +639,7 @@ def _rescue_unenveloped(
     kept: list[int] = []
     rows: list[list[float]] = []
     for i in candidates:
-        tokens = lines[int(i)].split()
+        tokens = lines.text(int(i)).split()
         if len(tokens) != width + 1 or tokens[0] != "-1":
             continue
         try:
@@ -496,21 +653,22 @@ def _rescue_unenveloped(
     return kept, rows
 
 
-def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog | None:
-    """Body of :func:`parse_data_log`; None asks for a rerun with ``exact`` token counts."""
+def _parse(lines: _Lines, stamp: str | None, source: str, exact: bool) -> ParsedLog | None:
+    """Body of :func:`parse_data_log`; None asks for a rerun with ``exact`` token counts.
+
+    Raises :class:`_CleanWidthMismatch` when C-parsed lines are not of the majority width.
+    """
     stamp_mode = stamp
     report = ProblemReport(source=source)
-    lines = text.split("\n")
-    terminated = lines[-1] == ""
-    if terminated:
-        lines.pop()
-    n = len(lines)
+    n = lines.n
     report.n_lines = n
-    counts = _token_counts(lines, text, exact)
+    counts = _token_counts(lines, exact)
+    clean = lines.clean
+    dirty_mask = lines.dirty_pos >= 0
 
     # Lines that are neither data nor candidates for the width vote.
-    metadata = _metadata_lines(lines, text)
-    cut = n - 1 if not terminated and lines[-1].strip() else None
+    metadata = _metadata_lines(lines)
+    cut = n - 1 if not lines.terminated and lines.text(n - 1).strip() else None
     excluded = np.zeros(n, dtype=bool)
     if metadata:
         excluded[list(metadata)] = True
@@ -524,11 +682,12 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     if cut is not None:
         excluded[cut] = True
 
-    # Nested bottles / quoted strings: tokenized one by one.
+    # Nested bottles / quoted strings: tokenized one by one (never among C-parsed lines).
     special: dict[int, tuple[list[float], int]] = {}
     bad_special: dict[int, str] = {}
-    if "(" in text or '"' in text:
-        for i, ln in enumerate(lines):
+    if "(" in lines.dirty_text or '"' in lines.dirty_text:
+        for j, ln in enumerate(lines.dirty):
+            i = int(lines.dirty_idx[j])
             if ("(" in ln or '"' in ln) and not excluded[i]:
                 numbers, n_strings, msg = _flatten_bottle(ln)
                 if numbers is None:
@@ -559,38 +718,42 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     width = _majority(counts[voting])
     fast_idx = np.flatnonzero(voting & (counts == width) & ~is_special)
     if stamp is None:
-        n_stamps = _guess_n_stamps([lines[i] for i in fast_idx[:_STAMP_SAMPLE]])
+        n_stamps = _guess_n_stamps([lines.text(int(i)) for i in fast_idx[:_STAMP_SAMPLE]])
         stamp_mode = "tx+rx" if n_stamps == 2 else None
     header = 1 + n_stamps
 
     bad_lines: dict[int, str] = {}
     rescued: list[int] = []
-    rows = np.zeros((0, max(width, header)), dtype=np.float64)
-    idx = np.zeros(0, dtype=np.int64)
+    rows = _Rows.empty(header, max(width - header, 0))
     if width >= header:
-        # Bulk conversion of the flat lines.
-        fast_lines = lines if fast_idx.size == n else [lines[i] for i in fast_idx]
-        fast_rows, fast_ok, true_widths, messages = _convert_rows(fast_lines, width)
-        for j, msg in messages.items():
-            bad_lines[int(fast_idx[j])] = msg
-        if true_widths:
-            for j, w in true_widths.items():
-                counts[fast_idx[j]] = w
-            voting = ((counts > 0) | is_special) & ~bad_mask & ~excluded
-            if not exact and (not voting.any() or _majority(counts[voting]) != width):
-                return None
-        if fast_ok.all():
-            rows, idx = fast_rows, fast_idx
-        else:
-            rows, idx = fast_rows[fast_ok], fast_idx[fast_ok]
-        extra_rows: list[np.ndarray] = []
-        extra_idx: list[np.ndarray] = []
+        if clean is not None and clean.width != width:
+            raise _CleanWidthMismatch
+        parts: list[_Rows] = []
+        if clean is not None and clean.idx.size:
+            parts.append(_Rows(clean.idx, clean.head(header), clean.values(header)))
+        # Bulk conversion of the flat dirty lines.
+        fast_dirty = fast_idx[dirty_mask[fast_idx]]
+        if fast_dirty.size or not parts:
+            if fast_dirty.size == len(lines.dirty):
+                fast_lines = lines.dirty
+            else:
+                fast_lines = [lines.dirty[j] for j in lines.dirty_pos[fast_dirty]]
+            fast_rows, fast_ok, true_widths, messages = _convert_rows(fast_lines, width)
+            for j, msg in messages.items():
+                bad_lines[int(fast_dirty[j])] = msg
+            if true_widths:
+                for j, w in true_widths.items():
+                    counts[fast_dirty[j]] = w
+                voting = ((counts > 0) | is_special) & ~bad_mask & ~excluded
+                if not exact and (not voting.any() or _majority(counts[voting]) != width):
+                    return None
+            converted = _Rows.from_table(fast_dirty, fast_rows, header)
+            parts.append(converted if fast_ok.all() else converted.take(fast_ok))
         # Nested lines of the right width.
         special_idx = np.array(sorted(i for i in special if counts[i] == width), dtype=np.int64)
         if special_idx.size:
             special_rows = np.array([special[int(i)][0] for i in special_idx], dtype=np.float64)
-            extra_rows.append(special_rows.reshape(-1, width))
-            extra_idx.append(special_idx)
+            parts.append(_Rows.from_table(special_idx, special_rows.reshape(-1, width), header))
             with_strings = [int(i) for i in special_idx if special[int(i)][1]]
             if with_strings:
                 report.add(
@@ -605,32 +768,28 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
             if candidates.size:
                 rescued, rescued_rows = _rescue_unenveloped(lines, candidates, width)
             if rescued:
-                extra_rows.append(np.array(rescued_rows, dtype=np.float64).reshape(-1, width))
-                extra_idx.append(np.array(rescued, dtype=np.int64))
+                table = np.array(rescued_rows, dtype=np.float64).reshape(-1, width)
+                parts.append(_Rows.from_table(np.array(rescued, dtype=np.int64), table, header))
                 report.notes.append(
                     f"{len(rescued)} envelope-less line{'' if len(rescued) == 1 else 's'} "
                     f"(seq -1) with tx 0 and an rx time (yarpdatadumper --txTime), first at "
                     f"line {rescued[0] + 1}: kept with the rx time as stamp"
                 )
-        if extra_rows:
-            rows = np.concatenate([rows, *extra_rows])
-            idx = np.concatenate([idx, *extra_idx])
-            order = np.argsort(idx, kind="stable")
-            rows, idx = rows[order], idx[order]
+        rows = _Rows.merge(parts)
         # Header fields: integral sequence number and finite timestamps.
-        seq_col = rows[:, 0]
+        seq_col = rows.head[:, 0]
         bad_seq = ~np.isfinite(seq_col) | (seq_col != np.round(seq_col)) | (np.abs(seq_col) > 2**62)
-        bad_time = ~np.isfinite(rows[:, 1:header]).all(axis=1)
+        bad_time = ~np.isfinite(rows.head[:, 1:header]).all(axis=1)
         bad_head = bad_seq | bad_time
         if bad_head.any():
             for j in np.flatnonzero(bad_head):
-                tokens = lines[int(idx[j])].split()
+                tokens = lines.text(int(rows.idx[j])).split()
                 if bad_seq[j]:
                     msg = f"expected an integer sequence number, got {tokens[0]!r}"
                 else:
                     msg = f"expected finite timestamps, got {' '.join(tokens[1:header])!r}"
-                bad_lines[int(idx[j])] = msg
-            rows, idx = rows[~bad_head], idx[~bad_head]
+                bad_lines[int(rows.idx[j])] = msg
+            rows = rows.take(~bad_head)
     else:
         report.notes.append(f"majority width {width} is below the {header} header fields")
 
@@ -654,19 +813,17 @@ def _parse(text: str, stamp: str | None, source: str, exact: bool) -> ParsedLog 
     if width < header:
         parsed = _empty_parsed(report, n_stamps, stamp_mode, 0, source)
     else:
-        parsed = _assemble(rows, idx + 1, n_stamps, stamp_mode, report, source)
-        _check_order(parsed, [rows[:, 1 + k] for k in range(n_stamps)], report)
+        parsed = _assemble(rows, n_stamps, stamp_mode, report, source)
+        _check_order(parsed, [rows.head[:, 1 + k] for k in range(n_stamps)], report)
     parsed.metadata = [(i + 1, metadata[i]) for i in sorted(metadata)]
     return parsed
 
 
-def _report_cut(
-    report: ProblemReport, lines: list[str], cut: int | None, width: int | None
-) -> None:
+def _report_cut(report: ProblemReport, lines: _Lines, cut: int | None, width: int | None) -> None:
     """Report the unterminated last line (0-based ``cut``) as ``truncated_line``."""
     if cut is None:
         return
-    got = len(lines[cut].split())
+    got = len(lines.text(cut).split())
     expected = "a complete line" if width is None else f"{width} fields"
     report.add(
         "truncated_line",
