@@ -47,9 +47,10 @@ from devrobot.io.dump_reader import _CleanLines, _Lines, _majority
 __all__ = ["MIN_BYTES", "MIN_BYTES_PER_FIELD", "as_bytes", "converter", "split_lines", "worth_it"]
 
 #: ``engine="auto"`` takes the C route from this many bytes of data.log on ...
-MIN_BYTES = 1 << 18
-#: ... and from this many bytes per field of the first line (pandas' cost per column).
-MIN_BYTES_PER_FIELD = 2048
+MIN_BYTES = 1 << 16
+#: ... and from this many bytes per field of the first line (pandas' fixed cost per column;
+#: measured break-even: ~55 kB for 18 fields, ~2 MB for a 386-field skin log).
+MIN_BYTES_PER_FIELD = 4096
 #: Step 2 is tried only when at least this fraction of the lines looks clean.
 MIN_CLEAN_FRACTION = 0.5
 
