@@ -19,8 +19,9 @@ found cheaply:
    number (words, ``nan``, ``(``, ``"``, ``Type:``, non-ASCII bytes, ``1_000``, ``0x10``,
    ``True`` ...). A numeric frame therefore means: every line is clean, no byte scan needed.
    The leftovers: a UTF-8 byte-order mark (pandas drops it, the careful path does not) sends
-   the file to step 2; an integer column with a ``-0`` in the text is read again as floats
-   (an integer column loses the sign of ``-0``).
+   the file to step 2; pandas guesses integer or float per chunk of lines, and an integer
+   loses the sign of ``-0``, so a text with ``-0`` and a +0.0 in the table is read again with
+   one dtype per column, integer columns holding a zero as floats (:func:`_read_table`).
 2. Otherwise a vectorised scan over the bytes (numpy) marks the lines that hold only
    ``0-9 . + - e E`` and single inner spaces, takes those with the most common field count and
    hands them, joined, to pandas again; the rest are dirty. If pandas refuses those too
@@ -100,7 +101,6 @@ def _read_csv_kwargs() -> dict[str, Any]:
         "quoting": csv.QUOTE_NONE,  # '"' is a quoted-string leaf: dirty
         "lineterminator": "\n",  # a lone '\r' is whitespace inside a line, as str.split() says
         "skip_blank_lines": False,  # blank lines give empty fields: dirty
-        "low_memory": False,  # one dtype per whole column (no per-chunk int/float guesses)
         "compression": None,
     }
 
@@ -154,27 +154,27 @@ def worth_it(blob: bytes) -> bool:
     return len(blob) >= max(MIN_BYTES, MIN_BYTES_PER_FIELD * fields)
 
 
-def _read_frame(
-    body: bytes,
-    options: dict[str, Any],
-    float_columns: list[int] | None = None,
-    refused: list[np.ndarray] | None = None,
-):
-    """``body`` read by pandas, or None when pandas refuses it or a column is not numeric.
-
-    With ``refused`` (a list), the rows holding a token ``float()`` refuses in a non-numeric
-    column are appended to it (as an index array) when that is why the frame was refused.
-    """
+def _read_csv(
+    body: bytes, options: dict[str, Any], *, chunked: bool, float_columns: list[int] | None = None
+) -> Any:
+    """``pandas.read_csv`` of ``body`` with :func:`_read_csv_kwargs`, or None if it raises."""
     import pandas as pd
 
-    kwargs = {**_read_csv_kwargs(), **options}
+    kwargs = {**_read_csv_kwargs(), **options, "low_memory": chunked}
     if float_columns:
         kwargs["dtype"] = dict.fromkeys(float_columns, np.float64)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            frame = pd.read_csv(io.BytesIO(body), **kwargs)
+            return pd.read_csv(io.BytesIO(body), **kwargs)
     except (ValueError, TypeError, OverflowError, UnicodeError, IndexError):
+        return None
+
+
+def _numeric_table(frame: Any, refused: list[np.ndarray] | None) -> np.ndarray | None:
+    """All columns of ``frame`` as one float64 column-major table; None if one is not numeric
+    (then, with ``refused``, the rows whose text column holds a non-number are appended)."""
+    if frame is None:
         return None
     kinds = [getattr(dt, "kind", "O") for dt in frame.dtypes]
     if not kinds:
@@ -183,16 +183,38 @@ def _read_frame(
         if refused is not None:
             refused.append(_unfloatable_rows(frame, [c for c, k in enumerate(kinds) if k == "O"]))
         return None
-    # An integer column reads "-0" as 0; the careful path keeps -0.0. Column 0 is the sequence
-    # number (an integer either way).
-    ints = [c for c, k in enumerate(kinds) if k in "iu" and c > 0]
-    if ints and float_columns is None and b"-0" in body:
-        zeros = [c for c in ints if (frame.iloc[:, c].to_numpy() == 0).any()]
-        if zeros:
-            return _read_frame(body, options, zeros)
-    if float_columns and any(kinds[c] != "f" for c in float_columns):
+    return np.asfortranarray(frame.to_numpy(dtype=np.float64))
+
+
+def _read_table(
+    body: bytes, options: dict[str, Any], refused: list[np.ndarray] | None = None
+) -> np.ndarray | None:
+    """``body`` converted by pandas into a float64 ``(lines, fields)`` column-major table, or
+    None when pandas refuses it or a column is not numeric.
+
+    The fast read converts the columns chunk by chunk (``low_memory=True``), guessing integer
+    or float per chunk. An integer reads ``"-0"`` as 0 where ``float()`` (the careful path)
+    gives -0.0, so when the text has a ``-0`` and the table a +0.0 after the sequence numbers
+    (column 0, an integer either way), the body is read again with one dtype per whole column
+    and the integer columns holding a zero read as floats.
+    """
+    table = _numeric_table(_read_csv(body, options, chunked=True), refused)
+    if table is None or b"-0" not in body:
+        return table
+    rest = table[:, 1:]
+    zeros = rest == 0
+    if not zeros.any() or np.signbit(rest[zeros]).all():
+        return table
+    frame = _read_csv(body, options, chunked=False)
+    if frame is None:
         return None
-    return frame
+    ints = [c for c, dt in enumerate(frame.dtypes) if c > 0 and getattr(dt, "kind", "O") in "iu"]
+    zero_ints = [c for c in ints if (frame.iloc[:, c].to_numpy() == 0).any()]
+    if zero_ints:
+        frame = _read_csv(body, options, chunked=False, float_columns=zero_ints)
+        if frame is None or any(frame.dtypes.iloc[c].kind != "f" for c in zero_ints):
+            return None
+    return _numeric_table(frame, None)
 
 
 def _unfloatable_rows(frame: Any, columns: list[int]) -> np.ndarray:
@@ -236,29 +258,23 @@ class _BodyText:
         return text[:-1] if text.endswith("\r") else text
 
 
-class _FrameLines(_CleanLines):
-    """Clean lines ``idx`` and the pandas frame that converted them (one row per line)."""
+class _TableLines(_CleanLines):
+    """Clean lines ``idx`` and the float64 table pandas converted them into (a row per line)."""
 
-    def __init__(self, frame: Any, idx: np.ndarray, text: _BodyText, body_line: np.ndarray | None):
+    def __init__(
+        self, table: np.ndarray, idx: np.ndarray, text: _BodyText, body_line: np.ndarray | None
+    ) -> None:
         self.idx = np.asarray(idx, dtype=np.int64)
-        self.width = int(frame.shape[1])
-        self._frame: Any = frame
-        self._table: np.ndarray | None = None
+        self.width = int(table.shape[1])
+        self._table = table
         self._text = text
         self._body_line = body_line  # line of the body for each clean line (None: the same)
 
-    def _columns(self) -> np.ndarray:
-        """All columns as one float64 ``(m, width)`` column-major table (one copy, once)."""
-        if self._table is None:
-            self._table = np.asfortranarray(self._frame.to_numpy(dtype=np.float64))
-            self._frame = None
-        return self._table
-
     def head(self, k: int) -> np.ndarray:
-        return self._columns()[:, :k]
+        return self._table[:, :k]
 
     def values(self, k: int) -> np.ndarray:
-        return self._columns()[:, k:]
+        return self._table[:, k:]
 
     def text(self, j: int) -> str:
         return self._text.line(j if self._body_line is None else int(self._body_line[j]))
@@ -285,12 +301,12 @@ def split_lines(blob: bytes) -> _Lines | None:
     if k < 0:
         return None
     body, tail = (blob, b"") if k == len(blob) - 1 else (blob[: k + 1], blob[k + 1 :])
-    frame = None if body.startswith(_BOM) else _read_frame(body, options)
-    if frame is not None:  # step 1: every line clean
-        m = len(frame)
+    table = None if body.startswith(_BOM) else _read_table(body, options)
+    if table is not None:  # step 1: every line clean
+        m = len(table)
         n = m + (1 if tail else 0)
         dirty = _tail_text(tail)
-        clean = _FrameLines(frame, np.arange(m), _BodyText(body), None)
+        clean = _TableLines(table, np.arange(m), _BodyText(body), None)
         return _Lines(n, not tail, np.arange(m, n), dirty, "\n".join(dirty), clean)
     return _split_mixed(body, tail, options)
 
@@ -321,14 +337,14 @@ def _split_mixed(body: bytes, tail: bytes, options: dict[str, Any]) -> _Lines | 
     if n_clean < MIN_CLEAN_FRACTION * n:
         return None
     refused: list[np.ndarray] = []
-    frame = _read_frame(_join_lines(body, starts, ends, clean), options, refused=refused)
-    if frame is None and refused and 0 < refused[0].size < n_clean:
+    table = _read_table(_join_lines(body, starts, ends, clean), options, refused)
+    if table is None and refused and 0 < refused[0].size < n_clean:
         # Tokens of plain characters that are still no numbers ("1-2", "0.0.1", "."): those
         # lines are dirty too; one more try without them.
         clean[np.flatnonzero(clean)[refused[0]]] = False
         n_clean = int(clean.sum())
-        frame = _read_frame(_join_lines(body, starts, ends, clean), options)
-    if frame is None or len(frame) != n_clean:
+        table = _read_table(_join_lines(body, starts, ends, clean), options)
+    if table is None or len(table) != n_clean:
         return None
     text = _BodyText(body, starts, ends)
     clean_idx = np.flatnonzero(clean)
@@ -343,5 +359,5 @@ def _split_mixed(body: bytes, tail: bytes, options: dict[str, Any]) -> _Lines | 
         dirty_idx,
         dirty_lines,
         "\n".join(dirty_lines),
-        _FrameLines(frame, clean_idx, text, clean_idx),
+        _TableLines(table, clean_idx, text, clean_idx),
     )

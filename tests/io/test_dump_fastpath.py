@@ -328,3 +328,20 @@ def test_large_log_with_scattered_faults():
     assert c.engine == "c" and 0 < c.careful_lines <= 60
     assert c.problems.total_rejected + c.problems.n_metadata == 60
     assert c.problems.n_accepted == len(lines) - 60
+
+
+def test_minus_zero_in_integer_chunks_of_a_float_column():
+    # pandas guesses int/float per chunk of lines (about 2**20 tokens): here the second half of
+    # every column is written as integers, with "-0" among them; they must read as -0.0.
+    width, n = 1000, 3000
+    rows = []
+    for i in range(n):
+        if i < n // 2:
+            payload = " ".join(["0.5"] * width)
+        else:
+            payload = " ".join(["-0" if (i + j) % 97 == 0 else "3" for j in range(width)])
+        rows.append(f"{i} {i}.000000 {payload}\n")
+    c, _ = both("".join(rows).encode())
+    assert c.engine == "c" and c.careful_lines == 0
+    neg = c.values[n // 2 :] == 0
+    assert neg.any() and np.signbit(c.values[n // 2 :][neg]).all()
