@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 import warnings
 from functools import lru_cache
 from typing import Any
@@ -56,6 +57,8 @@ MIN_BYTES_PER_FIELD = 4096
 MIN_CLEAN_FRACTION = 0.5
 
 _BOM = b"\xef\xbb\xbf"
+#: A ``-0``, ``-00`` ... number token (``-0.5``, ``-01``, ``-0e3`` are not).
+_MINUS_ZERO = re.compile(rb"-0+(?![0-9.eE])")
 #: Bytes a clean line may hold (besides the newline): digits, ``. + - e E`` and spaces.
 _PLAIN = np.zeros(256, dtype=bool)
 _PLAIN[[ord(c) for c in "0123456789.+-eE "]] = True
@@ -199,11 +202,11 @@ def _read_table(
     and the integer columns holding a zero read as floats.
     """
     table = _numeric_table(_read_csv(body, options, chunked=True), refused)
-    if table is None or b"-0" not in body:
+    if table is None or b"-" not in body:  # one memchr; "-0" is slower to search for
         return table
     rest = table[:, 1:]
     zeros = rest == 0
-    if not zeros.any() or np.signbit(rest[zeros]).all():
+    if not zeros.any() or np.signbit(rest[zeros]).all() or not _MINUS_ZERO.search(body):
         return table
     frame = _read_csv(body, options, chunked=False)
     if frame is None:
