@@ -24,13 +24,20 @@ found cheaply:
    one dtype per column, integer columns holding a zero as floats (:func:`_read_table`).
 2. Otherwise a vectorised scan over the bytes (numpy) marks the lines that hold only
    ``0-9 . + - e E`` and single inner spaces, takes those with the most common field count and
-   hands them, joined, to pandas again; the rest are dirty. If pandas refuses those too
-   (tokens such as ``1-2`` or ``.``), everything goes to the careful path.
+   hands them, joined, to pandas again; the rest are dirty. Lines whose plain characters are
+   still no number (``1-2``, ``0.0.1``, ``.``) are found in pandas' text columns and made
+   dirty for one more try; if pandas refuses again, or fewer than half of the lines are
+   clean, everything goes to the careful path.
+
+When the clean lines are not of the majority width of the whole file, the reader parses the
+whole file carefully (:class:`devrobot.io.dump_reader._CleanWidthMismatch`).
 
 Exactness: pandas >= 3.1 converts with ``fast_float`` (correctly rounded, the same double as
-``float()``); older versions get ``float_precision="round_trip"``. A self-check on hard cases
-(subnormals, halfway cases, 20+ digits) runs once; if pandas fails it, or is not installed,
-:func:`split_lines` returns None and the careful path parses everything.
+``float()``). A self-check on hard cases (subnormals, halfway cases, 20+ digits) runs once
+(:func:`converter`): pandas' default converter if it passes, else
+``float_precision="round_trip"`` (Python's own conversion, for older pandas) if that passes,
+else no C route: :func:`split_lines` returns None and the careful path parses everything, as
+it does without pandas.
 """
 
 from __future__ import annotations

@@ -345,3 +345,16 @@ def test_minus_zero_in_integer_chunks_of_a_float_column():
     assert c.engine == "c" and c.careful_lines == 0
     neg = c.values[n // 2 :] == 0
     assert neg.any() and np.signbit(c.values[n // 2 :][neg]).all()
+
+
+ODD_TOKENS = ["1.#INF", "-1.#QNAN", "INF", "iNfInItY", "+Infinity", "infinit", "nan(123)", "NaN",
+              "1e", "1e+", ".e1", "1.5E-3", "0x1p-2", "\u0661", "\uff11", "1.", "-.5", "+.5e+2",
+              "5e0005", "1e999999999", "-0e0", "00000.000", "1d3", "1_0", "1,0", "0.0.1", "1-2",
+              "--1", "+", "-", "e"]  # fmt: skip
+
+
+@pytest.mark.parametrize("token", ODD_TOKENS)
+def test_odd_tokens_among_clean_lines(token: str):
+    rows = [f"{i} {i}.000000 {token if i % 3 == 0 else f'{i}.25'} 1.5\n" for i in range(60)]
+    c, _ = both("".join(rows).encode())
+    assert c.engine == "c"
