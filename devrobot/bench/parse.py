@@ -8,9 +8,11 @@ core, side by side with pandas' C CSV engine on the same bytes.
   problem counted; checked: all lines accepted, right shape);
 - the peer: ``pandas.read_csv(io.BytesIO(blob), sep=" ", header=None, engine="c")`` (the
   DataFrame only, no problem report), and for context ``pyarrow.csv.read_csv`` (space
-  delimiter, one thread), the other C parser among our dependencies;
+  delimiter, one thread), the other C parser among our dependencies, and our careful path
+  alone (``engine="careful"``, the reader before the C route: ``speedup_vs_careful``);
 
-interleaved (ours, pandas, pyarrow, ours, ...), each figure the fastest of `repeat` runs.
+interleaved (ours, pandas, pyarrow, careful, ours, ...), each figure the fastest of `repeat`
+runs.
 ``ratio`` is pandas' time / ours measured as the parsing thread's CPU time
 (``time.thread_time``): what each needs of the one core, undisturbed by other processes
 taking the core away (on a quiet machine it equals the wall-clock ratio, ``ratio_wall``).
@@ -108,6 +110,18 @@ def _ours(blob: bytes, n_lines: int, width: int) -> Callable[[], Any]:
     return run
 
 
+def _careful(blob: bytes, n_lines: int, width: int) -> Callable[[], Any]:
+    from devrobot.io.dump_reader import parse_data_log
+
+    def run() -> Any:
+        parsed = parse_data_log(blob, stamp="tx", source="bench", engine="careful")
+        if parsed.values.shape != (n_lines, width) or not parsed.problems.ok:
+            raise RuntimeError(f"careful parse check failed: {parsed.problems.summary()}")
+        return parsed
+
+    return run
+
+
 def _pandas(blob: bytes, n_lines: int, width: int) -> Callable[[], Any]:
     import pandas as pd
 
@@ -144,6 +158,7 @@ def _time_case(blob: bytes, repeat: int) -> dict[str, Any]:
     arrow = _pyarrow(blob, n_lines, width)
     if arrow is not None:
         runners["pyarrow"] = arrow
+    runners["careful"] = _careful(blob, n_lines, width)
     wall: dict[str, list[float]] = {name: [] for name in runners}
     cpu: dict[str, list[float]] = {name: [] for name in runners}
     engine = careful_lines = None
@@ -179,6 +194,7 @@ def _time_case(blob: bytes, repeat: int) -> dict[str, Any]:
     case["ratio_wall"] = case["mb_per_s"] / case["pandas_mb_per_s"]
     if "pyarrow_mb_per_s" in case:
         case["pyarrow_vs_pandas"] = case["pyarrow_mb_per_s"] / case["pandas_mb_per_s"]
+    case["speedup_vs_careful"] = case["careful_cpu_seconds"] / case["cpu_seconds"]
     return case
 
 
@@ -253,7 +269,7 @@ def _version(module: str) -> str | None:
 
 
 def format_parse_bench(result: dict) -> str:
-    """A readable table: case, size, MB/s of ours / pandas / pyarrow, ratio, targets met."""
+    """A readable table: case, size, MB/s of ours / pandas / pyarrow / careful, ratio, met."""
     target, target_ratio = result["target_mb_per_s"], result["target_ratio"]
     rows = []
     for name, case in result["cases"].items():
@@ -266,6 +282,7 @@ def format_parse_bench(result: dict) -> str:
                 f"{case['mb_per_s']:.1f}",
                 f"{case['pandas_mb_per_s']:.1f}",
                 arrow,
+                f"{case['careful_mb_per_s']:.1f}",
                 f"{case['ratio']:.2f} (wall {case['ratio_wall']:.2f})",
                 "yes" if result["met_ratio_by_case"][name] else "NO",
             )
@@ -273,12 +290,13 @@ def format_parse_bench(result: dict) -> str:
     w = max(len(r[0]) for r in rows)
     lines = [
         f"{'data.log parse':<{w}}  {'MB':>6}  {'ours':>7}  {'pandas':>7}  {'pyarrow':>7}  "
-        f"ours/pandas (cpu)   >= {target_ratio:g}",
-        f"{'':<{w}}  {'':>6}  {'MB/s':>7}  {'MB/s':>7}  {'MB/s':>7}",
-        "-" * (w + 72),
+        f"{'careful':>7}  ours/pandas (cpu)   >= {target_ratio:g}",
+        f"{'':<{w}}  {'':>6}  {'MB/s':>7}  {'MB/s':>7}  {'MB/s':>7}  {'MB/s':>7}",
+        "-" * (w + 81),
     ]
     lines += [
-        f"{a:<{w}}  {b:>6}  {c:>7}  {d:>7}  {e:>7}  {f:<18}  {g}" for a, b, c, d, e, f, g in rows
+        f"{r[0]:<{w}}  {r[1]:>6}  {r[2]:>7}  {r[3]:>7}  {r[4]:>7}  {r[5]:>7}  {r[6]:<18}  {r[7]}"
+        for r in rows
     ]
     m = result["machine"]
     pin = f"pinned to CPU {m['pinned_cpu']}" if m.get("one_core") else "NOT pinned"

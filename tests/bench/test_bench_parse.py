@@ -55,7 +55,8 @@ def test_keys_and_numbers(result):
     assert result["mb_per_s"] == skin["mb_per_s"] and result["ratio"] == skin["ratio"]
     for case in result["cases"].values():
         for key in ("megabytes", "seconds", "mb_per_s", "lines_per_s", "pandas_mb_per_s",
-                    "pandas_seconds", "ratio", "ratio_wall", "cpu_seconds"):  # fmt: skip
+                    "pandas_seconds", "ratio", "ratio_wall", "cpu_seconds", "careful_mb_per_s",
+                    "speedup_vs_careful"):  # fmt: skip
             assert positive(case[key]), (key, case[key])
         assert len(case["seconds_runs"]) == len(case["pandas_seconds_runs"]) == 2
         assert case["seconds"] == min(case["seconds_runs"])
