@@ -63,6 +63,7 @@ def c_route_always(monkeypatch):
 
     monkeypatch.setattr(dump_fastpath, "MIN_BYTES", 0)
     monkeypatch.setattr(dump_fastpath, "MIN_BYTES_PER_FIELD", 0)
+    monkeypatch.setattr(dump_fastpath, "MIN_CLEAN_FRACTION", 0.0)
     monkeypatch.setattr(dump_fastpath, "split_lines", spy)
     return splits
 
