@@ -12,7 +12,7 @@ import test_yarpdump_faults as faults
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from devrobot.config import PortsConfig
+from devrobot.config import ConfigError, PortsConfig
 from devrobot.io import dump_fastpath
 from devrobot.io.dump_reader import parse_data_log, read_port_dump
 from devrobot.io.dump_writer import FLOAT_STYLES, PortDumpWriter, format_floats
@@ -359,3 +359,14 @@ def test_odd_tokens_among_clean_lines(token: str):
     rows = [f"{i} {i}.000000 {token if i % 3 == 0 else f'{i}.25'} 1.5\n" for i in range(60)]
     c, _ = both("".join(rows).encode())
     assert c.engine == "c"
+
+
+def test_yarp3_style_text_is_what_yarp_3_3_3_prints():
+    # %.21g (DECIMAL_DIG on x86-64), ".0" added when there is neither point nor exponent
+    vals = [59.0, 0.7286, -0.0, 1e-05, 1e20, 1e21, np.inf, np.nan, 0.1 + 0.2]
+    assert format_floats(vals, "yarp3") == (
+        "59.0 0.728600000000000025402 -0.0 1.0000000000000000818e-05 100000000000000000000.0 "
+        "1e+21 inf nan 0.300000000000000044409"
+    )
+    with pytest.raises(ConfigError, match="yarp3"):
+        PortsConfig(float_style="g21")
