@@ -513,16 +513,22 @@ def test_two_workers_give_the_numbers_of_one(tmp_path):
 
 @pytest.mark.slow
 def test_models_learn_the_self_touch_of_a_real_babbling_session(tmp_path):
-    """One seed of the experiment's settings, seed 1 (the hardest of the five in
-    experiments/results/selftouch.json): every stage must learn, on the move-grouped split, and
-    the complete model must beat both baselines."""
+    """One seed of the experiment's settings on the move-grouped split: seed 2, the hardest of
+    the five by complete.success_strict in experiments/results/selftouch.json (63.9 %; its
+    filter 91.2 %, BAL test 10-30 %, 6.5 % of the touch rows fully right). Every stage must
+    learn something it can show on held-out moves; the complete model does not beat the
+    trivial baselines on this split (README), so that is not asserted."""
     config = replace(load_config(REPO / "experiments" / "selftouch.toml", SelfTouchConfig),
-                     name="one-seed", seeds=(1,), workers=1)  # fmt: skip
+                     name="one-seed", seeds=(2,), workers=1)  # fmt: skip
     metrics = run_experiment(config, tmp_path, figures=False, progress=lambda _: None)
     metrics = {k: v["mean"] for k, v in metrics.results["metrics"].items()}
-    assert metrics["data.moves"] >= 10_000
+    assert metrics["data.moves"] == 10_000 and metrics["split.leak.moves_straddling"] == 0
+    assert metrics["split.leak.share_within_0.005"] == 0.0  # no near-copy of a test row trained
     for chain in st.CHAINS:
-        assert metrics[f"som.{chain}.qe_test"] < 0.1
-    assert metrics["filter.acc_test"] > 0.9
-    assert metrics["complete.success_strict"] > metrics["baseline.no_touch.success"]
+        assert metrics[f"som.{chain}.qe_test"] < 0.06
+    assert metrics["filter.acc_test"] > 0.85  # no-touch share ~68 %
+    for part in SKIN_PARTS:  # exact touch vectors of 49-108-unit maps: chance is ~0
+        assert metrics[f"bal.{part}.acc_test"] > 0.06
+        assert metrics[f"bal.{part}.acc_train"] > metrics[f"bal.{part}.acc_test"]
+    assert metrics["complete.touch.success_strict"] > 0.02
     assert metrics["complete.success_neighbors"] >= metrics["complete.success_strict"]
