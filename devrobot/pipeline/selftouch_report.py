@@ -423,9 +423,10 @@ def write_experiment_report(
         f"Seeds took {results['seconds_seeds']:.0f} s of wall time in all (mean "
         f"{seconds.get('mean', 0):.0f} s per seed: babbling, dataset, training, evaluation).",
         "",
-        "Complete model: filter → SOMs → BAL associators, scored against the MRF-SOM code of "
-        "the real touch (see `devrobot/pipeline/selftouch.py` for the exact reading of the "
-        "thesis).",
+        "Complete model: filter → SOMs → BAL associators, scored against the real touched "
+        "chips (an MRF-SOM winner whose mask does not hold the touch is an error), on test "
+        "moves held out from training, next to two trivial baselines on the same rows (see "
+        "`devrobot/pipeline/selftouch.py` for the exact reading of the thesis).",
         "",
         _targets_section(results["targets"]),
         "## Tables",
