@@ -42,6 +42,24 @@ in an input neighbour graph (the slight overlap at region borders of the thesis)
 The blocks: ``b_r = round(sqrt(k))`` rows by ``ceil(k / b_r)`` columns of blocks, rows and
 columns of neurons split as evenly as possible, blocks visited in snake order (left to right,
 then right to left, ...), so consecutive regions get adjacent blocks.
+
+Training runs in a numba kernel (``_mrf_epoch_kernel``, one call per epoch) when numba is
+importable, else in the numpy reference loop (``_mrf_epoch_reference``, one sample at a time,
+every weight row renormalized by ``np.linalg.norm`` after every update). Both give bit-identical
+weights and winners on the same seed, because the kernel does the same float64 operations in
+the same order:
+
+- score: sequential sum over the active inputs in index order, ``acc += w[u, a] * x[a]``,
+  starting from 0 (``active_scores``; not a BLAS dot product, whose order depends on the CPU);
+- winner: first maximum over the (covering) neurons, as ``np.argmax``;
+- update: ``w + (alpha h) x`` on the active inputs of the mask (``* m`` is exact);
+- norm: ``sqrt(0 + pairwise_sum(w * w))`` over the whole row, numpy's pairwise summation of
+  ``np.add.reduce`` rebuilt step by step (8 lanes per block of <= 128 values, halves split
+  at a multiple of 8), then ``w / norm`` on the mask (outside it w = 0 and 0 / norm = 0).
+
+It skips only work whose result it knows: a weight the update leaves bit-for-bit the same (a
+gain below half an ulp) is not rewritten, and a row that did not change since its computed
+norm was exactly 1.0 is neither summed nor divided again (dividing by 1.0 is exact).
 """
 
 from __future__ import annotations
@@ -55,9 +73,19 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from devrobot.data.synthetic_touch import chip_adjacency, region_of_chip
-from devrobot.models.som import SOM, grid_adjacency, grid_positions
+from devrobot.models.som import HAVE_NUMBA, SOM, grid_adjacency, grid_positions
 
-__all__ = ["MRFSOM", "active_scores", "border_adjacency", "touches_to_csr", "winner_scores"]
+if HAVE_NUMBA:
+    from numba import njit
+
+__all__ = [
+    "HAVE_NUMBA",
+    "MRFSOM",
+    "active_scores",
+    "border_adjacency",
+    "touches_to_csr",
+    "winner_scores",
+]
 
 _BUILTIN = {"quadrants": ("forearm", (12, 9)), "fingers_palm": ("hand", (7, 7))}
 _N_FINGERTIPS = 5
@@ -93,20 +121,36 @@ def touches_to_csr(active, n_features: int) -> sparse.csr_matrix:
 
 
 def _as_csr(X) -> sparse.csr_matrix:
-    """Dense array or scipy sparse matrix -> canonical CSR float64 (explicit zeros dropped)."""
+    """Dense array or scipy sparse matrix -> canonical CSR float64 (sorted indices, duplicate
+    entries summed, explicit zeros dropped)."""
     csr = sparse.csr_matrix(X, dtype=np.float64, copy=True)
+    csr.sum_duplicates()
     csr.eliminate_zeros()
-    csr.sort_indices()
     return csr
 
 
-def active_scores(weights: np.ndarray, active: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """(n_units,) w_i . x from the active inputs of one sample: ``W[:, active] @ x[active]``.
+def _csr_arrays(csr: sparse.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(indptr, indices, data) as int64, int64, float64 contiguous arrays (one kernel type)."""
+    return (
+        np.ascontiguousarray(csr.indptr, dtype=np.int64),
+        np.ascontiguousarray(csr.indices, dtype=np.int64),
+        np.ascontiguousarray(csr.data, dtype=np.float64),
+    )
 
-    The one scoring routine of the module (training and ``winner_scores``); for a binary x it
-    is ``W[:, active].sum(axis=1)`` as a product with ones. Cost: n_units x len(active).
+
+def active_scores(weights: np.ndarray, active: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(n_units,) w_i . x from the active inputs of one sample.
+
+    The one scoring rule of the module (training, ``winner_scores``, and the compiled kernels,
+    which do the same operations): a sequential sum over the active inputs in the given
+    order, starting from 0, ``s_i = (((0 + w_i,a0 x_a0) + w_i,a1 x_a1) + ...)``, so the result
+    does not depend on the BLAS build. Cost: n_units x len(active).
     """
-    return weights[:, active] @ values
+    weights = np.asarray(weights, dtype=np.float64)
+    scores = np.zeros(weights.shape[0])
+    for a, v in zip(np.asarray(active).tolist(), np.asarray(values, dtype=np.float64).tolist()):
+        scores += weights[:, a] * v  # s_i += w_i,a x_a   (winner score, SPEC 6.2)
+    return scores
 
 
 def _restrict(scores: np.ndarray, masks_active: np.ndarray) -> np.ndarray:
@@ -117,22 +161,454 @@ def _restrict(scores: np.ndarray, masks_active: np.ndarray) -> np.ndarray:
     return np.where(covering, scores, -np.inf)
 
 
+def _scores_numpy(weights, indptr, indices, data, out) -> None:
+    """``winner_scores`` row by row with ``active_scores`` (the fallback of ``_scores_kernel``)."""
+    for s in range(out.shape[0]):
+        lo, hi = indptr[s], indptr[s + 1]
+        if hi > lo:
+            out[s] = active_scores(weights, indices[lo:hi], data[lo:hi])
+
+
+def _mrf_epoch_reference(weights, masks, indptr, indices, data, order, alpha, table, strict):
+    """One training epoch in numpy, in place: the reference loop (``_mrf_epoch_kernel`` gives
+    bit-identical weights). Every update renormalizes every row (``np.linalg.norm``)."""
+    mask_f = masks.astype(np.float64)
+    for s in order:
+        active = indices[indptr[s] : indptr[s + 1]]
+        values = data[indptr[s] : indptr[s + 1]]
+        if active.size == 0:
+            continue  # an empty touch has no winner and teaches nothing
+        # i* = argmax_i w_i . x over the active inputs (weights are stored masked)
+        scores = active_scores(weights, active, values)
+        if strict:
+            scores = _restrict(scores, masks[:, active])
+        winner = int(np.argmax(scores))
+        # w_i <- normalize((w_i + alpha h(i*, i) x) * m_i); only active columns change
+        gain = alpha * table[winner]
+        weights[:, active] += gain[:, None] * values[None, :]
+        weights[:, active] *= mask_f[:, active]
+        weights /= np.linalg.norm(weights, axis=1, keepdims=True)
+
+
+def _pairwise_program(n: int) -> np.ndarray:
+    """numpy's pairwise summation tree of n values as a postfix program, (k, 2) int64 rows:
+    (lo, length) sums a block of <= 128 values, (-1, -1) adds the two sums before it.
+
+    numpy (``pairwise_sum`` behind ``np.add.reduce``): n <= 128 is one block; a longer run
+    splits at n2 = n // 2 rounded down to a multiple of 8 and adds the two halves' sums.
+    """
+    program: list[tuple[int, int]] = []
+
+    def visit(lo: int, length: int) -> None:
+        if length <= 128:
+            program.append((lo, length))
+            return
+        half = length // 2
+        half -= half % 8
+        visit(lo, half)
+        visit(lo + half, length - half)
+        program.append((-1, -1))
+
+    visit(0, int(n))
+    return np.array(program, dtype=np.int64).reshape(-1, 2)
+
+
+_LANES = 8  # numpy's pairwise summation: 8 accumulators per block of <= 128 values
+
+
+def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
+    """The kernel's storage of the weights: per row, only its mask's inputs, laid out so
+    that the squared norm is summed in numpy's order, 8 lanes at a time.
+
+    ``np.add.reduce(w * w)`` over a row (``_pairwise_program``) sums every leaf block (lo, n)
+    in 8 lanes: lane j = inputs lo + j, lo + j + 8, ... below the last multiple of 8, each
+    lane summed in that order; it combines the lanes as ((l0 + l1) + (l2 + l3)) + ((l4 + l5)
+    + (l6 + l7)) and then adds the block's remaining inputs (its tail; n < 8: all of them,
+    from 0) one by one. Inputs outside the mask hold 0 and adding 0 is exact, so a lane is the
+    sum over its masked inputs only. A block is stored as vectors of 8 slots, slot j of
+    vector k holding the k-th masked input of lane j (0 where the lane has fewer), so that its
+    lane sums are one running vector sum; the vectors of all blocks come first, then the
+    masked inputs of every block's tail.
+
+    Keys: ``mask_id`` (n_units,) index of each row's mask among the distinct masks;
+    ``slot_of`` (n_masks, n_features) slot of a masked input, -1 outside the mask;
+    ``source`` (n_masks, width) input of each slot (-1: a padding zero);
+    ``length`` (n_masks,) slots in use; ``bounds`` (n_masks, n_blocks, 4) per leaf block its
+    vector slots [0]:[1] and tail slots [2]:[3]; ``block_of`` (n_masks, width) block of each
+    slot; ``starts`` (n_masks, width // 8 + 1) 1 where vector k is its block's first,
+    ``vblock`` the block of vector k; ``program`` the pairwise tree.
+    """
+    n_features = masks.shape[1]
+    program = _pairwise_program(n_features)
+    leaves = program[program[:, 0] >= 0].tolist()
+    distinct, mask_id = np.unique(masks, axis=0, return_inverse=True)
+    n_masks = distinct.shape[0]
+    bounds = np.zeros((n_masks, len(leaves), 4), dtype=np.int64)
+    sources = []
+    for m in range(n_masks):
+        vectors: list[int] = []
+        tails: list[list[int]] = []
+        for b, (lo, n) in enumerate(leaves):
+            stop = lo + n - n % _LANES if n >= _LANES else lo
+            lanes = [[i for i in range(lo + j, stop, _LANES) if distinct[m, i]] for j in range(8)]
+            bounds[m, b, 0] = len(vectors)
+            for k in range(max(len(lane) for lane in lanes)):
+                vectors += [lane[k] if k < len(lane) else -1 for lane in lanes]
+            bounds[m, b, 1] = len(vectors)
+            tails.append([i for i in range(stop, lo + n) if distinct[m, i]])
+        source = list(vectors)
+        for b, tail in enumerate(tails):
+            bounds[m, b, 2] = len(source)
+            source += tail
+            bounds[m, b, 3] = len(source)
+        sources.append(source)
+    width = max(-(-max(len(src) for src in sources) // _LANES) * _LANES, _LANES)  # >= 8
+    source_arr = np.full((n_masks, width), -1, dtype=np.int64)
+    slot_of = np.full((n_masks, n_features), -1, dtype=np.int64)
+    block_of = np.zeros((n_masks, width), dtype=np.int64)
+    starts = np.zeros((n_masks, width // _LANES + 1), dtype=np.int8)
+    vblock = np.zeros((n_masks, width // _LANES + 1), dtype=np.int64)
+    for m, src in enumerate(sources):
+        source_arr[m, : len(src)] = src
+        used = np.flatnonzero(source_arr[m] >= 0)
+        slot_of[m, source_arr[m, used]] = used
+        for b in range(len(leaves)):
+            block_of[m, bounds[m, b, 0] : bounds[m, b, 1]] = b
+            block_of[m, bounds[m, b, 2] : bounds[m, b, 3]] = b
+            if bounds[m, b, 1] > bounds[m, b, 0]:
+                starts[m, bounds[m, b, 0] // _LANES] = 1
+                vblock[m, bounds[m, b, 0] // _LANES : bounds[m, b, 1] // _LANES] = b
+    return {
+        "mask_id": np.ascontiguousarray(mask_id.ravel(), dtype=np.int64),
+        "slot_of": slot_of,
+        "source": source_arr,
+        "length": np.array([len(src) for src in sources], dtype=np.int64),
+        "bounds": bounds,
+        "block_of": block_of,
+        "starts": starts,
+        "vblock": vblock,
+        "program": program,
+    }
+
+
+def _combine_plan(program: np.ndarray) -> np.ndarray:
+    """The adds of ``_pairwise_program`` as (n_adds, 3) rows (dst, left, right) over a
+    scratch of block sums: leaves are 0..n_blocks-1 in order, add i writes n_blocks + i."""
+    n_blocks = int(np.sum(program[:, 0] >= 0))
+    stack: list[int] = []
+    plan = []
+    leaf = 0
+    for lo, _ in program.tolist():
+        if lo >= 0:
+            stack.append(leaf)
+            leaf += 1
+        else:
+            right, left = stack.pop(), stack.pop()
+            plan.append((n_blocks + len(plan), left, right))
+            stack.append(plan[-1][0])
+    return np.array(plan, dtype=np.int64).reshape(-1, 3)
+
+
+# The division w / n of a row by its norm is done as multiplications, correctly rounded
+# (Markstein's theorem: with y = RN(1 / n) and q within 1 ulp of w / n, the residual w - n q
+# is exact and RN(q + (w - n q) y) = RN(w / n)); two fused multiply-adds make q faithful, two
+# more round it. It needs no residual to underflow: w = 0 or w >= 2^-960, n in
+# [2^-500, 2^500]; a row outside that is divided by true division. Tests check it against
+# ``/`` bit for bit.
+_TINY = 2.0**-960
+_NORM_RANGE = (2.0**-500, 2.0**500)
+
+if HAVE_NUMBA:
+    from llvmlite import ir as _ir
+    from numba.core import cgutils as _cgutils
+    from numba.core import types as _types
+    from numba.extending import intrinsic as _intrinsic
+
+    _F64 = _ir.DoubleType()
+    _V8 = _ir.VectorType(_F64, _LANES)  # the 8 lanes of numpy's pairwise sum as one vector
+    _I64 = _ir.IntType(64)
+
+    def _splat(builder, value):
+        vector = _ir.Constant(_V8, _ir.Undefined)
+        for lane in range(_LANES):
+            vector = builder.insert_element(vector, value, _ir.Constant(_ir.IntType(32), lane))
+        return vector
+
+    def _element_pointer(context, builder, array_type, array, indices):
+        array = context.make_array(array_type)(context, builder, array)
+        shape = _cgutils.unpack_tuple(builder, array.shape)
+        strides = _cgutils.unpack_tuple(builder, array.strides)
+        return _cgutils.get_item_pointer2(
+            context, builder, array.data, shape, strides, array_type.layout, indices
+        )
+
+    def _sweep_ir(context, builder, signature, args, divide):
+        """IR of ``_sweep`` / ``_divide_sweep``: one pass over the vectors first..stop of
+        compact row u (first: a block's first vector), with running lane sums of squares
+        restarted at each block's first vector (``starts``) and stored, after every
+        vector, as the lane sums of its block (``vblock``): lanes[u, b] ends as block b's 8
+        lane sums, each summed in numpy's order. With ``divide`` each vector is first
+        replaced by v / n, from y = 1 / n and 4 fused multiply-adds (comment above).
+        Returns whether a (final) value lies in (0, 2^-960)."""
+        compact_t, _, lanes_t, starts_t, vblock_t = signature.args[:5]
+        compact, u, lanes, starts, vblock, m, first, stop = args[:8]
+        zero_i = _ir.Constant(_I64, 0)
+        eight = _ir.Constant(_I64, _LANES)
+        row = _element_pointer(context, builder, compact_t, compact, [u, zero_i])
+        out = _element_pointer(context, builder, lanes_t, lanes, [u, zero_i, zero_i])
+        flags = _element_pointer(context, builder, starts_t, starts, [m, zero_i])
+        blocks = _element_pointer(context, builder, vblock_t, vblock, [m, zero_i])
+        if divide:
+            fma = _cgutils.get_or_insert_function(
+                builder.module, _ir.FunctionType(_V8, [_V8, _V8, _V8]), "llvm.fma.v8f64"
+            )
+            neg_norm = _splat(builder, builder.fneg(args[8]))
+            inverse = _splat(builder, args[9])
+        zero = _ir.Constant(_V8, [0.0] * _LANES)
+        tiny = _ir.Constant(_V8, [_TINY] * _LANES)
+        bits = _ir.VectorType(_ir.IntType(1), _LANES)
+        start = builder.block
+        head = builder.append_basic_block("sweep.head")
+        body = builder.append_basic_block("sweep.body")
+        done = builder.append_basic_block("sweep.done")
+        builder.branch(head)
+        builder.position_at_end(head)
+        k = builder.phi(_I64)
+        acc = builder.phi(_V8)
+        small = builder.phi(bits)
+        k.add_incoming(first, start)
+        acc.add_incoming(zero, start)
+        small.add_incoming(_ir.Constant(bits, [0] * _LANES), start)
+        builder.cbranch(builder.icmp_signed("<", k, stop), body, done)
+        builder.position_at_end(body)
+        pointer = builder.bitcast(builder.gep(row, [k]), _V8.as_pointer())
+        v = builder.load(pointer, align=8)
+        if divide:
+            q = builder.fmul(v, inverse)
+            q = builder.call(fma, [builder.call(fma, [neg_norm, q, v]), inverse, q])
+            q = builder.call(fma, [builder.call(fma, [neg_norm, q, v]), inverse, q])
+            builder.store(q, pointer, align=8)
+            v = q
+        vector = builder.udiv(k, eight)
+        new_block = builder.load(builder.gep(flags, [vector]))
+        restart = builder.icmp_unsigned("!=", new_block, _ir.Constant(new_block.type, 0))
+        acc_next = builder.fadd(builder.select(restart, zero, acc), builder.fmul(v, v))
+        block = builder.load(builder.gep(blocks, [vector]))
+        target = builder.gep(out, [builder.mul(block, eight)])
+        builder.store(acc_next, builder.bitcast(target, _V8.as_pointer()), align=8)
+        in_range = builder.and_(
+            builder.fcmp_ordered(">", v, zero), builder.fcmp_ordered("<", v, tiny)
+        )
+        k.add_incoming(builder.add(k, eight), body)
+        acc.add_incoming(acc_next, body)
+        small.add_incoming(builder.or_(small, in_range), body)
+        builder.branch(head)
+        builder.position_at_end(done)
+        mask = builder.bitcast(small, _ir.IntType(_LANES))
+        return builder.icmp_unsigned("!=", mask, _ir.Constant(_ir.IntType(_LANES), 0))
+
+    @_intrinsic
+    def _sweep(typingctx, compact, u, lanes, starts, vblock, m, first, stop):  # pragma: no cover
+        """Lane sums of the blocks of compact[u, first:stop] into lanes[u] (``_sweep_ir``)."""
+        signature = _types.boolean(compact, u, lanes, starts, vblock, m, first, stop)
+        return signature, lambda c, bld, sig, args: _sweep_ir(c, bld, sig, args, False)
+
+    @_intrinsic
+    def _divide_sweep(typingctx, compact, u, lanes, starts, vblock, m, first, stop, norm, inv):
+        """compact[u, first:stop] /= norm (correctly rounded), then ``_sweep``."""  # noqa
+        signature = _types.boolean(compact, u, lanes, starts, vblock, m, first, stop, norm, inv)
+        return signature, lambda c, bld, sig, args: _sweep_ir(c, bld, sig, args, True)
+
+    @njit(cache=True, inline="always")
+    def _row_norm(compact, lanes, u, bounds, m, plan, sums):  # pragma: no cover - compiled
+        """||w_u|| = sqrt(0 + pairwise sum of w_u^2): per block its lane sums combined as
+        ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)), plus its tail one by one; the
+        blocks combined as ``plan``."""
+        for b in range(bounds.shape[1]):
+            res = 0.0
+            if bounds[m, b, 1] > bounds[m, b, 0]:
+                res = ((lanes[u, b, 0] + lanes[u, b, 1]) + (lanes[u, b, 2] + lanes[u, b, 3])) + (
+                    (lanes[u, b, 4] + lanes[u, b, 5]) + (lanes[u, b, 6] + lanes[u, b, 7])
+                )
+            for k in range(bounds[m, b, 2], bounds[m, b, 3]):
+                res += compact[u, k] * compact[u, k]
+            sums[b] = res
+        top = 0
+        for q in range(plan.shape[0]):
+            top = plan[q, 0]
+            sums[top] = sums[plan[q, 1]] + sums[plan[q, 2]]
+        return np.sqrt(0.0 + sums[top])
+
+    @njit(cache=True, inline="always")
+    def _refresh_row(compact, lanes, u, starts, vblock, bounds, m, length, norm):  # noqa
+        """compact[u] / norm on every slot, each value correctly rounded (norm = 1.0: no
+        division), and its lane sums; returns whether a slot now holds a value in
+        (0, 2^-960), for which the next division must be a true one."""
+        vectors = bounds[m, -1, 1]
+        if norm == 1.0:
+            small = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
+        elif norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]:
+            small = _divide_sweep(
+                compact, u, lanes, starts, vblock, m, 0, vectors, norm, 1.0 / norm
+            )
+            for k in range(vectors, length):
+                compact[u, k] = compact[u, k] / norm
+        else:
+            for k in range(length):
+                compact[u, k] = compact[u, k] / norm
+            small = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
+        for k in range(vectors, length):
+            small |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+        return small
+
+    @njit(cache=True)
+    def _mrf_init_kernel(
+        compact, lanes, norms, small, mask_id, starts, vblock, bounds, length, plan
+    ):  # pragma: no cover - compiled
+        """Lane sums, norms and small-value flags of every compact row."""
+        sums = np.empty(bounds.shape[1] + plan.shape[0])
+        for u in range(compact.shape[0]):
+            m = mask_id[u]
+            small[u] = _refresh_row(compact, lanes, u, starts, vblock, bounds, m, length[m], 1.0)
+            norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
+
+    @njit(cache=True)
+    def _scores_kernel(weights, indptr, indices, data, out):  # pragma: no cover - compiled
+        n_units = weights.shape[0]
+        for s in range(out.shape[0]):
+            for u in range(n_units):
+                acc = 0.0
+                for p in range(indptr[s], indptr[s + 1]):
+                    acc += weights[u, indices[p]] * data[p]  # s_i += w_i,a x_a
+                out[s, u] = acc
+
+    @njit(cache=True)
+    def _mrf_epoch_kernel(
+        compact,
+        lanes,
+        norms,
+        small,
+        mask_id,
+        slot_of,
+        block_of,
+        starts,
+        vblock,
+        bounds,
+        length,
+        plan,
+        indptr,
+        indices,
+        data,
+        order,
+        alpha,
+        table,
+        strict,
+    ):  # pragma: no cover - compiled
+        """One epoch on the compact rows (``_compact_layout``), in place, bit-identical to
+        ``_mrf_epoch_reference``; returns -1, or the first row whose norm is not a positive
+        finite number (training stops there).
+
+        ``norms[u]``: the norm numpy would compute for row u as it is now (kept up to date,
+        across epochs too), so a row that did not change and whose norm is exactly 1.0 needs
+        no work: dividing by 1.0 is exact. ``lanes[u]``: its lane sums per block.
+        ``small[u]``: row u holds a value in
+        (0, 2^-960) (its next division is a true one).
+        """
+        n_units = compact.shape[0]
+        n_masks = slot_of.shape[0]
+        n_blocks = bounds.shape[1]
+        max_active = 1
+        for s in range(indptr.shape[0] - 1):
+            max_active = max(max_active, indptr[s + 1] - indptr[s])
+        slots = np.empty((n_masks, max_active), dtype=np.int64)
+        covers = np.empty(n_masks, dtype=np.bool_)  # mask m holds every active input
+        sees = np.empty(n_masks, dtype=np.bool_)  # mask m holds some active input
+        dirty = np.zeros(n_blocks, dtype=np.bool_)  # a vector slot of block b changed
+        sums = np.empty(n_blocks + plan.shape[0])
+        for t in range(order.shape[0]):
+            lo = indptr[order[t]]
+            n_active = indptr[order[t] + 1] - lo
+            if n_active == 0:
+                continue  # an empty touch has no winner and teaches nothing
+            any_covering = False
+            for m in range(n_masks):
+                covers[m] = True
+                sees[m] = False
+                for k in range(n_active):
+                    slots[m, k] = slot_of[m, indices[lo + k]]
+                    if slots[m, k] < 0:
+                        covers[m] = False
+                    else:
+                        sees[m] = True
+                any_covering = any_covering or covers[m]
+            restrict = strict and any_covering
+            # i* = argmax_i w_i . x over the active inputs (first maximum, as np.argmax);
+            # inputs outside a mask hold 0 and add exactly 0 to the sum
+            best = -1
+            best_score = 0.0
+            for u in range(n_units):
+                m = mask_id[u]
+                if restrict and not covers[m]:
+                    continue
+                acc = 0.0
+                for k in range(n_active):
+                    if slots[m, k] >= 0:
+                        acc += compact[u, slots[m, k]] * data[lo + k]
+                if best < 0 or acc > best_score:
+                    best = u
+                    best_score = acc
+            for u in range(n_units):
+                m = mask_id[u]
+                # w_u <- (w_u + alpha h(i*, u) x) * m_u on the active inputs of its mask
+                gain = alpha * table[best, u]
+                changed = False
+                for k in range(n_active if sees[m] else 0):
+                    slot = slots[m, k]
+                    if slot >= 0:
+                        old = compact[u, slot]
+                        new = old + gain * data[lo + k]
+                        if new != old:
+                            compact[u, slot] = new
+                            changed = True
+                            small[u] |= new < _TINY
+                            b = block_of[m, slot]
+                            dirty[b] |= slot < bounds[m, b, 1]  # a vector slot
+                if changed:
+                    for b in range(n_blocks):
+                        if dirty[b]:
+                            first, stop = bounds[m, b, 0], bounds[m, b, 1]
+                            _sweep(compact, u, lanes, starts, vblock, m, first, stop)
+                            dirty[b] = False
+                    norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
+                norm = norms[u]
+                if norm == 1.0:
+                    continue  # w_u / 1.0 == w_u
+                if not (norm > 0.0 and norm < np.inf):
+                    return u
+                # w_u <- w_u / ||w_u||, then the norm numpy would compute next
+                if small[u]:  # true division
+                    for k in range(length[m]):
+                        compact[u, k] = compact[u, k] / norm
+                    norm = 1.0
+                small[u] = _refresh_row(
+                    compact, lanes, u, starts, vblock, bounds, m, length[m], norm
+                )
+                norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
+        return -1
+
+
 def winner_scores(weights: np.ndarray, X) -> np.ndarray:
     """(n_samples, n_units) scores w_i . x from the active inputs only (see module doc).
 
     ``X``: dense (n_samples, n_features) or scipy sparse (e.g. from ``touches_to_csr``); the
-    same touches give identical scores in either form.
+    same touches give identical scores in either form, with or without numba.
     """
-    weights = np.asarray(weights, dtype=np.float64)
+    weights = np.ascontiguousarray(weights, dtype=np.float64)
     csr = _as_csr(X)
     if csr.shape[1] != weights.shape[1]:
         raise ValueError(f"X has {csr.shape[1]} features, weights {weights.shape[1]}")
     out = np.zeros((csr.shape[0], weights.shape[0]))
-    indptr, indices, data = csr.indptr, csr.indices, csr.data
-    for s in range(csr.shape[0]):
-        lo, hi = indptr[s], indptr[s + 1]
-        if hi > lo:
-            out[s] = active_scores(weights, indices[lo:hi], data[lo:hi])
+    (_scores_kernel if HAVE_NUMBA else _scores_numpy)(weights, *_csr_arrays(csr), out)
     return out
 
 
@@ -306,8 +782,24 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         return masks, neuron_region
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, X, y=None):
-        """Build the masks, initialize the weights and train for ``epochs``; returns self."""
+    def fit(self, X, y=None, progress=None):
+        """Build the masks, initialize the weights and train for ``epochs``; returns self.
+
+        ``progress``: optional callable, called as ``progress(epoch, epochs)`` after each
+        epoch (epoch = 1..epochs), between the kernel calls, never inside the sample loop; it
+        does not change the result. Training runs compiled when numba is there (module doc).
+        """
+        return self._fit(X, progress, compiled=HAVE_NUMBA)
+
+    def _fit(self, X, progress=None, compiled=True):
+        """``fit`` with the loop chosen: ``compiled=True`` the numba kernel (needs numba),
+        False the numpy reference loop. Both give bit-identical weights."""
+        if progress is not None and not callable(progress):
+            raise TypeError(
+                f"progress must be a callable (epoch, epochs) or None, got {progress!r}"
+            )
+        if compiled and not HAVE_NUMBA:
+            raise RuntimeError("compiled=True needs numba, which is not importable")
         helper = self._som_helper()
         X = validate_data(self, X, accept_sparse="csr", dtype=np.float64, ensure_min_samples=1)
         X_csr = _as_csr(X)
@@ -326,26 +818,45 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         sigma_start = max(grid_shape) / 2.0 if self.sigma_start is None else float(self.sigma_start)
         alphas = helper._decay(float(self.alpha_start), float(self.alpha_end))
         sigmas = helper._decay(sigma_start, float(self.sigma_end))
-        mask_f = masks.astype(np.float64)
-        indptr, indices, data = X_csr.indptr, X_csr.indices, X_csr.data
+        indptr, indices, data = _csr_arrays(X_csr)
+        strict = bool(self.strict_masks)
+        if compiled:
+            layout = _compact_layout(masks)
+            rows = np.arange(n_units)[:, None]
+            source = layout["source"][layout["mask_id"]]  # (n_units, width) input of each slot
+            used = source >= 0
+            compact = np.where(used, weights[rows, np.maximum(source, 0)], 0.0)
+            lanes = np.zeros((n_units, layout["bounds"].shape[1], _LANES))
+            norms = np.zeros(n_units)
+            small = np.zeros(n_units, dtype=np.bool_)
+            plan = _combine_plan(layout["program"])
+            state = (compact, lanes, norms, small, layout["mask_id"])
+            shape = (layout["starts"], layout["vblock"], layout["bounds"], layout["length"], plan)
+            _mrf_init_kernel(*state, *shape)
         for epoch in range(self.epochs):
-            table = helper._neighbourhood_table(sigmas[epoch])
+            table = np.ascontiguousarray(helper._neighbourhood_table(sigmas[epoch]))
             alpha = float(alphas[epoch])
-            for s in rng.permutation(X_csr.shape[0]):
-                active = indices[indptr[s] : indptr[s + 1]]
-                values = data[indptr[s] : indptr[s + 1]]
-                if active.size == 0:
-                    continue  # an empty touch has no winner and teaches nothing
-                # i* = argmax_i w_i . x over the active inputs (weights are stored masked)
-                scores = active_scores(weights, active, values)
-                if self.strict_masks:
-                    scores = _restrict(scores, masks[:, active])
-                winner = int(np.argmax(scores))
-                # w_i <- normalize((w_i + alpha h(i*, i) x) * m_i); only active columns change
-                gain = alpha * table[winner]
-                weights[:, active] += gain[:, None] * values[None, :]
-                weights[:, active] *= mask_f[:, active]
-                weights /= np.linalg.norm(weights, axis=1, keepdims=True)
+            order = rng.permutation(X_csr.shape[0])
+            if compiled:
+                failed = _mrf_epoch_kernel(
+                    *state[:4], layout["mask_id"], layout["slot_of"], layout["block_of"], *shape,
+                    indptr, indices, data, order, alpha, table, strict,
+                )  # fmt: skip
+            else:
+                _mrf_epoch_reference(weights, masks, indptr, indices, data, order, alpha, table,
+                                     strict)  # fmt: skip
+                bad = ~np.isfinite(weights).all(axis=1)
+                failed = int(np.argmax(bad)) if bad.any() else -1
+            if failed >= 0:
+                raise ValueError(
+                    f"MRF-SOM training diverged in epoch {epoch + 1}: weight row {failed} has no "
+                    "finite positive norm (inputs too large?)"
+                )
+            if progress is not None:
+                progress(epoch + 1, self.epochs)
+        if compiled:
+            weights = np.zeros((n_units, n_features))
+            weights[np.broadcast_to(rows, source.shape)[used], source[used]] = compact[used]
 
         self.grid_positions_ = helper.grid_positions_
         self.alphas_ = alphas
