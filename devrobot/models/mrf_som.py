@@ -419,58 +419,18 @@ if HAVE_NUMBA:
         signature = _types.boolean(compact, u, lanes, starts, vblock, m, first, stop, norm, inv)
         return signature, lambda c, bld, sig, args: _sweep_ir(c, bld, sig, args, True)
 
-    @njit(cache=True, inline="always")
-    def _row_norm(compact, lanes, u, bounds, m, plan, sums):  # pragma: no cover - compiled
-        """||w_u|| = sqrt(0 + pairwise sum of w_u^2): per block its lane sums combined as
-        ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)), plus its tail one by one; the
-        blocks combined as ``plan``."""
-        for b in range(bounds.shape[1]):
-            res = 0.0
-            if bounds[m, b, 1] > bounds[m, b, 0]:
-                res = ((lanes[u, b, 0] + lanes[u, b, 1]) + (lanes[u, b, 2] + lanes[u, b, 3])) + (
-                    (lanes[u, b, 4] + lanes[u, b, 5]) + (lanes[u, b, 6] + lanes[u, b, 7])
-                )
-            for k in range(bounds[m, b, 2], bounds[m, b, 3]):
-                res += compact[u, k] * compact[u, k]
-            sums[b] = res
-        top = 0
-        for q in range(plan.shape[0]):
-            top = plan[q, 0]
-            sums[top] = sums[plan[q, 1]] + sums[plan[q, 2]]
-        return np.sqrt(0.0 + sums[top])
-
-    @njit(cache=True, inline="always")
-    def _refresh_row(compact, lanes, u, starts, vblock, bounds, m, length, norm):  # noqa
-        """compact[u] / norm on every slot, each value correctly rounded (norm = 1.0: no
-        division), and its lane sums; returns whether a slot now holds a value in
-        (0, 2^-960), for which the next division must be a true one."""
-        vectors = bounds[m, -1, 1]
-        if norm == 1.0:
-            small = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
-        elif norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]:
-            small = _divide_sweep(
-                compact, u, lanes, starts, vblock, m, 0, vectors, norm, 1.0 / norm
-            )
-            for k in range(vectors, length):
-                compact[u, k] = compact[u, k] / norm
-        else:
-            for k in range(length):
-                compact[u, k] = compact[u, k] / norm
-            small = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
-        for k in range(vectors, length):
-            small |= compact[u, k] > 0.0 and compact[u, k] < _TINY
-        return small
-
     @njit(cache=True)
     def _mrf_init_kernel(
         compact, lanes, norms, small, mask_id, starts, vblock, bounds, length, plan
     ):  # pragma: no cover - compiled
-        """Lane sums, norms and small-value flags of every compact row."""
-        sums = np.empty(bounds.shape[1] + plan.shape[0])
+        """Lane sums and small-value flags of every compact row; norms -1: not known yet
+        (the epoch kernel computes them when it first needs them)."""
         for u in range(compact.shape[0]):
             m = mask_id[u]
-            small[u] = _refresh_row(compact, lanes, u, starts, vblock, bounds, m, length[m], 1.0)
-            norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
+            small[u] = _sweep(compact, u, lanes, starts, vblock, m, 0, bounds[m, -1, 1])
+            for k in range(bounds[m, -1, 1], length[m]):
+                small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+            norms[u] = -1.0
 
     @njit(cache=True)
     def _scores_kernel(weights, indptr, indices, data, out):  # pragma: no cover - compiled
@@ -510,7 +470,8 @@ if HAVE_NUMBA:
 
         ``norms[u]``: the norm numpy would compute for row u as it is now (kept up to date,
         across epochs too), so a row that did not change and whose norm is exactly 1.0 needs
-        no work: dividing by 1.0 is exact. ``lanes[u]``: its lane sums per block.
+        no work: dividing by 1.0 is exact (-1: not known yet). ``lanes[u, b]``: the 8 lane
+        sums of block b.
         ``small[u]``: row u holds a value in
         (0, 2^-960) (its next division is a true one).
         """
@@ -579,21 +540,52 @@ if HAVE_NUMBA:
                             first, stop = bounds[m, b, 0], bounds[m, b, 1]
                             _sweep(compact, u, lanes, starts, vblock, m, first, stop)
                             dirty[b] = False
-                    norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
-                norm = norms[u]
-                if norm == 1.0:
-                    continue  # w_u / 1.0 == w_u
-                if not (norm > 0.0 and norm < np.inf):
-                    return u
-                # w_u <- w_u / ||w_u||, then the norm numpy would compute next
-                if small[u]:  # true division
-                    for k in range(length[m]):
-                        compact[u, k] = compact[u, k] / norm
-                    norm = 1.0
-                small[u] = _refresh_row(
-                    compact, lanes, u, starts, vblock, bounds, m, length[m], norm
-                )
-                norms[u] = _row_norm(compact, lanes, u, bounds, m, plan, sums)
+                # at most twice: the norm of the (changed) row, the division, the norm of the
+                # result (written out here: numba's inlining would add reference counting)
+                stale = changed or norms[u] < 0.0
+                for step in range(2):
+                    if stale:
+                        # ||w_u|| = sqrt(0 + pairwise sum of w_u^2): per block its lane sums
+                        # ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)) and its tail one
+                        # by one, the blocks added as ``plan``
+                        for b in range(n_blocks):
+                            res = 0.0
+                            if bounds[m, b, 1] > bounds[m, b, 0]:
+                                res = (
+                                    (lanes[u, b, 0] + lanes[u, b, 1])
+                                    + (lanes[u, b, 2] + lanes[u, b, 3])
+                                ) + (
+                                    (lanes[u, b, 4] + lanes[u, b, 5])
+                                    + (lanes[u, b, 6] + lanes[u, b, 7])
+                                )
+                            for k in range(bounds[m, b, 2], bounds[m, b, 3]):
+                                res += compact[u, k] * compact[u, k]
+                            sums[b] = res
+                        top = 0
+                        for q in range(plan.shape[0]):
+                            top = plan[q, 0]
+                            sums[top] = sums[plan[q, 1]] + sums[plan[q, 2]]
+                        norms[u] = np.sqrt(0.0 + sums[top])
+                    norm = norms[u]
+                    if step == 1 or norm == 1.0:
+                        break  # w_u / 1.0 == w_u
+                    if not (norm > 0.0 and norm < np.inf):
+                        return u
+                    # w_u <- w_u / ||w_u||
+                    vectors = bounds[m, -1, 1]
+                    if small[u] or not (norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]):
+                        for k in range(length[m]):
+                            compact[u, k] = compact[u, k] / norm
+                        small[u] = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
+                    else:
+                        small[u] = _divide_sweep(
+                            compact, u, lanes, starts, vblock, m, 0, vectors, norm, 1.0 / norm
+                        )
+                        for k in range(vectors, length[m]):
+                            compact[u, k] = compact[u, k] / norm
+                    for k in range(vectors, length[m]):
+                        small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+                    stale = True
         return -1
 
 
