@@ -235,8 +235,7 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
     ``source`` (n_masks, width) input of each slot (-1: a padding zero);
     ``length`` (n_masks,) slots in use; ``bounds`` (n_masks, n_blocks, 4) per leaf block its
     vector slots [0]:[1] and tail slots [2]:[3]; ``block_of`` (n_masks, width) block of each
-    slot; ``starts`` (n_masks, width // 8 + 1) 1 where vector k is its block's first,
-    ``vblock`` the block of vector k; ``program`` the pairwise tree.
+    slot; ``program`` the pairwise tree.
     """
     n_features = masks.shape[1]
     program = _pairwise_program(n_features)
@@ -266,8 +265,6 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
     source_arr = np.full((n_masks, width), -1, dtype=np.int64)
     slot_of = np.full((n_masks, n_features), -1, dtype=np.int64)
     block_of = np.zeros((n_masks, width), dtype=np.int64)
-    starts = np.zeros((n_masks, width // _LANES + 1), dtype=np.int8)
-    vblock = np.zeros((n_masks, width // _LANES + 1), dtype=np.int64)
     for m, src in enumerate(sources):
         source_arr[m, : len(src)] = src
         used = np.flatnonzero(source_arr[m] >= 0)
@@ -275,9 +272,6 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
         for b in range(len(leaves)):
             block_of[m, bounds[m, b, 0] : bounds[m, b, 1]] = b
             block_of[m, bounds[m, b, 2] : bounds[m, b, 3]] = b
-            if bounds[m, b, 1] > bounds[m, b, 0]:
-                starts[m, bounds[m, b, 0] // _LANES] = 1
-                vblock[m, bounds[m, b, 0] // _LANES : bounds[m, b, 1] // _LANES] = b
     return {
         "mask_id": np.ascontiguousarray(mask_id.ravel(), dtype=np.int64),
         "slot_of": slot_of,
@@ -285,8 +279,6 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
         "length": np.array([len(src) for src in sources], dtype=np.int64),
         "bounds": bounds,
         "block_of": block_of,
-        "starts": starts,
-        "vblock": vblock,
         "program": program,
     }
 
@@ -342,35 +334,31 @@ if HAVE_NUMBA:
             context, builder, array.data, shape, strides, array_type.layout, indices
         )
 
-    def _sweep_ir(context, builder, signature, args, divide):
-        """IR of ``_sweep`` / ``_divide_sweep``: one pass over the vectors first..stop of
-        compact row u (first: a block's first vector), with running lane sums of squares
-        restarted at each block's first vector (``starts``) and stored, after every
-        vector, as the lane sums of its block (``vblock``): lanes[u, b] ends as block b's 8
-        lane sums, each summed in numpy's order. With ``divide`` each vector is first
-        replaced by v / n, from y = 1 / n and 4 fused multiply-adds (comment above).
-        Returns whether a (final) value lies in (0, 2^-960)."""
-        compact_t, _, lanes_t, starts_t, vblock_t = signature.args[:5]
-        compact, u, lanes, starts, vblock, m, first, stop = args[:8]
+    def _block_ir(context, builder, signature, args, divide):
+        """IR of ``_block_lanes`` / ``_divide_block_lanes``: one pass over the vectors
+        first..stop of compact row u (one block), lanes[u, b] = the sum over its vectors of
+        v * v (one vector add per vector, each lane summed in numpy's order). With
+        ``divide`` each vector is first replaced by v / n, from y = 1 / n and 4 fused
+        multiply-adds (comment above). Returns whether a (final) value lies in
+        (0, 2^-960)."""
+        compact_t, _, lanes_t = signature.args[:3]
+        compact, u, lanes, b, first, stop = args[:6]
         zero_i = _ir.Constant(_I64, 0)
         eight = _ir.Constant(_I64, _LANES)
         row = _element_pointer(context, builder, compact_t, compact, [u, zero_i])
-        out = _element_pointer(context, builder, lanes_t, lanes, [u, zero_i, zero_i])
-        flags = _element_pointer(context, builder, starts_t, starts, [m, zero_i])
-        blocks = _element_pointer(context, builder, vblock_t, vblock, [m, zero_i])
         if divide:
             fma = _cgutils.get_or_insert_function(
                 builder.module, _ir.FunctionType(_V8, [_V8, _V8, _V8]), "llvm.fma.v8f64"
             )
-            neg_norm = _splat(builder, builder.fneg(args[8]))
-            inverse = _splat(builder, args[9])
+            neg_norm = _splat(builder, builder.fneg(args[6]))
+            inverse = _splat(builder, args[7])
         zero = _ir.Constant(_V8, [0.0] * _LANES)
         tiny = _ir.Constant(_V8, [_TINY] * _LANES)
         bits = _ir.VectorType(_ir.IntType(1), _LANES)
         start = builder.block
-        head = builder.append_basic_block("sweep.head")
-        body = builder.append_basic_block("sweep.body")
-        done = builder.append_basic_block("sweep.done")
+        head = builder.append_basic_block("block.head")
+        body = builder.append_basic_block("block.body")
+        done = builder.append_basic_block("block.done")
         builder.branch(head)
         builder.position_at_end(head)
         k = builder.phi(_I64)
@@ -389,45 +377,42 @@ if HAVE_NUMBA:
             q = builder.call(fma, [builder.call(fma, [neg_norm, q, v]), inverse, q])
             builder.store(q, pointer, align=8)
             v = q
-        vector = builder.udiv(k, eight)
-        new_block = builder.load(builder.gep(flags, [vector]))
-        restart = builder.icmp_unsigned("!=", new_block, _ir.Constant(new_block.type, 0))
-        acc_next = builder.fadd(builder.select(restart, zero, acc), builder.fmul(v, v))
-        block = builder.load(builder.gep(blocks, [vector]))
-        target = builder.gep(out, [builder.mul(block, eight)])
-        builder.store(acc_next, builder.bitcast(target, _V8.as_pointer()), align=8)
         in_range = builder.and_(
             builder.fcmp_ordered(">", v, zero), builder.fcmp_ordered("<", v, tiny)
         )
         k.add_incoming(builder.add(k, eight), body)
-        acc.add_incoming(acc_next, body)
+        acc.add_incoming(builder.fadd(acc, builder.fmul(v, v)), body)
         small.add_incoming(builder.or_(small, in_range), body)
         builder.branch(head)
         builder.position_at_end(done)
+        out = _element_pointer(context, builder, lanes_t, lanes, [u, b, zero_i])
+        builder.store(acc, builder.bitcast(out, _V8.as_pointer()), align=8)
         mask = builder.bitcast(small, _ir.IntType(_LANES))
         return builder.icmp_unsigned("!=", mask, _ir.Constant(_ir.IntType(_LANES), 0))
 
     @_intrinsic
-    def _sweep(typingctx, compact, u, lanes, starts, vblock, m, first, stop):  # pragma: no cover
-        """Lane sums of the blocks of compact[u, first:stop] into lanes[u] (``_sweep_ir``)."""
-        signature = _types.boolean(compact, u, lanes, starts, vblock, m, first, stop)
-        return signature, lambda c, bld, sig, args: _sweep_ir(c, bld, sig, args, False)
+    def _block_lanes(typingctx, compact, u, lanes, b, first, stop):  # pragma: no cover
+        """lanes[u, b] = lane sums of squares of the vectors compact[u, first:stop]."""
+        signature = _types.boolean(compact, u, lanes, b, first, stop)
+        return signature, lambda c, bld, sig, args: _block_ir(c, bld, sig, args, False)
 
     @_intrinsic
-    def _divide_sweep(typingctx, compact, u, lanes, starts, vblock, m, first, stop, norm, inv):
-        """compact[u, first:stop] /= norm (correctly rounded), then ``_sweep``."""  # noqa
-        signature = _types.boolean(compact, u, lanes, starts, vblock, m, first, stop, norm, inv)
-        return signature, lambda c, bld, sig, args: _sweep_ir(c, bld, sig, args, True)
+    def _divide_block_lanes(typingctx, compact, u, lanes, b, first, stop, norm, inverse):
+        """compact[u, first:stop] /= norm (correctly rounded), then ``_block_lanes``."""  # noqa
+        signature = _types.boolean(compact, u, lanes, b, first, stop, norm, inverse)
+        return signature, lambda c, bld, sig, args: _block_ir(c, bld, sig, args, True)
 
     @njit(cache=True)
     def _mrf_init_kernel(
-        compact, lanes, norms, small, mask_id, starts, vblock, bounds, length, plan
+        compact, lanes, norms, small, mask_id, bounds, length, plan
     ):  # pragma: no cover - compiled
         """Lane sums and small-value flags of every compact row; norms -1: not known yet
         (the epoch kernel computes them when it first needs them)."""
         for u in range(compact.shape[0]):
             m = mask_id[u]
-            small[u] = _sweep(compact, u, lanes, starts, vblock, m, 0, bounds[m, -1, 1])
+            small[u] = False
+            for b in range(bounds.shape[1]):
+                small[u] |= _block_lanes(compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1])
             for k in range(bounds[m, -1, 1], length[m]):
                 small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
             norms[u] = -1.0
@@ -451,8 +436,6 @@ if HAVE_NUMBA:
         mask_id,
         slot_of,
         block_of,
-        starts,
-        vblock,
         bounds,
         length,
         plan,
@@ -538,7 +521,7 @@ if HAVE_NUMBA:
                     for b in range(n_blocks):
                         if dirty[b]:
                             first, stop = bounds[m, b, 0], bounds[m, b, 1]
-                            _sweep(compact, u, lanes, starts, vblock, m, first, stop)
+                            _block_lanes(compact, u, lanes, b, first, stop)
                             dirty[b] = False
                 # at most twice: the norm of the (changed) row, the division, the norm of the
                 # result (written out here: numba's inlining would add reference counting)
@@ -576,11 +559,25 @@ if HAVE_NUMBA:
                     if small[u] or not (norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]):
                         for k in range(length[m]):
                             compact[u, k] = compact[u, k] / norm
-                        small[u] = _sweep(compact, u, lanes, starts, vblock, m, 0, vectors)
+                        small[u] = False
+                        for b in range(n_blocks):
+                            small[u] |= _block_lanes(
+                                compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1]
+                            )
                     else:
-                        small[u] = _divide_sweep(
-                            compact, u, lanes, starts, vblock, m, 0, vectors, norm, 1.0 / norm
-                        )
+                        inverse = 1.0 / norm
+                        small[u] = False
+                        for b in range(n_blocks):
+                            small[u] |= _divide_block_lanes(
+                                compact,
+                                u,
+                                lanes,
+                                b,
+                                bounds[m, b, 0],
+                                bounds[m, b, 1],
+                                norm,
+                                inverse,
+                            )
                         for k in range(vectors, length[m]):
                             compact[u, k] = compact[u, k] / norm
                     for k in range(vectors, length[m]):
@@ -823,7 +820,7 @@ class MRFSOM(TransformerMixin, BaseEstimator):
             small = np.zeros(n_units, dtype=np.bool_)
             plan = _combine_plan(layout["program"])
             state = (compact, lanes, norms, small, layout["mask_id"])
-            shape = (layout["starts"], layout["vblock"], layout["bounds"], layout["length"], plan)
+            shape = (layout["bounds"], layout["length"], plan)
             _mrf_init_kernel(*state, *shape)
         for epoch in range(self.epochs):
             table = np.ascontiguousarray(helper._neighbourhood_table(sigmas[epoch]))
