@@ -235,7 +235,8 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
     ``source`` (n_masks, width) input of each slot (-1: a padding zero);
     ``length`` (n_masks,) slots in use; ``bounds`` (n_masks, n_blocks, 4) per leaf block its
     vector slots [0]:[1] and tail slots [2]:[3]; ``block_of`` (n_masks, width) block of each
-    slot; ``program`` the pairwise tree.
+    vector slot (n_blocks for a tail slot: tails need no lane sums); ``program`` the pairwise
+    tree.
     """
     n_features = masks.shape[1]
     program = _pairwise_program(n_features)
@@ -271,7 +272,7 @@ def _compact_layout(masks: np.ndarray) -> dict[str, np.ndarray]:
         slot_of[m, source_arr[m, used]] = used
         for b in range(len(leaves)):
             block_of[m, bounds[m, b, 0] : bounds[m, b, 1]] = b
-            block_of[m, bounds[m, b, 2] : bounds[m, b, 3]] = b
+            block_of[m, bounds[m, b, 2] : bounds[m, b, 3]] = len(leaves)
     return {
         "mask_id": np.ascontiguousarray(mask_id.ravel(), dtype=np.int64),
         "slot_of": slot_of,
@@ -467,7 +468,7 @@ if HAVE_NUMBA:
         slots = np.empty((n_masks, max_active), dtype=np.int64)
         covers = np.empty(n_masks, dtype=np.bool_)  # mask m holds every active input
         sees = np.empty(n_masks, dtype=np.bool_)  # mask m holds some active input
-        dirty = np.zeros(n_blocks, dtype=np.bool_)  # a vector slot of block b changed
+        dirty = np.zeros(n_blocks + 1, dtype=np.bool_)  # a vector slot of block b changed
         sums = np.empty(n_blocks + plan.shape[0])
         for t in range(order.shape[0]):
             lo = indptr[order[t]]
@@ -506,23 +507,25 @@ if HAVE_NUMBA:
                 # w_u <- (w_u + alpha h(i*, u) x) * m_u on the active inputs of its mask
                 gain = alpha * table[best, u]
                 changed = False
+                tiny = False
                 for k in range(n_active if sees[m] else 0):
                     slot = slots[m, k]
-                    if slot >= 0:
+                    if slot >= 0:  # (branch-free below: whether a weight changes is random)
                         old = compact[u, slot]
                         new = old + gain * data[lo + k]
-                        if new != old:
-                            compact[u, slot] = new
-                            changed = True
-                            small[u] |= new < _TINY
-                            b = block_of[m, slot]
-                            dirty[b] |= slot < bounds[m, b, 1]  # a vector slot
+                        compact[u, slot] = new
+                        differs = new != old
+                        changed |= differs
+                        dirty[block_of[m, slot]] |= differs
+                        tiny |= (new > 0.0) & (new < _TINY)
+                small[u] |= tiny
                 if changed:
                     for b in range(n_blocks):
                         if dirty[b]:
                             first, stop = bounds[m, b, 0], bounds[m, b, 1]
                             _block_lanes(compact, u, lanes, b, first, stop)
                             dirty[b] = False
+                    dirty[n_blocks] = False
                 # at most twice: the norm of the (changed) row, the division, the norm of the
                 # result (written out here: numba's inlining would add reference counting)
                 stale = changed or norms[u] < 0.0
