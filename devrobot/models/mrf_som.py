@@ -16,10 +16,11 @@ inverse schedule). Weights are stored already masked (w_i = w_i * m_i holds afte
 initialization and after every update), so ``(w_i * m_i) . x = w_i . x``.
 
 Sparse inputs. Touch vectors are binary with few ones, so the score of a sample is computed
-from its active inputs only: ``scores = W[:, active] @ x[active]``, which for binary x is
-``W[:, active].sum(axis=1)``. ``active_scores`` is the one routine that does it, in training
-and in ``winner_scores`` (dense array or scipy sparse matrix, read row by row as CSR; binary
-touches given as active-index lists go through ``touches_to_csr``), so every input form gives
+from its active inputs only: s_i = sum over the active inputs a of w_i,a x_a, summed one
+input after the other in index order (``active_scores``; for binary x the sum of
+``W[:, active]``). The same rule, in numpy or compiled, serves training and
+``winner_scores`` (dense array or scipy sparse matrix, read row by row as CSR; binary touches
+given as active-index lists go through ``touches_to_csr``), so every input form gives
 identical numbers at a cost proportional to the active inputs times the number of neurons.
 
 Masks (``regions``). The map is cut into rectangular blocks of neurons, one per region, and a
@@ -44,22 +45,25 @@ columns of neurons split as evenly as possible, blocks visited in snake order (l
 then right to left, ...), so consecutive regions get adjacent blocks.
 
 Training runs in a numba kernel (``_mrf_epoch_kernel``, one call per epoch) when numba is
-importable, else in the numpy reference loop (``_mrf_epoch_reference``, one sample at a time,
-every weight row renormalized by ``np.linalg.norm`` after every update). Both give bit-identical
-weights and winners on the same seed, because the kernel does the same float64 operations in
-the same order:
+importable, else in the numpy reference loop (``_mrf_epoch_reference``: one sample at a time,
+every weight row renormalized by ``np.linalg.norm`` after every update; ``_fit(X,
+compiled=False)`` runs it with numba too). Both give bit-identical weights and winners on the
+same seed, because the kernel does the same float64 operations in the same order:
 
-- score: sequential sum over the active inputs in index order, ``acc += w[u, a] * x[a]``,
-  starting from 0 (``active_scores``; not a BLAS dot product, whose order depends on the CPU);
+- score: the sequential sum above, starting from 0 (not a BLAS dot product, whose order
+  depends on the CPU's kernel);
 - winner: first maximum over the (covering) neurons, as ``np.argmax``;
 - update: ``w + (alpha h) x`` on the active inputs of the mask (``* m`` is exact);
-- norm: ``sqrt(0 + pairwise_sum(w * w))`` over the whole row, numpy's pairwise summation of
-  ``np.add.reduce`` rebuilt step by step (8 lanes per block of <= 128 values, halves split
-  at a multiple of 8), then ``w / norm`` on the mask (outside it w = 0 and 0 / norm = 0).
+- norm: ``sqrt(0 + pairwise_sum(w * w))`` over the whole row, the pairwise summation of
+  ``np.add.reduce`` rebuilt (``_pairwise_program``: 8 lanes per block of <= 128 values, a
+  longer run split at a multiple of 8), on rows stored compactly (``_compact_layout``: only
+  the mask's inputs, as vectors of the 8 lanes; outside the mask w = 0 and adding 0 is exact);
+- division: ``w / norm`` correctly rounded on every stored slot (see ``_TINY``).
 
-It skips only work whose result it knows: a weight the update leaves bit-for-bit the same (a
-gain below half an ulp) is not rewritten, and a row that did not change since its computed
-norm was exactly 1.0 is neither summed nor divided again (dividing by 1.0 is exact).
+It skips only work whose result it knows: a row the update leaves bit-for-bit the same (gains
+below half an ulp) and whose computed norm is exactly 1.0 is neither summed nor divided
+(dividing by 1.0 is exact). On the 400-input skin of ``devrobot bench som`` (8 x 8 hexagonal
+map, 3 x 3 touches) it does ~5 us per update against ~110 us for the reference loop.
 """
 
 from __future__ import annotations
@@ -302,14 +306,15 @@ def _combine_plan(program: np.ndarray) -> np.ndarray:
     return np.array(plan, dtype=np.int64).reshape(-1, 3)
 
 
-# The division w / n of a row by its norm is done as multiplications, correctly rounded
-# (Markstein's theorem: with y = RN(1 / n) and q within 1 ulp of w / n, the residual w - n q
-# is exact and RN(q + (w - n q) y) = RN(w / n)); two fused multiply-adds make q faithful, two
-# more round it. It needs no residual to underflow: w = 0 or w >= 2^-960, n in
-# [2^-500, 2^500]; a row outside that is divided by true division. Tests check it against
-# ``/`` bit for bit.
-_TINY = 2.0**-960
-_NORM_RANGE = (2.0**-500, 2.0**500)
+# The division w / n of a row by its norm is done with multiplications and fused
+# multiply-adds, correctly rounded, so bit-identical to ``w / n`` and ~10 % faster than a
+# vector division here (Markstein's theorem: with y = RN(1 / n) and q within 1 ulp of w / n,
+# the residual w - n q is exact and RN(q + (w - n q) y) = RN(w / n)). q = RN(w y) can be 1.5
+# ulp off, so one such step (2 FMAs) makes it faithful and a second one rounds it. The
+# theorem needs nothing to underflow: every value 0 or >= 2^-900 and n in [2^-20, 2^20];
+# a row outside that (``small``) is divided by true division. Tests check it against ``/``.
+_TINY = 2.0**-900
+_NORM_RANGE = (2.0**-20, 2.0**20)
 
 if HAVE_NUMBA:
     from llvmlite import ir as _ir
@@ -340,8 +345,7 @@ if HAVE_NUMBA:
         first..stop of compact row u (one block), lanes[u, b] = the sum over its vectors of
         v * v (one vector add per vector, each lane summed in numpy's order). With
         ``divide`` each vector is first replaced by v / n, from y = 1 / n and 4 fused
-        multiply-adds (comment above). Returns whether a (final) value lies in
-        (0, 2^-960)."""
+        multiply-adds (comment above). Returns whether a (final) value lies in (0, _TINY)."""
         compact_t, _, lanes_t = signature.args[:3]
         compact, u, lanes, b, first, stop = args[:6]
         zero_i = _ir.Constant(_I64, 0)
@@ -404,9 +408,7 @@ if HAVE_NUMBA:
         return signature, lambda c, bld, sig, args: _block_ir(c, bld, sig, args, True)
 
     @njit(cache=True)
-    def _mrf_init_kernel(
-        compact, lanes, norms, small, mask_id, bounds, length, plan
-    ):  # pragma: no cover - compiled
+    def _mrf_init_kernel(compact, lanes, norms, small, mask_id, bounds, length):  # pragma: no cover
         """Lane sums and small-value flags of every compact row; norms -1: not known yet
         (the epoch kernel computes them when it first needs them)."""
         for u in range(compact.shape[0]):
@@ -455,9 +457,8 @@ if HAVE_NUMBA:
         ``norms[u]``: the norm numpy would compute for row u as it is now (kept up to date,
         across epochs too), so a row that did not change and whose norm is exactly 1.0 needs
         no work: dividing by 1.0 is exact (-1: not known yet). ``lanes[u, b]``: the 8 lane
-        sums of block b.
-        ``small[u]``: row u holds a value in
-        (0, 2^-960) (its next division is a true one).
+        sums of block b. ``small[u]``: row u holds a value in (0, _TINY), so its next
+        division is a true one.
         """
         n_units = compact.shape[0]
         n_masks = slot_of.shape[0]
@@ -571,15 +572,9 @@ if HAVE_NUMBA:
                         inverse = 1.0 / norm
                         small[u] = False
                         for b in range(n_blocks):
+                            first, stop = bounds[m, b, 0], bounds[m, b, 1]
                             small[u] |= _divide_block_lanes(
-                                compact,
-                                u,
-                                lanes,
-                                b,
-                                bounds[m, b, 0],
-                                bounds[m, b, 1],
-                                norm,
-                                inverse,
+                                compact, u, lanes, b, first, stop, norm, inverse
                             )
                         for k in range(vectors, length[m]):
                             compact[u, k] = compact[u, k] / norm
@@ -814,26 +809,25 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         strict = bool(self.strict_masks)
         if compiled:
             layout = _compact_layout(masks)
+            mask_id, bounds, length = layout["mask_id"], layout["bounds"], layout["length"]
             rows = np.arange(n_units)[:, None]
-            source = layout["source"][layout["mask_id"]]  # (n_units, width) input of each slot
+            source = layout["source"][mask_id]  # (n_units, width) input of each slot
             used = source >= 0
             compact = np.where(used, weights[rows, np.maximum(source, 0)], 0.0)
-            lanes = np.zeros((n_units, layout["bounds"].shape[1], _LANES))
+            lanes = np.zeros((n_units, bounds.shape[1], _LANES))
             norms = np.zeros(n_units)
             small = np.zeros(n_units, dtype=np.bool_)
-            plan = _combine_plan(layout["program"])
-            state = (compact, lanes, norms, small, layout["mask_id"])
-            shape = (layout["bounds"], layout["length"], plan)
-            _mrf_init_kernel(*state, *shape)
+            state = (compact, lanes, norms, small)  # changed in place, epoch after epoch
+            kernel_layout = (mask_id, layout["slot_of"], layout["block_of"], bounds, length,
+                             _combine_plan(layout["program"]))  # fmt: skip
+            _mrf_init_kernel(*state, mask_id, bounds, length)
         for epoch in range(self.epochs):
             table = np.ascontiguousarray(helper._neighbourhood_table(sigmas[epoch]))
             alpha = float(alphas[epoch])
             order = rng.permutation(X_csr.shape[0])
             if compiled:
-                failed = _mrf_epoch_kernel(
-                    *state[:4], layout["mask_id"], layout["slot_of"], layout["block_of"], *shape,
-                    indptr, indices, data, order, alpha, table, strict,
-                )  # fmt: skip
+                failed = _mrf_epoch_kernel(*state, *kernel_layout, indptr, indices, data, order,
+                                           alpha, table, strict)  # fmt: skip
             else:
                 _mrf_epoch_reference(weights, masks, indptr, indices, data, order, alpha, table,
                                      strict)  # fmt: skip
