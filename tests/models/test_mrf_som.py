@@ -15,6 +15,7 @@ from devrobot.data.synthetic_touch import (
 )
 from devrobot.icub import CHIP_SLOTS
 from devrobot.models.mrf_som import (
+    HAVE_NUMBA,
     MRFSOM,
     _neuron_blocks,
     active_scores,
@@ -225,3 +226,239 @@ def test_invalid_inputs():
         MRFSOM(regions="fingers_palm", epochs=1).fit(-synthetic_touches("hand").astype(float))
     with pytest.raises(ValueError):
         synthetic_touches("foot")
+
+
+# ------------------------------------------------------------------ compiled training kernel
+def _grid_skin(side: int, n: int, seed: int, touch: int = 3, values: str = "binary"):
+    """n random touch x touch squares on a side x side taxel grid (CSR), its 4 quadrant
+    regions and its 8-neighbour taxel graph; ``values="graded"``: activations in (0, 2]."""
+    rng = np.random.default_rng(seed)
+    r = rng.integers(0, side - touch + 1, n)
+    c = rng.integers(0, side - touch + 1, n)
+    dr, dc = np.divmod(np.arange(touch * touch), touch)
+    cols = ((r[:, None] + dr) * side + c[:, None] + dc).ravel()
+    data = np.ones(cols.size) if values == "binary" else rng.uniform(0.05, 2.0, cols.size)
+    X = sparse.csr_matrix((data, cols, np.arange(0, cols.size + 1, touch * touch)),
+                          shape=(n, side * side))  # fmt: skip
+    g = np.arange(side * side).reshape(side, side)
+    h = side // 2
+    regions = {"a": g[:h, :h].ravel(), "b": g[:h, h:].ravel(), "c": g[h:, h:].ravel(),
+               "d": g[h:, :h].ravel()}  # fmt: skip
+    i, j = np.divmod(np.arange(side * side), side)
+    adjacency = (np.abs(i[:, None] - i[None]) <= 1) & (np.abs(j[:, None] - j[None]) <= 1)
+    np.fill_diagonal(adjacency, False)
+    return X, regions, adjacency
+
+
+def _both(X, **params):
+    """(compiled, reference) fits of the same estimator on the same data."""
+    compiled = MRFSOM(**params)._fit(X, compiled=True)
+    reference = MRFSOM(**params)._fit(X, compiled=False)
+    return compiled, reference
+
+
+def _assert_identical(compiled, reference, X):
+    assert np.array_equal(compiled.weights_, reference.weights_)  # bit for bit
+    assert np.array_equal(compiled.predict(X), reference.predict(X))
+    assert np.array_equal(compiled.masks_, reference.masks_)
+
+
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not importable")
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("topology", ["rectangular", "hexagonal"])
+@pytest.mark.parametrize("kind, regions", PARTS)
+def test_compiled_kernel_is_bit_identical_to_the_reference_loop(kind, regions, topology, seed):
+    touches = synthetic_touches(kind, sizes=(1, 2, 3, 4))
+    for X in (touches, sparse.csr_matrix(touches)):  # dense and sparse input
+        compiled, reference = _both(X, regions=regions, topology=topology, epochs=6,
+                                    random_state=seed)  # fmt: skip
+        _assert_identical(compiled, reference, touches)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    "side, topology, options",
+    [
+        (20, "hexagonal", {}),  # 400 inputs: 4 pairwise blocks, no tails
+        (11, "rectangular", {"neighborhood": "discrete"}),  # 121 inputs: one block, a tail
+        (13, "hexagonal", {"strict_masks": False, "schedule": "linear"}),  # 169: 2 blocks
+    ],
+)
+def test_compiled_kernel_on_taxel_grids(side, topology, options):
+    X, regions, adjacency = _grid_skin(side, 400, seed=side)
+    compiled, reference = _both(X, grid=(6, 6), regions=regions, adjacency=adjacency,
+                                topology=topology, epochs=3, random_state=4, **options)  # fmt: skip
+    _assert_identical(compiled, reference, X)
+    # graded (non-binary) activations, dense input
+    Xg, _, _ = _grid_skin(side, 300, seed=side + 1, values="graded")
+    compiled, reference = _both(Xg.toarray(), grid=(6, 6), regions=regions, adjacency=adjacency,
+                                topology=topology, epochs=2, random_state=5, **options)  # fmt: skip
+    _assert_identical(compiled, reference, Xg)
+
+
+@needs_numba
+@pytest.mark.parametrize("n_features", [5, 9, 23, 130])
+def test_compiled_kernel_any_width(n_features):
+    # random sparse activations, two overlapping regions, some inputs never active
+    rng = np.random.default_rng(n_features)
+    X = (rng.random((150, n_features)) < 3.0 / n_features) * rng.uniform(
+        0.1, 1.0, (150, n_features)
+    )
+    X[:, -1] = 0.0
+    half = n_features // 2
+    regions = {"low": range(0, half + 1), "high": range(half, n_features)}
+    compiled, reference = _both(X, grid=(3, 4), regions=regions, overlap=0, epochs=4,
+                                random_state=1)  # fmt: skip
+    _assert_identical(compiled, reference, X)
+
+
+@needs_numba
+def test_multiply_add_division_is_correctly_rounded():
+    from numba import njit
+
+    from devrobot.models.mrf_som import _divide_block_lanes
+
+    @njit
+    def divide(rows, norms, lanes):
+        for u in range(rows.shape[0]):
+            _divide_block_lanes(rows, u, lanes, 0, 0, rows.shape[1], norms[u], 1.0 / norms[u])
+
+    rng = np.random.default_rng(0)
+    rows = rng.random((4000, 64)) * 2.0 ** rng.integers(-40, 3, (4000, 64))
+    rows[::7] = np.nextafter(1.0, 0.0) * 2.0 ** rng.integers(-5, 5, (1, 64))  # just below 2^k
+    norms = np.concatenate([
+        1.0 + rng.integers(-8, 9, 2000) * 2.0**-52,  # a few ulps from 1 (the usual case)
+        rng.uniform(0.5, 4.0, 1000), 2.0 ** rng.uniform(-19, 19, 1000),
+    ])  # fmt: skip
+    expected = rows / norms[:, None]
+    got = rows.copy()
+    divide(got, norms, np.zeros((4000, 1, 8)))
+    assert np.array_equal(got, expected)
+
+
+@needs_numba
+def test_rows_with_tiny_values_use_true_division():
+    # weights near 2^-1000 (far below the multiply-add division's range): one epoch of the
+    # kernel from such a state equals the reference loop from the same state
+    from devrobot.models import mrf_som
+
+    X, regions, adjacency = _grid_skin(8, 60, seed=3)
+    model = MRFSOM(grid=(4, 4), regions=regions, adjacency=adjacency, epochs=1, random_state=0)
+    model._fit(X, compiled=False)
+    weights = model.weights_.copy()
+    weights[model.masks_ & (np.arange(64) % 5 == 0)] = 2.0**-1000
+    weights /= np.linalg.norm(weights, axis=1, keepdims=True)
+    csr = mrf_som._as_csr(X)
+    indptr, indices, data = mrf_som._csr_arrays(csr)
+    order = np.random.default_rng(1).permutation(csr.shape[0])
+    table = MRFSOM(grid=(4, 4))._som_helper()._neighbourhood_table(1.0)
+    reference = weights.copy()
+    mrf_som._mrf_epoch_reference(reference, model.masks_, indptr, indices, data, order, 0.3,
+                                 table, True)  # fmt: skip
+    layout = mrf_som._compact_layout(model.masks_)
+    source = layout["source"][layout["mask_id"]]
+    used = source >= 0
+    rows = np.arange(16)[:, None]
+    compact = np.where(used, weights[rows, np.maximum(source, 0)], 0.0)
+    lanes = np.zeros((16, layout["bounds"].shape[1], 8))
+    norms, small = np.zeros(16), np.zeros(16, dtype=bool)
+    mrf_som._mrf_init_kernel(compact, lanes, norms, small, layout["mask_id"], layout["bounds"],
+                             layout["length"])  # fmt: skip
+    assert small.any()
+    failed = mrf_som._mrf_epoch_kernel(
+        compact, lanes, norms, small, layout["mask_id"], layout["slot_of"], layout["block_of"],
+        layout["bounds"], layout["length"], mrf_som._combine_plan(layout["program"]), indptr,
+        indices, data, order, 0.3, table, True,
+    )  # fmt: skip
+    assert failed == -1
+    got = np.zeros_like(weights)
+    got[np.broadcast_to(rows, source.shape)[used], source[used]] = compact[used]
+    assert np.array_equal(got, reference)
+
+
+def test_pairwise_program_matches_numpy_sums():
+    from devrobot.models.mrf_som import _combine_plan, _pairwise_program
+
+    rng = np.random.default_rng(0)
+    for n in (1, 7, 8, 9, 23, 128, 129, 300, 400, 1000, 5000):
+        program = _pairwise_program(n)
+        leaves = program[program[:, 0] >= 0]
+        assert leaves[:, 1].sum() == n and (leaves[:, 1] <= 128).all()
+        x = rng.random(n) * (rng.random(n) < 0.5)
+        sums = []
+        for lo, length in leaves:  # numpy's block sum: 8 lanes, combined, then the tail
+            block = x[lo : lo + length]
+            if length < 8:
+                total = 0.0
+                for v in block:
+                    total += v
+            else:
+                lanes = list(block[:8])
+                stop = length - length % 8
+                for i in range(8, stop, 8):
+                    lanes = [lanes[j] + block[i + j] for j in range(8)]
+                total = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + (
+                    (lanes[4] + lanes[5]) + (lanes[6] + lanes[7])
+                )
+                for v in block[stop:]:
+                    total += v
+            sums.append(total)
+        for dst, left, right in _combine_plan(program):
+            sums.append(sums[left] + sums[right])
+            assert dst == len(sums) - 1
+        assert sums[-1] == np.add.reduce(x)  # bit for bit
+
+
+def test_progress_hook_per_epoch_and_result_unchanged():
+    touches = synthetic_touches("hand")
+    calls = []
+    with_hook = MRFSOM(regions="fingers_palm", epochs=4, random_state=3).fit(
+        touches, progress=lambda epoch, epochs: calls.append((epoch, epochs))
+    )
+    without = MRFSOM(regions="fingers_palm", epochs=4, random_state=3).fit(touches)
+    assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert np.array_equal(with_hook.weights_, without.weights_)
+    with pytest.raises(TypeError, match="progress"):
+        MRFSOM(regions="fingers_palm", epochs=1).fit(touches, progress="yes")
+
+
+def test_parameters_and_model_file_unchanged(tmp_path):
+    from devrobot.models import load_model, save_model
+
+    # the constructor's parameters (and so the model file's "params") are the same as before
+    assert set(MRFSOM().get_params()) == {
+        "grid", "regions", "overlap", "adjacency", "topology", "neighborhood", "alpha_start",
+        "alpha_end", "sigma_start", "sigma_end", "schedule", "epochs", "strict_masks",
+        "random_state",
+    }  # fmt: skip
+    touches = synthetic_touches("forearm")
+    model = MRFSOM(regions="quadrants", grid=(4, 3), epochs=3, random_state=0).fit(touches)
+    path = save_model(tmp_path / "mrf.npz", model, {"seed": 0})
+    loaded, metadata = load_model(path, MRFSOM)
+    assert metadata["seed"] == 0
+    assert np.array_equal(loaded.weights_, model.weights_)
+    assert np.array_equal(loaded.predict(touches), model.predict(touches))
+    assert loaded.region_names_ == model.region_names_
+
+
+def test_reference_scores_are_the_blas_product_up_to_rounding():
+    rng = np.random.default_rng(5)
+    weights = rng.random((30, 40))
+    active = np.array([3, 7, 8, 20, 39])
+    values = rng.random(5)
+    np.testing.assert_allclose(active_scores(weights, active, values),
+                               weights[:, active] @ values, rtol=1e-14)  # fmt: skip
+    expected = np.zeros(30)
+    for a, v in zip(active, values):
+        expected = expected + weights[:, a] * v
+    assert np.array_equal(active_scores(weights, active, values), expected)
+
+
+def test_duplicate_sparse_entries_are_summed():
+    X = sparse.csr_matrix((np.array([0.5, 0.5, 1.0]), np.array([2, 2, 4]), np.array([0, 2, 3])),
+                          shape=(2, 9))  # fmt: skip
+    model = MRFSOM(regions="fingers_palm", epochs=2, random_state=0).fit(synthetic_touches("hand"))
+    np.testing.assert_array_equal(model.transform(X), model.transform(X.toarray()))
