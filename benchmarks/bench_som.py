@@ -1,4 +1,5 @@
-"""SOM training speed side by side with the peers (minisom 2.3.6, somoclu 1.7.6), as ratios.
+"""SOM training speed side by side with the peers (minisom 2.3.6, somoclu 1.7.6, our MRF-SOM
+reference loop), as ratios.
 
 Run: ``python benchmarks/bench_som.py [--json] [--quick] [--no-peer]``.
 
@@ -14,6 +15,10 @@ A thin wrapper: the measurement is `devrobot.bench.som.run_som_bench` (the same 
   (``--somoclu-python``, else $DEVROBOT_SOMOCLU_PYTHON, else this interpreter if it has
   somoclu, else ``.venv-peer-som/bin/python``; see benchmarks/README.md for that venv).
   Same result: comparable quantization errors. Target: >= 10x faster.
+- mrf: ``MRFSOM.fit`` (numba kernel) on a 400-input skin (20 x 20 taxels, 3 x 3 touches,
+  quadrant masks), 8 x 8 hexagonal map, 100,000 samples x 24 epochs (2.4 M updates), against
+  the numpy reference loop on a 1-epoch fit of the same data in the same run (bit-identical
+  weights required). Target: the whole workload <= 10 s.
 
 A peer that cannot run is replaced by its recorded figure, labelled "recorded, not measured".
 """
@@ -38,7 +43,8 @@ except ImportError:  # run from a checkout without installing the package
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--quick", action="store_true", help="1000 samples, 10/20 epochs, 1 run")
+    parser.add_argument("--quick", action="store_true",
+                        help="1000 samples, 10/20 epochs, MRF-SOM 5000 x 2, 1 run")  # fmt: skip
     parser.add_argument("--no-peer", action="store_true", help="skip minisom and somoclu")
     parser.add_argument("--cpu", type=int, default=0, help="core to pin to (-1: do not pin)")
     parser.add_argument("--repeats", type=int, default=None, help="runs per figure (best counts)")
@@ -58,8 +64,10 @@ def main(argv: list[str] | None = None) -> int:
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     if not args.json:
         print(f"\nwrote {args.out}")
-    # a different result from minisom is a failure; missed speed targets are only reported
-    return 1 if result["online"]["same_result"] is False else 0
+    # a different result from minisom or from the MRF-SOM reference loop is a failure; missed
+    # speed targets are only reported
+    different = result["online"]["same_result"] is False or not result["mrf"]["same_result"]
+    return 1 if different else 0
 
 
 if __name__ == "__main__":

@@ -35,6 +35,16 @@ interpreter when it can import somoclu, else ``.venv-peer-som/bin/python`` at th
 root (see benchmarks/README.md for the install). Data and codebooks travel as .npy files in a
 temp dir. minisom is imported in this process (it is in the test extras).
 
+- `mrf`: `MRFSOM.fit` (the compiled kernel) on a 400-input skin: 20 x 20 binary taxels, random
+  3 x 3 touches, 4 quadrant regions with a one-taxel overlap (8-neighbour taxel graph), 8 x 8
+  hexagonal map, 100,000 samples x 24 epochs = 2.4 M updates (quick: 5,000 x 2). Its peer is
+  our own numpy reference loop (``MRFSOM._fit(X, compiled=False)``, one sample at a time, every
+  row renormalized after every update), timed in the same run on a 1-epoch fit of the same
+  data (100,000 updates; quick: 5,000) next to the compiled 1-epoch fit: the ratio is theirs,
+  and the two must give bit-identical weights and winners (`same_result`). The reference time
+  of the whole workload (`reference_full_s`) is its time per update times the updates (its
+  cost per update does not depend on the schedule). Target: the whole workload <= 10 s.
+
 A peer that cannot run never makes the bench fail: its figure is then the recorded one
 (minisom 54 us per update, somoclu 1.8 s for 5000 x 16, 9 x 12, 100 epochs; scaled linearly
 with samples x epochs for other sizes), labelled "recorded, not measured", with the reason.
@@ -63,8 +73,12 @@ SOMOCLU_PYTHON_ENV = "DEVROBOT_SOMOCLU_PYTHON"
 
 GRID = (9, 12)
 N_FEATURES = 16
-FULL = {"n_samples": 5000, "online_epochs": 100, "batch_epochs": 100, "repeats": 3}
-QUICK = {"n_samples": 1000, "online_epochs": 10, "batch_epochs": 20, "repeats": 1}
+FULL = {"n_samples": 5000, "online_epochs": 100, "batch_epochs": 100, "repeats": 3,
+        "mrf_samples": 100_000, "mrf_epochs": 24}  # fmt: skip
+QUICK = {"n_samples": 1000, "online_epochs": 10, "batch_epochs": 20, "repeats": 1,
+         "mrf_samples": 5000, "mrf_epochs": 2}  # fmt: skip
+MRF_SKIN = {"side": 20, "touch": 3, "grid": (8, 8), "topology": "hexagonal", "overlap": 1}
+TARGET_MRF_S = 10.0  # the 2.4 M-update MRF-SOM workload, compiled, on one core
 
 TARGET_ONLINE_SPEEDUP = 20.0  # ours >= 20x faster than minisom 2.3.6
 TARGET_BATCH_SPEEDUP = 10.0  # ours >= 10x faster than somoclu 1.7.6
@@ -269,6 +283,100 @@ def _bench_online(problem: dict, epochs: int, repeats: int, peer: bool) -> dict:
     return out
 
 
+# -- mrf: compiled kernel vs the numpy reference loop -------------------------------------------
+def make_skin_problem(n_samples: int, seed: int = 0) -> dict[str, Any]:
+    """Random 3 x 3 touches on a 20 x 20 binary taxel grid (CSR, n_samples x 400), the grid's
+    4 quadrants as regions and its 8-neighbour taxel graph (the masks' one-taxel overlap)."""
+    from scipy import sparse
+
+    side, touch = MRF_SKIN["side"], MRF_SKIN["touch"]
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, side - touch + 1, n_samples)
+    cols = rng.integers(0, side - touch + 1, n_samples)
+    d_row, d_col = np.divmod(np.arange(touch * touch), touch)
+    taxels = ((rows[:, None] + d_row) * side + cols[:, None] + d_col).ravel()
+    indptr = np.arange(0, taxels.size + 1, touch * touch)
+    X = sparse.csr_matrix((np.ones(taxels.size), taxels, indptr), shape=(n_samples, side**2))
+    grid = np.arange(side * side).reshape(side, side)
+    h = side // 2
+    regions = {"q0": grid[:h, :h].ravel(), "q1": grid[:h, h:].ravel(),
+               "q2": grid[h:, h:].ravel(), "q3": grid[h:, :h].ravel()}  # fmt: skip
+    i, j = np.divmod(np.arange(side * side), side)
+    adjacency = (np.abs(i[:, None] - i[None]) <= 1) & (np.abs(j[:, None] - j[None]) <= 1)
+    np.fill_diagonal(adjacency, False)
+    return {"X": X, "regions": regions, "adjacency": adjacency}
+
+
+def _timed(fn, repeats: int) -> tuple[Any, list[float], list[float]]:
+    """``_best_of`` that also records each run's CPU seconds of this process
+    (``time.process_time``: time the scheduler gave other processes is not in it)."""
+    cpu: list[float] = []
+
+    def run():
+        start = time.process_time()
+        out = fn()
+        cpu.append(time.process_time() - start)
+        return out
+
+    best, wall = _best_of(run, repeats)
+    return best, wall, cpu
+
+
+def _bench_mrf(n_samples: int, epochs: int, repeats: int) -> dict:
+    from devrobot.models.mrf_som import HAVE_NUMBA, MRFSOM
+
+    problem = make_skin_problem(n_samples)
+    X = problem["X"]
+
+    def model(n_epochs):
+        return MRFSOM(grid=MRF_SKIN["grid"], regions=problem["regions"],
+                      adjacency=problem["adjacency"], overlap=MRF_SKIN["overlap"],
+                      topology=MRF_SKIN["topology"], epochs=n_epochs, random_state=0)  # fmt: skip
+
+    model(1).fit(X[:50])  # warm-up: numba's (cached) compilation is not timed
+    ours, ours_runs, ours_cpu = _timed(lambda: model(epochs).fit(X), repeats)
+    updates = int(X.shape[0]) * epochs
+    # side by side on the same 1-epoch fit: the reference loop, and the kernel again
+    reference, reference_runs, reference_cpu = _timed(lambda: model(1)._fit(X, compiled=False), 1)
+    same, same_runs, same_cpu = _timed(lambda: model(1).fit(X), repeats)
+    reference_us = min(reference_runs) / X.shape[0] * 1e6
+    same_us = min(same_runs) / X.shape[0] * 1e6
+    identical = bool(np.array_equal(reference.weights_, same.weights_)
+                     and np.array_equal(reference.predict(X), same.predict(X)))  # fmt: skip
+    out: dict[str, Any] = {
+        "n_samples": int(X.shape[0]),
+        "n_features": int(X.shape[1]),
+        "grid": list(MRF_SKIN["grid"]),
+        "topology": MRF_SKIN["topology"],
+        "touch": f"{MRF_SKIN['touch']}x{MRF_SKIN['touch']} on a {MRF_SKIN['side']}x"
+        f"{MRF_SKIN['side']} taxel grid, 4 quadrant masks, overlap {MRF_SKIN['overlap']}",
+        "epochs": epochs,
+        "updates": updates,
+        "numba": HAVE_NUMBA,
+        "ours_s": min(ours_runs),
+        "ours_runs_s": ours_runs,
+        "ours_cpu_s": min(ours_cpu),
+        "ours_us_per_update": min(ours_runs) / updates * 1e6,
+        "target_s": TARGET_MRF_S,
+        "reference_epochs": 1,
+        "reference_updates": int(X.shape[0]),
+        "reference_s": min(reference_runs),
+        "reference_cpu_s": min(reference_cpu),
+        "reference_us_per_update": reference_us,
+        "ours_same_s": min(same_runs),
+        "ours_same_runs_s": same_runs,
+        "ours_same_cpu_s": min(same_cpu),
+        "ours_same_us_per_update": same_us,
+        "reference_full_s": reference_us * updates * 1e-6,
+        "speedup": reference_us / same_us,
+        "speedup_cpu": min(reference_cpu) / min(same_cpu),
+        "same_result": identical,
+        "max_abs_diff": float(np.abs(reference.weights_ - same.weights_).max()),
+    }
+    out["met"] = bool(out["ours_s"] <= TARGET_MRF_S and identical)
+    return out
+
+
 # -- batch: ours vs somoclu ----------------------------------------------------------------------
 def _somoclu_candidates(explicit: str | os.PathLike | None) -> list[Path]:
     """Interpreters to try for somoclu, in order (see the module doc)."""
@@ -399,17 +507,22 @@ def run_som_bench(
     online_epochs: int | None = None,
     batch_epochs: int | None = None,
     repeats: int | None = None,
+    mrf_samples: int | None = None,
+    mrf_epochs: int | None = None,
     somoclu_python: str | os.PathLike | None = None,
 ) -> dict:
-    """Online (vs minisom) and batch (vs somoclu) SOM figures; a JSON-ready dict.
+    """Online (vs minisom), batch (vs somoclu) and MRF-SOM (vs our reference loop) training
+    figures; a JSON-ready dict.
 
-    ``quick``: 1000 samples, 10 online / 20 batch epochs, one run (a few seconds). The keyword
-    arguments override single sizes (tests use tiny ones). ``peer=False`` skips both peers and
-    reports the recorded figures. ``cpu``: the core to pin to (None: do not pin).
+    ``quick``: 1000 samples, 10 online / 20 batch epochs, MRF-SOM 5000 x 2, one run (~10 s).
+    The keyword arguments override single sizes (tests use tiny ones). ``peer=False`` skips
+    minisom and somoclu and reports their recorded figures (the MRF-SOM reference loop is ours
+    and always runs). ``cpu``: the core to pin to (None: do not pin).
     """
     sizes = dict(QUICK if quick else FULL)
     for key, value in (("n_samples", n_samples), ("online_epochs", online_epochs),
-                       ("batch_epochs", batch_epochs), ("repeats", repeats)):  # fmt: skip
+                       ("batch_epochs", batch_epochs), ("repeats", repeats),
+                       ("mrf_samples", mrf_samples), ("mrf_epochs", mrf_epochs)):  # fmt: skip
         if value is not None:
             if int(value) < 1:
                 raise ValueError(f"{key} must be >= 1, got {value}")
@@ -421,10 +534,12 @@ def run_som_bench(
         online = _bench_online(problem, sizes["online_epochs"], sizes["repeats"], peer)
         batch = _bench_batch(problem, sizes["batch_epochs"], sizes["repeats"], peer,
                              pin["pinned_cpu"], somoclu_python)  # fmt: skip
+        mrf = _bench_mrf(sizes["mrf_samples"], sizes["mrf_epochs"], sizes["repeats"])
     return {
         "online": online,
         "batch": batch,
-        "met": bool(online["met"] and batch["met"]),
+        "mrf": mrf,
+        "met": bool(online["met"] and batch["met"] and mrf["met"]),
         "sizes": {**sizes, "grid": list(GRID), "n_features": N_FEATURES, "quick": bool(quick)},
         "machine": {
             **machine_info(),
@@ -466,6 +581,19 @@ def format_som_bench(result: dict) -> str:
             "PASS" if b["met"] else "MISS",
         ),
     ]
+    r = result.get("mrf")
+    if r is not None:
+        rows.append(
+            (
+                f"mrf ({r['n_features']} in, {r['grid'][0]} x {r['grid'][1]} {r['topology'][:3]}, "
+                f"{r['epochs']} ep, {r['updates']:,} updates)",
+                _fmt_s(r["ours_s"]),
+                f"reference loop {_fmt_s(r['reference_full_s'])} **",
+                f"{r['speedup']:.1f} x",
+                f"<= {r['target_s']:g} s",
+                "PASS" if r["met"] else "MISS",
+            )
+        )
     head = ("SOM training", "ours", "peer", "ratio", "target", "")
     widths = [max(len(r[i]) for r in (head, *rows)) for i in range(len(head))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(head, widths)).rstrip()]
@@ -494,6 +622,20 @@ def format_som_bench(result: dict) -> str:
         lines.append(
             f"batch: QE ours {b['qe_ours']:.5f} (initial {b['qe_initial']:.5f}); * somoclu "
             f"{b['somoclu_source']} ({b['why_not_measured']})"
+        )
+    if r is not None:
+        verdict = "same result" if r["same_result"] else "DIFFERENT result"
+        lines.append(
+            f"mrf: {verdict} (weights and winners bit for bit) on a {r['reference_epochs']}-"
+            f"epoch fit of the same data: reference loop {_fmt_s(r['reference_s'])}, ours "
+            f"{_fmt_s(r['ours_same_s'])} ({r['reference_us_per_update']:.1f} vs "
+            f"{r['ours_same_us_per_update']:.2f} us per update);"
+        )
+        lines.append(
+            f"     ** reference per update x {r['updates']:,} updates; ours on the whole "
+            f"workload {r['ours_us_per_update']:.2f} us per update (numba: {r['numba']}); CPU "
+            f"seconds of this process: ours {_fmt_s(r['ours_cpu_s'])}, ratio "
+            f"{r['speedup_cpu']:.1f} x"
         )
     m = result["machine"]
     pin = f"pinned to CPU {m['pinned_cpu']}" if m.get("one_core") else "NOT pinned"

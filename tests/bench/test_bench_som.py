@@ -18,7 +18,8 @@ import devrobot.bench.som as som_bench
 from devrobot.bench.som import format_som_bench, quantization_error, run_som_bench
 
 ROOT = Path(__file__).resolve().parents[2]
-TINY = {"n_samples": 200, "online_epochs": 2, "batch_epochs": 3, "repeats": 1}
+TINY = {"n_samples": 200, "online_epochs": 2, "batch_epochs": 3, "repeats": 1, "mrf_samples": 300,
+        "mrf_epochs": 2}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +97,8 @@ def test_format_names_targets_and_verdicts(result):
     text = format_som_bench(result)
     for word in ("online", "batch", "minisom", "somoclu", ">= 20 x", ">= 10 x", "QE", "pinned"):
         assert word in text, word
-    assert text.count("PASS") + text.count("MISS") == 2
+    assert text.count("PASS") + text.count("MISS") == 3
+    assert "reference loop" in text and "<= 10 s" in text
 
 
 def test_missing_peers_use_recorded_figures(no_peers):
@@ -147,4 +149,31 @@ def test_script_writes_json(tmp_path, capsys):
     assert module.main(["--quick", "--no-peer", "--json", "--out", str(out)]) == 0
     written = json.loads(out.read_text())
     assert written["sizes"]["quick"] is True and written["sizes"]["n_samples"] == 1000
+    assert written["mrf"]["updates"] == 5000 * 2 and written["mrf"]["same_result"] is True
     assert json.loads(capsys.readouterr().out)["online"]["updates"] == 10000
+
+
+def test_mrf_compiled_against_the_reference_loop(result):
+    mrf = result["mrf"]
+    assert mrf["n_features"] == 400 and mrf["grid"] == [8, 8] and mrf["topology"] == "hexagonal"
+    assert mrf["updates"] == 300 * 2 and mrf["reference_updates"] == 300
+    assert mrf["same_result"] is True and mrf["max_abs_diff"] == 0.0  # bit for bit
+    for key in ("ours_s", "reference_s", "ours_same_s", "speedup", "reference_full_s"):
+        assert positive(mrf[key]), key
+    assert mrf["reference_full_s"] == pytest.approx(mrf["reference_us_per_update"] * 600e-6)
+    assert mrf["speedup"] == pytest.approx(
+        mrf["reference_us_per_update"] / mrf["ours_same_us_per_update"]
+    )
+    assert mrf["target_s"] == 10.0 and mrf["met"] == (mrf["ours_s"] <= 10.0)
+    assert result["met"] == (result["online"]["met"] and result["batch"]["met"] and mrf["met"])
+
+
+def test_skin_problem_is_the_described_workload():
+    problem = som_bench.make_skin_problem(500, seed=1)
+    X = problem["X"]
+    assert X.shape == (500, 400) and np.all(np.diff(X.indptr) == 9) and np.all(X.data == 1.0)
+    rows, cols = np.divmod(X.indices.reshape(500, 9), 20)
+    assert np.all(rows.max(1) - rows.min(1) == 2) and np.all(cols.max(1) - cols.min(1) == 2)
+    assert sorted(np.concatenate(list(problem["regions"].values())).tolist()) == list(range(400))
+    adjacency = problem["adjacency"]
+    assert adjacency.sum(axis=1).max() == 8 and adjacency[0].sum() == 3  # a corner taxel
