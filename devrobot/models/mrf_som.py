@@ -454,11 +454,11 @@ if HAVE_NUMBA:
         ``_mrf_epoch_reference``; returns -1, or the first row whose norm is not a positive
         finite number (training stops there).
 
-        ``norms[u]``: the norm numpy would compute for row u as it is now (kept up to date,
-        across epochs too), so a row that did not change and whose norm is exactly 1.0 needs
-        no work: dividing by 1.0 is exact (-1: not known yet). ``lanes[u, b]``: the 8 lane
-        sums of block b. ``small[u]``: row u holds a value in (0, _TINY), so its next
-        division is a true one.
+        ``norms[u]``: the norm numpy would compute for row u as it is now (-1: not known
+        yet, computed when needed), kept across epochs, so a row that did not change and
+        whose norm is exactly 1.0 needs no work: dividing by 1.0 is exact. ``lanes[u, b]``:
+        the 8 lane sums of block b. ``small[u]``: row u holds a value in (0, _TINY), so its
+        next division is a true one.
         """
         n_units = compact.shape[0]
         n_masks = slot_of.shape[0]
@@ -471,6 +471,11 @@ if HAVE_NUMBA:
         sees = np.empty(n_masks, dtype=np.bool_)  # mask m holds some active input
         dirty = np.zeros(n_blocks + 1, dtype=np.bool_)  # a vector slot of block b changed
         sums = np.empty(n_blocks + plan.shape[0])
+        tree = 0  # plan is one of the usual trees: 1 block (tree 1), 4 quarters (tree 4)
+        if n_blocks == 1:
+            tree = 1
+        elif n_blocks == 4 and plan[0, 1] == 0 and plan[0, 2] == 1 and plan[1, 1] == 2:
+            tree = 4 if plan[1, 2] == 3 and plan[2, 1] == 4 and plan[2, 2] == 5 else 0
         for t in range(order.shape[0]):
             lo = indptr[order[t]]
             n_active = indptr[order[t] + 1] - lo
@@ -527,60 +532,62 @@ if HAVE_NUMBA:
                             _block_lanes(compact, u, lanes, b, first, stop)
                             dirty[b] = False
                     dirty[n_blocks] = False
-                # at most twice: the norm of the (changed) row, the division, the norm of the
-                # result (written out here: numba's inlining would add reference counting)
-                stale = changed or norms[u] < 0.0
-                for step in range(2):
-                    if stale:
-                        # ||w_u|| = sqrt(0 + pairwise sum of w_u^2): per block its lane sums
-                        # ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)) and its tail one
-                        # by one, the blocks added as ``plan``
-                        for b in range(n_blocks):
-                            res = 0.0
-                            if bounds[m, b, 1] > bounds[m, b, 0]:
-                                res = (
-                                    (lanes[u, b, 0] + lanes[u, b, 1])
-                                    + (lanes[u, b, 2] + lanes[u, b, 3])
-                                ) + (
-                                    (lanes[u, b, 4] + lanes[u, b, 5])
-                                    + (lanes[u, b, 6] + lanes[u, b, 7])
-                                )
-                            for k in range(bounds[m, b, 2], bounds[m, b, 3]):
-                                res += compact[u, k] * compact[u, k]
-                            sums[b] = res
+                # ||w_u|| = sqrt(0 + pairwise sum of w_u^2) when the row changed or was divided
+                # (written out here: numba's inlining of a helper adds reference counting):
+                # per block its lane sums ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
+                # and its tail one by one, the blocks added as ``plan``
+                if changed or norms[u] < 0.0:
+                    for b in range(n_blocks):
+                        res = 0.0
+                        if bounds[m, b, 1] > bounds[m, b, 0]:
+                            res = (
+                                (lanes[u, b, 0] + lanes[u, b, 1])
+                                + (lanes[u, b, 2] + lanes[u, b, 3])
+                            ) + (
+                                (lanes[u, b, 4] + lanes[u, b, 5])
+                                + (lanes[u, b, 6] + lanes[u, b, 7])
+                            )
+                        for k in range(bounds[m, b, 2], bounds[m, b, 3]):
+                            res += compact[u, k] * compact[u, k]
+                        sums[b] = res
+                    if tree == 1:
+                        total = sums[0]
+                    elif tree == 4:
+                        total = (sums[0] + sums[1]) + (sums[2] + sums[3])
+                    else:
                         top = 0
                         for q in range(plan.shape[0]):
                             top = plan[q, 0]
                             sums[top] = sums[plan[q, 1]] + sums[plan[q, 2]]
-                        norms[u] = np.sqrt(0.0 + sums[top])
-                    norm = norms[u]
-                    if step == 1 or norm == 1.0:
-                        break  # w_u / 1.0 == w_u
-                    if not (norm > 0.0 and norm < np.inf):
-                        return u
-                    # w_u <- w_u / ||w_u||
-                    vectors = bounds[m, -1, 1]
-                    if small[u] or not (norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]):
-                        for k in range(length[m]):
-                            compact[u, k] = compact[u, k] / norm
-                        small[u] = False
-                        for b in range(n_blocks):
-                            small[u] |= _block_lanes(
-                                compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1]
-                            )
-                    else:
-                        inverse = 1.0 / norm
-                        small[u] = False
-                        for b in range(n_blocks):
-                            first, stop = bounds[m, b, 0], bounds[m, b, 1]
-                            small[u] |= _divide_block_lanes(
-                                compact, u, lanes, b, first, stop, norm, inverse
-                            )
-                        for k in range(vectors, length[m]):
-                            compact[u, k] = compact[u, k] / norm
+                        total = sums[top]
+                    norms[u] = np.sqrt(0.0 + total)
+                norm = norms[u]
+                if norm == 1.0:
+                    continue  # w_u / 1.0 == w_u
+                if not (norm > 0.0 and norm < np.inf):
+                    return u
+                # w_u <- w_u / ||w_u|| (its norm is computed when next needed)
+                vectors = bounds[m, -1, 1]
+                if small[u] or not (norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]):
+                    for k in range(length[m]):
+                        compact[u, k] = compact[u, k] / norm
+                    small[u] = False
+                    for b in range(n_blocks):
+                        first, stop = bounds[m, b, 0], bounds[m, b, 1]
+                        small[u] |= _block_lanes(compact, u, lanes, b, first, stop)
+                else:
+                    inverse = 1.0 / norm
+                    small[u] = False
+                    for b in range(n_blocks):
+                        first, stop = bounds[m, b, 0], bounds[m, b, 1]
+                        small[u] |= _divide_block_lanes(
+                            compact, u, lanes, b, first, stop, norm, inverse
+                        )
                     for k in range(vectors, length[m]):
-                        small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
-                    stale = True
+                        compact[u, k] = compact[u, k] / norm
+                for k in range(vectors, length[m]):
+                    small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+                norms[u] = -1.0
         return -1
 
 
