@@ -311,8 +311,11 @@ def _combine_plan(program: np.ndarray) -> np.ndarray:
 # vector division here (Markstein's theorem: with y = RN(1 / n) and q within 1 ulp of w / n,
 # the residual w - n q is exact and RN(q + (w - n q) y) = RN(w / n)). q = RN(w y) can be 1.5
 # ulp off, so one such step (2 FMAs) makes it faithful and a second one rounds it. The
-# theorem needs nothing to underflow: every value 0 or >= 2^-900 and n in [2^-20, 2^20];
-# a row outside that (``small``) is divided by true division. Tests check it against ``/``.
+# theorem needs nothing to underflow: every value 0 or >= 2^-900 and n in [2^-20, 2^20]. The
+# kernel keeps per row a lower bound of its smallest positive value (``floors``: values only
+# grow in an update, and RN(v / n) >= RN(floor / n) for v >= floor); a row whose bound falls
+# below 2^-900 is scanned, and divided by true division if it does hold such a value. Tests
+# check the division against ``/``.
 _TINY = 2.0**-900
 _NORM_RANGE = (2.0**-20, 2.0**20)
 
@@ -345,7 +348,7 @@ if HAVE_NUMBA:
         first..stop of compact row u (one block), lanes[u, b] = the sum over its vectors of
         v * v (one vector add per vector, each lane summed in numpy's order). With
         ``divide`` each vector is first replaced by v / n, from y = 1 / n and 4 fused
-        multiply-adds (comment above). Returns whether a (final) value lies in (0, _TINY)."""
+        multiply-adds (comment above)."""
         compact_t, _, lanes_t = signature.args[:3]
         compact, u, lanes, b, first, stop = args[:6]
         zero_i = _ir.Constant(_I64, 0)
@@ -358,8 +361,6 @@ if HAVE_NUMBA:
             neg_norm = _splat(builder, builder.fneg(args[6]))
             inverse = _splat(builder, args[7])
         zero = _ir.Constant(_V8, [0.0] * _LANES)
-        tiny = _ir.Constant(_V8, [_TINY] * _LANES)
-        bits = _ir.VectorType(_ir.IntType(1), _LANES)
         start = builder.block
         head = builder.append_basic_block("block.head")
         body = builder.append_basic_block("block.body")
@@ -368,10 +369,8 @@ if HAVE_NUMBA:
         builder.position_at_end(head)
         k = builder.phi(_I64)
         acc = builder.phi(_V8)
-        small = builder.phi(bits)
         k.add_incoming(first, start)
         acc.add_incoming(zero, start)
-        small.add_incoming(_ir.Constant(bits, [0] * _LANES), start)
         builder.cbranch(builder.icmp_signed("<", k, stop), body, done)
         builder.position_at_end(body)
         pointer = builder.bitcast(builder.gep(row, [k]), _V8.as_pointer())
@@ -382,42 +381,46 @@ if HAVE_NUMBA:
             q = builder.call(fma, [builder.call(fma, [neg_norm, q, v]), inverse, q])
             builder.store(q, pointer, align=8)
             v = q
-        in_range = builder.and_(
-            builder.fcmp_ordered(">", v, zero), builder.fcmp_ordered("<", v, tiny)
-        )
         k.add_incoming(builder.add(k, eight), body)
         acc.add_incoming(builder.fadd(acc, builder.fmul(v, v)), body)
-        small.add_incoming(builder.or_(small, in_range), body)
         builder.branch(head)
         builder.position_at_end(done)
         out = _element_pointer(context, builder, lanes_t, lanes, [u, b, zero_i])
         builder.store(acc, builder.bitcast(out, _V8.as_pointer()), align=8)
-        mask = builder.bitcast(small, _ir.IntType(_LANES))
-        return builder.icmp_unsigned("!=", mask, _ir.Constant(_ir.IntType(_LANES), 0))
+        return context.get_dummy_value()
 
     @_intrinsic
     def _block_lanes(typingctx, compact, u, lanes, b, first, stop):  # pragma: no cover
         """lanes[u, b] = lane sums of squares of the vectors compact[u, first:stop]."""
-        signature = _types.boolean(compact, u, lanes, b, first, stop)
+        signature = _types.none(compact, u, lanes, b, first, stop)
         return signature, lambda c, bld, sig, args: _block_ir(c, bld, sig, args, False)
 
     @_intrinsic
     def _divide_block_lanes(typingctx, compact, u, lanes, b, first, stop, norm, inverse):
         """compact[u, first:stop] /= norm (correctly rounded), then ``_block_lanes``."""  # noqa
-        signature = _types.boolean(compact, u, lanes, b, first, stop, norm, inverse)
+        signature = _types.none(compact, u, lanes, b, first, stop, norm, inverse)
         return signature, lambda c, bld, sig, args: _block_ir(c, bld, sig, args, True)
 
     @njit(cache=True)
-    def _mrf_init_kernel(compact, lanes, norms, small, mask_id, bounds, length):  # pragma: no cover
-        """Lane sums and small-value flags of every compact row; norms -1: not known yet
-        (the epoch kernel computes them when it first needs them)."""
+    def _smallest(compact, u, length):  # pragma: no cover - compiled
+        """The smallest positive value of compact row u (inf if none)."""
+        lowest = np.inf
+        for k in range(length):
+            if compact[u, k] > 0.0 and compact[u, k] < lowest:
+                lowest = compact[u, k]
+        return lowest
+
+    @njit(cache=True)
+    def _mrf_init_kernel(
+        compact, lanes, norms, floors, mask_id, bounds, length
+    ):  # pragma: no cover
+        """Lane sums and smallest positive values of every compact row; norms -1: not known
+        yet (the epoch kernel computes them when it first needs them)."""
         for u in range(compact.shape[0]):
             m = mask_id[u]
-            small[u] = False
             for b in range(bounds.shape[1]):
-                small[u] |= _block_lanes(compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1])
-            for k in range(bounds[m, -1, 1], length[m]):
-                small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+                _block_lanes(compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1])
+            floors[u] = _smallest(compact, u, length[m])
             norms[u] = -1.0
 
     @njit(cache=True)
@@ -435,7 +438,7 @@ if HAVE_NUMBA:
         compact,
         lanes,
         norms,
-        small,
+        floors,
         mask_id,
         slot_of,
         block_of,
@@ -457,8 +460,8 @@ if HAVE_NUMBA:
         ``norms[u]``: the norm numpy would compute for row u as it is now (-1: not known
         yet, computed when needed), kept across epochs, so a row that did not change and
         whose norm is exactly 1.0 needs no work: dividing by 1.0 is exact. ``lanes[u, b]``:
-        the 8 lane sums of block b. ``small[u]``: row u holds a value in (0, _TINY), so its
-        next division is a true one.
+        the 8 lane sums of block b. ``floors[u]``: a lower bound of the smallest positive value
+        of row u (comment above ``_TINY``).
         """
         n_units = compact.shape[0]
         n_masks = slot_of.shape[0]
@@ -513,7 +516,7 @@ if HAVE_NUMBA:
                 # w_u <- (w_u + alpha h(i*, u) x) * m_u on the active inputs of its mask
                 gain = alpha * table[best, u]
                 changed = False
-                tiny = False
+                lowest = np.inf  # the smallest positive new value (a 0 can become tiny)
                 for k in range(n_active if sees[m] else 0):
                     slot = slots[m, k]
                     if slot >= 0:  # (branch-free below: whether a weight changes is random)
@@ -523,8 +526,8 @@ if HAVE_NUMBA:
                         differs = new != old
                         changed |= differs
                         dirty[block_of[m, slot]] |= differs
-                        tiny |= (new > 0.0) & (new < _TINY)
-                small[u] |= tiny
+                        lowest = min(lowest, new if new > 0.0 else np.inf)
+                floors[u] = min(floors[u], lowest)
                 if changed:
                     for b in range(n_blocks):
                         if dirty[b]:
@@ -568,25 +571,22 @@ if HAVE_NUMBA:
                     return u
                 # w_u <- w_u / ||w_u|| (its norm is computed when next needed)
                 vectors = bounds[m, -1, 1]
-                if small[u] or not (norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]):
-                    for k in range(length[m]):
-                        compact[u, k] = compact[u, k] / norm
-                    small[u] = False
-                    for b in range(n_blocks):
-                        first, stop = bounds[m, b, 0], bounds[m, b, 1]
-                        small[u] |= _block_lanes(compact, u, lanes, b, first, stop)
-                else:
+                exact = norm >= _NORM_RANGE[0] and norm <= _NORM_RANGE[1]
+                if exact and floors[u] < _TINY:
+                    floors[u] = _smallest(compact, u, length[m])
+                if exact and floors[u] >= _TINY:
                     inverse = 1.0 / norm
-                    small[u] = False
                     for b in range(n_blocks):
                         first, stop = bounds[m, b, 0], bounds[m, b, 1]
-                        small[u] |= _divide_block_lanes(
-                            compact, u, lanes, b, first, stop, norm, inverse
-                        )
+                        _divide_block_lanes(compact, u, lanes, b, first, stop, norm, inverse)
                     for k in range(vectors, length[m]):
                         compact[u, k] = compact[u, k] / norm
-                for k in range(vectors, length[m]):
-                    small[u] |= compact[u, k] > 0.0 and compact[u, k] < _TINY
+                else:  # true division
+                    for k in range(length[m]):
+                        compact[u, k] = compact[u, k] / norm
+                    for b in range(n_blocks):
+                        _block_lanes(compact, u, lanes, b, bounds[m, b, 0], bounds[m, b, 1])
+                floors[u] = floors[u] / norm  # RN(v / n) >= RN(floor / n) for every v >= floor
                 norms[u] = -1.0
         return -1
 
@@ -823,8 +823,8 @@ class MRFSOM(TransformerMixin, BaseEstimator):
             compact = np.where(used, weights[rows, np.maximum(source, 0)], 0.0)
             lanes = np.zeros((n_units, bounds.shape[1], _LANES))
             norms = np.zeros(n_units)
-            small = np.zeros(n_units, dtype=np.bool_)
-            state = (compact, lanes, norms, small)  # changed in place, epoch after epoch
+            floors = np.zeros(n_units)
+            state = (compact, lanes, norms, floors)  # changed in place, epoch after epoch
             kernel_layout = (mask_id, layout["slot_of"], layout["block_of"], bounds, length,
                              _combine_plan(layout["program"]))  # fmt: skip
             _mrf_init_kernel(*state, mask_id, bounds, length)

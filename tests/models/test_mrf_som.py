@@ -364,12 +364,12 @@ def test_rows_with_tiny_values_use_true_division():
     rows = np.arange(16)[:, None]
     compact = np.where(used, weights[rows, np.maximum(source, 0)], 0.0)
     lanes = np.zeros((16, layout["bounds"].shape[1], 8))
-    norms, small = np.zeros(16), np.zeros(16, dtype=bool)
-    mrf_som._mrf_init_kernel(compact, lanes, norms, small, layout["mask_id"], layout["bounds"],
+    norms, floors = np.zeros(16), np.zeros(16)
+    mrf_som._mrf_init_kernel(compact, lanes, norms, floors, layout["mask_id"], layout["bounds"],
                              layout["length"])  # fmt: skip
-    assert small.any()
+    assert (floors < mrf_som._TINY).any()  # below the multiply-add division's range
     failed = mrf_som._mrf_epoch_kernel(
-        compact, lanes, norms, small, layout["mask_id"], layout["slot_of"], layout["block_of"],
+        compact, lanes, norms, floors, layout["mask_id"], layout["slot_of"], layout["block_of"],
         layout["bounds"], layout["length"], mrf_som._combine_plan(layout["program"]), indptr,
         indices, data, order, 0.3, table, True,
     )  # fmt: skip
