@@ -526,7 +526,8 @@ if HAVE_NUMBA:
                         differs = new != old
                         changed |= differs
                         dirty[block_of[m, slot]] |= differs
-                        lowest = min(lowest, new if new > 0.0 else np.inf)
+                        if old == 0.0 and new > 0.0:  # (rare) a 0 can become tiny
+                            lowest = min(lowest, new)
                 floors[u] = min(floors[u], lowest)
                 if changed:
                     for b in range(n_blocks):
