@@ -13,21 +13,8 @@ from devrobot.cli import main
 @pytest.mark.physics
 def test_demo_runs_babbling_dataset_and_report(tmp_path, capsys):
     out = tmp_path / "demo"
-    assert (
-        main(
-            [
-                "demo",
-                "--out",
-                str(out),
-                "--samples",
-                "300",
-                "--check-duration",
-                "5",
-                "--no-progress",
-            ]
-        )
-        == 0
-    )
+    demo = ["demo", "--out", str(out), "--samples", "300", "--check-duration", "5", "--no-progress"]
+    assert main(demo) == 0
     printed = capsys.readouterr().out
     assert printed.strip().splitlines()[-1].startswith("demo: 300 babbling moves")
     session = (out / "seed-1" / "babble" / "report" / "report.md").read_text()
@@ -41,21 +28,7 @@ def test_demo_runs_babbling_dataset_and_report(tmp_path, capsys):
     assert "baseline.nearest_neighbour.success_strict" in results["metrics"]
     assert results["config"]["session"]["torso"]["hand_joints"] == "spread"
     # running it again resumes the finished session instead of failing
-    assert (
-        main(
-            [
-                "demo",
-                "--out",
-                str(out),
-                "--samples",
-                "300",
-                "--check-duration",
-                "5",
-                "--no-progress",
-            ]
-        )
-        == 0
-    )
+    assert main(demo) == 0
 
 
 def test_bad_input_gives_a_clear_error_and_exit_code_2(tmp_path, capsys):
