@@ -646,7 +646,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     m = _command(models, "mrfsom", cmd_train, "the MRF-SOMs of the skin kinds' touches",
                  "Fit the MRF-SOM of the forearm and / or the hand skin on every synthetic touch "
                  "of the configured patch sizes (no dataset needed).",
-                 parents=parents)  # fmt: skip
+                 parents=parents, progress=("train mrfsom", "epoch"))  # fmt: skip
     m.add_argument("--part", choices=[*_MRF_REGIONS, "all"], help="one skin kind (default: both)")
     m.add_argument("--grid", metavar="ROWSxCOLS", help=grid_help(mrf))
     m.add_argument("--mask", choices=sorted(set(_MRF_REGIONS.values())),

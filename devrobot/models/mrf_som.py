@@ -784,7 +784,9 @@ class MRFSOM(TransformerMixin, BaseEstimator):
         epoch (epoch = 1..epochs), between the kernel calls, never inside the sample loop; it
         does not change the result. Training runs compiled when numba is there (module doc).
         """
-        return self._fit(X, progress, compiled=HAVE_NUMBA)
+        from devrobot.progress import current
+
+        return self._fit(X, current(progress), compiled=HAVE_NUMBA)
 
     def _fit(self, X, progress=None, compiled=True):
         """``fit`` with the loop chosen: ``compiled=True`` the numba kernel (needs numba),
