@@ -5,21 +5,31 @@ Each move of the random-step walk (`RandomStepBabbler.next_targets`) goes from t
 configuration q0 toward the new target q1 along the joint-space segment q(s) = q0 + s (q1 - q0).
 
 Stopping rule (documented and tested):
-1. Bounded steps. A point of link L moves at most D_L = sum_j r[L, j] |q1_j - q0_j| per unit
-   s (`Torso.motion_radii`). Between two checks no two points approach each other by more than
-   `sweep_step` (default 14 mm, less than the 15 mm thickness of the thinnest link, a finger,
-   so no link can be jumped over; a graze shallower than about half of it can be missed).
-   Pairs the collision query reports near (distance d >= 0) shrink the step to
-   d / (D_A + D_B) (conservative advancement), but never below `bisection_tolerance / max D`,
-   so the sweep always progresses.
+1. Certified steps. Between PyBullet checks the sweep advances on collision proxies that
+   contain every collision shape (`devrobot.sim.proxies`): a lower bound G_p on the signed
+   distance of each link pair p, and a bound rho_p on how fast it can change along the segment
+   (the joints of only one of the two links' chains, times their lever arms). From a point where
+   every pair keeps a positive margin, the next min_p margin_p / rho_p of the segment is
+   certified (conservative advancement), so no link can pass through another, however thin.
+   PyBullet is asked only where a margin is used up (and at the end of the move); there the
+   bounds restart from PyBullet's own distances. Where the margins shrink below
+   `bisection_tolerance / max travel` the sweep takes that smallest step, so it always
+   progresses.
 2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
    (penetration > 0): the arm touched something.
 3. If at that s any penetration exceeds `max_depth` (the skin's compliance), bisect between the
-   last contact-free s and it until 0 < depth <= max_depth (or `max_bisections` are spent; then
+   last certified s and it until 0 < depth <= max_depth (or `max_bisections` are spent; then
    the contact-free end is taken). A recorded configuration is never deeper than `max_depth`.
 4. Pairs already touching at q0 may stay in contact (sliding along the surface) as long as they
-   stay within `max_depth`; rule 3 applies to them too.
+   stay within `max_depth` (their margin is G + max_depth); rule 3 applies to them too.
 5. Without any contact the move reaches q1.
+
+The labels are PyBullet's (the skin reads the contacts of the last check, at the recorded
+configuration), as in a replay of that configuration; only where the sweep checks changed.
+`sweep_stepped` is the earlier rule, kept as the reference and for a world with other bodies
+(the proxies know only the torso): fixed steps of at most `sweep_step` of relative travel
+(14 mm by default, less than a finger's 15 mm thickness), shortened near pairs by conservative
+advancement on PyBullet's distances.
 
 A restart pose (a jump, not a sweep) that penetrates deeper than `max_depth` is redrawn.
 """
@@ -32,6 +42,7 @@ import numpy as np
 
 from devrobot.config import KinematicConfig, RandomStepConfig
 from devrobot.control.babbling import RandomStepBabbler
+from devrobot.sim.proxies import CollisionProxies
 
 DEG = np.pi / 180.0
 
@@ -43,8 +54,9 @@ class SweepResult:
     s: float
     motors_deg: np.ndarray
     reason: str  # "target", "contact" or "depth"
-    checks: int
+    checks: int  # PyBullet collision queries, the start's included
     depth: float
+    evaluations: int = 0  # proxy bound evaluations of the certified sweep
 
 
 class KinematicSampler:
@@ -69,6 +81,9 @@ class KinematicSampler:
             for side in ("left", "right")
         ]
         self.articulated_hands = torso.config.hand_joints != "none"
+        # The certified sweep needs the torso alone in the world (the proxies know its links).
+        alone = scene.backend.client.getNumBodies() == 1
+        self.proxies = CollisionProxies(torso) if alone else None
         self.current: np.ndarray | None = None
         self.redrawn = 0
         self._last_query = None  # (configuration, result): the sweep starts where the last ended
@@ -137,6 +152,73 @@ class KinematicSampler:
         return ids[:, 2], link_b, link_b * 1000 + ids[:, 2], distance
 
     def sweep(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
+        """Sweep q0 -> q1 (motor degrees) by the stopping rule; the scene is left at the result."""
+        if self.proxies is None:
+            return self.sweep_stepped(q0, q1)
+        cfg = self.config
+        proxies = self.proxies
+        j0 = self.coupling @ (q0 * DEG)
+        dj = self.coupling @ ((q1 - q0) * DEG)  # link-joint change per unit s (rad)
+        max_travel = float(proxies.link_travel(dj).max())
+        if max_travel <= 0:
+            self.scene.set_configuration(q1)
+            return SweepResult(1.0, q1, "target", 1, self.scene.max_penetration())
+        min_step = cfg.bisection_tolerance / max_travel
+        rho, curvature = proxies.pair_rates(dj)  # (pairs,) bounds along the segment (m)
+        active = np.flatnonzero(rho > 0.0)
+
+        def q_at(s: float) -> np.ndarray:
+            return q0 + s * (q1 - q0)
+
+        if self._last_query is not None and np.array_equal(self._last_query[0], q0):
+            probe = self._last_query[1]
+        else:
+            probe = self._probe(j0)
+        pair, distance = self._pairs_of(probe)
+        touching0 = np.zeros(proxies.n_pairs, dtype=bool)
+        touching0[pair[distance < 0]] = True
+        allowance = np.where(touching0, cfg.max_depth, 0.0)  # pairs touching at q0 may slide
+        s = 0.0
+        checks = 1
+        evaluations = 0
+        while True:
+            sigma = np.full(proxies.n_pairs, np.inf)
+            np.minimum.at(sigma, pair, distance)  # PyBullet's signed distance per pair at s
+            sigma[np.isinf(sigma)] = -np.inf  # not reported: the bounds alone
+            s_next, s_safe, n = proxies.certify(j0, dj, s, min_step, active, rho, curvature,
+                                                allowance, sigma)  # fmt: skip
+            evaluations += n
+            probe = self._probe(j0 + s_next * dj)
+            pair, distance = self._pairs_of(probe)
+            checks += 1
+            depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
+            if depth > cfg.max_depth:
+                result, probe = self._bisect(j0, dj, q_at, s_safe, s_next, checks)
+                result.evaluations = evaluations
+                return self._finish(result, probe)
+            if depth > 0 and not touching0[pair[distance < 0]].all():
+                return self._finish(SweepResult(s_next, q_at(s_next), "contact", checks, depth,
+                                                evaluations), probe)  # fmt: skip
+            if s_next >= 1.0:
+                return self._finish(SweepResult(1.0, q1.copy(), "target", checks, depth,
+                                                evaluations), probe)  # fmt: skip
+            s = s_next
+
+    def _pairs_of(self, probe) -> tuple[np.ndarray, np.ndarray]:
+        """(pair numbers, signed distances) of a probe's contact points."""
+        link_a, link_b, _, distance = probe
+        pair = self.proxies.pair_index[link_a + 1, link_b + 1]
+        if (pair < 0).any():
+            k = int(np.flatnonzero(pair < 0)[0])
+            raise RuntimeError(
+                f"kinematic sweep: PyBullet reports links {int(link_a[k])} and {int(link_b[k])} "
+                "in contact, a pair the collision proxies do not check"
+            )
+        return pair, distance
+
+    def sweep_stepped(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
+        """The stepped sweep (module docstring): PyBullet checks at most `sweep_step` of
+        relative travel apart. The reference for `sweep`, and the rule with other bodies."""
         cfg = self.config
         j0 = self.coupling @ (q0 * DEG)
         dj = self.coupling @ ((q1 - q0) * DEG)  # link-joint change per unit s (rad)
@@ -180,7 +262,7 @@ class KinematicSampler:
             checks += 1
             depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
             if depth > cfg.max_depth:
-                return self._finish(self._bisect(j0, dj, q_at, s, s_next, checks))
+                return self._finish(self._bisect(j0, dj, q_at, s, s_next, checks)[0])
             if depth > 0 and any(k not in touching0 for k in keys[distance < 0].tolist()):
                 return self._finish(SweepResult(s_next, q_at(s_next), "contact", checks, depth),
                                     probe)  # fmt: skip
@@ -193,25 +275,28 @@ class KinematicSampler:
         self._last_query = (result.motors_deg.copy(), probe) if probe is not None else None
         return result
 
-    def _bisect(self, j0, dj, q_at, s_lo: float, s_hi: float, checks: int) -> SweepResult:
-        """Find s in (s_lo, s_hi] with 0 < depth <= max_depth; s_lo is within max_depth."""
+    def _bisect(self, j0, dj, q_at, s_lo: float, s_hi: float, checks: int):
+        """Find s in (s_lo, s_hi] with 0 < depth <= max_depth; s_lo is within max_depth.
+        Returns the result and the probe at its s (the scene is left there)."""
         cfg = self.config
 
-        def depth_at(s: float) -> float:
-            distance = self._probe(j0 + s * dj)[3]
-            return float(max(0.0, -distance.min())) if len(distance) else 0.0
+        def probe_at(s: float):
+            probe = self._probe(j0 + s * dj)
+            distance = probe[3]
+            return probe, (float(max(0.0, -distance.min())) if len(distance) else 0.0)
 
         for _ in range(cfg.max_bisections):
             mid = 0.5 * (s_lo + s_hi)
             checks += 1
-            depth = depth_at(mid)
+            probe, depth = probe_at(mid)
             if depth > cfg.max_depth:
                 s_hi = mid
             elif depth > 0.0:
-                return SweepResult(mid, q_at(mid), "depth", checks, depth)
+                return SweepResult(mid, q_at(mid), "depth", checks, depth), probe
             else:
                 s_lo = mid
             if (s_hi - s_lo) <= 1e-6:
                 break
         checks += 1
-        return SweepResult(s_lo, q_at(s_lo), "depth", checks, depth_at(s_lo))
+        probe, depth = probe_at(s_lo)
+        return SweepResult(s_lo, q_at(s_lo), "depth", checks, depth), probe
