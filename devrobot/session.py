@@ -68,16 +68,19 @@ class SessionSummary:
             f"{_short_port(port)} {n:,}" for port, n in self.samples_per_port.items()
         )
         touches = ", ".join(f"{p} {n}" for p, n in self.touch_samples_per_part.items())
+        if self.mode == "kinematic":  # no dynamics: configurations on a virtual port clock
+            configs = self.extra.get("configurations", 0)
+            return (
+                f"kinematic: {configs:,} configurations ({self.sim_time:.1f} s of virtual port "
+                f"time, {KINEMATIC_SAMPLE_PERIOD * 1000:g} ms apart); samples per port: "
+                f"{per_port}; touch samples: {touches}; wall {self.wall_time:.1f} s "
+                f"({configs / max(self.wall_time, 1e-9):,.0f} configs/s) -> {self.out_dir}"
+            )
         rtf = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
-        speed = (
-            f"{self.extra.get('configurations', 0) / max(self.wall_time, 1e-9):,.0f} configs/s"
-            if self.mode == "kinematic"
-            else f"RTF {rtf:.1f}"
-        )
         return (
             f"{self.mode}: {self.sim_time:.1f} s simulated; samples per port: {per_port}; "
             f"touch samples: {touches}; {self.moves} moves, {self.blowups} blow-ups; "
-            f"wall {self.wall_time:.1f} s ({speed}) -> {self.out_dir}"
+            f"wall {self.wall_time:.1f} s (RTF {rtf:.1f}) -> {self.out_dir}"
         )
 
 
@@ -300,6 +303,10 @@ class BabbleSession:
         self.dumps.close_all(cfg.ports.epoch_offset + scene.time)
 
     def _run_kinematic(self) -> None:
+        """One labelled configuration per sample, written straight to the writers: the seven
+        port lines (all stamped tx = rx = its virtual time) and a ground-truth row. A sample
+        whose configuration has no contact within the skin's margin reads all zeros without a
+        skin readout (`SelfTouchScene.skin_is_quiet`: no noise is drawn then either)."""
         cfg = self.config
         scene = self.scene
         sampler: KinematicSampler = self.controller
@@ -309,34 +316,64 @@ class BabbleSession:
             self._checkpoint()
         bar = _progress(self.progress, cfg.samples, self.configurations, "configs")
         epoch = cfg.ports.epoch_offset
+        stamp = cfg.ports.stamp
+        streams = self.streams.streams
+        writers = [self.dumps[stream.port] for stream in streams]
+        motor_slices = {"torso": slice(0, 3), "left_arm": slice(3, 19), "right_arm": slice(19, 35)}
+        sources = [
+            (stream.source[5:], None) if stream.source.startswith("skin:")
+            else (None, motor_slices[stream.source])
+            for stream in streams
+        ]  # fmt: skip
+        quiet_ports = {part: np.zeros(scene.skin.layouts[part].positions.shape[0]) for part in SKIN_PARTS}
+        quiet_chips = np.zeros(sum(scene.skin.n_chips[p] for p in SKIN_PARTS), dtype=bool)
+        quiet_pairs = pair_vector(set())
+        add_row = self.groundtruth.add
+        touch_samples = self.touch_samples
         try:
             while self.configurations < cfg.samples:
                 result = sampler.next_sample()
                 k = self.configurations
                 t = k * KINEMATIC_SAMPLE_PERIOD
-                reading = scene.read_skin()
+                tx = epoch + t
                 motors = result.motors_deg
-                values = {"torso": motors[0:3], "left_arm": motors[3:19],
-                          "right_arm": motors[19:35]}  # fmt: skip
-                samples = []
-                for stream in self.streams.streams:
-                    v = (reading.ports[stream.source[5:]] if stream.source.startswith("skin:")
-                         else values[stream.source])  # fmt: skip
-                    samples.append(Sample(stream.port, k, epoch + t, epoch + t, v))
-                    stream.seq = k + 1
-                chip_vector = np.concatenate([reading.chips_touched[p] for p in SKIN_PARTS])
-                row = (k, t, motors.copy(), chip_vector, pair_vector(reading.touched_part_pairs),
-                       True, k)  # fmt: skip
-                self._commit(samples, [row])
+                if scene.skin_is_quiet():
+                    ports, chip_vector, pairs = quiet_ports, quiet_chips, quiet_pairs
+                else:
+                    reading = scene.read_skin()
+                    ports = reading.ports
+                    chip_vector = np.concatenate([reading.chips_touched[p] for p in SKIN_PARTS])
+                    pairs = pair_vector(reading.touched_part_pairs)
+                    for part in SKIN_PARTS:
+                        if ports[part].any():
+                            touch_samples[part] += 1
+                    if chip_vector.any():
+                        self.settled_touch_moves += 1  # every configuration is its own move
+                        self._last_counted_move = k
+                for writer, (part, motor_slice) in zip(writers, sources):
+                    values = ports[part] if part is not None else motors[motor_slice]
+                    if stamp == "tx+rx":
+                        writer.write(k, tx, values, rx=tx)
+                    else:
+                        writer.write(k, tx, values)
+                add_row(k, t, motors.copy(), chip_vector, pairs, True, k)
                 self.configurations += 1
                 if self.configurations % KINEMATIC_FLUSH_EVERY == 0:
+                    self._sync_kinematic_counters()
                     self._checkpoint()
                     bar.update_to(self.configurations)
+            self._sync_kinematic_counters()
             self._checkpoint()
             bar.update_to(self.configurations)
         finally:
             bar.close()
         self.dumps.close_all(epoch + self.configurations * KINEMATIC_SAMPLE_PERIOD)
+
+    def _sync_kinematic_counters(self) -> None:
+        """Streams and per-port counts after the kinematic samples so far (one each)."""
+        for stream in self.streams.streams:
+            stream.seq = self.configurations
+            self.samples_per_port[stream.port] = self.configurations
 
     # -- snapshots (blow-up recovery) and checkpoints (resume) ----------------------------------
     def _snapshot(self) -> dict:

@@ -146,7 +146,8 @@ class KinematicSampler:
 
     # -- the sweep ------------------------------------------------------------------------------
     def _probe(self, joint_rad: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Contacts at link-joint angles (rad): link_a, link_b, pair keys, signed distances (m)."""
+        """Contacts at link-joint angles (rad): link_a, link_b, pair keys, signed distances (m)
+        (the stepped sweep's view of `scene.probe`)."""
         ids, distance = self.scene.probe(joint_rad)
         link_b = np.where(ids[:, 1] == self.scene.torso.body, ids[:, 3], -2)  # -2: another body
         return ids[:, 2], link_b, link_b * 1000 + ids[:, 2], distance
@@ -156,65 +157,47 @@ class KinematicSampler:
         if self.proxies is None:
             return self.sweep_stepped(q0, q1)
         cfg = self.config
-        proxies = self.proxies
+        scene = self.scene
         j0 = self.coupling @ (q0 * DEG)
         dj = self.coupling @ ((q1 - q0) * DEG)  # link-joint change per unit s (rad)
-        max_travel = float(proxies.link_travel(dj).max())
-        if max_travel <= 0:
-            self.scene.set_configuration(q1)
-            return SweepResult(1.0, q1, "target", 1, self.scene.max_penetration())
-        min_step = cfg.bisection_tolerance / max_travel
-        rho, curvature = proxies.pair_rates(dj)  # (pairs,) bounds along the segment (m)
-        active = np.flatnonzero(rho > 0.0)
-
-        def q_at(s: float) -> np.ndarray:
-            return q0 + s * (q1 - q0)
-
         if self._last_query is not None and np.array_equal(self._last_query[0], q0):
-            probe = self._last_query[1]
+            start = self._last_query[1]
         else:
-            probe = self._probe(j0)
-        pair, distance = self._pairs_of(probe)
-        touching0 = np.zeros(proxies.n_pairs, dtype=bool)
-        touching0[pair[distance < 0]] = True
-        allowance = np.where(touching0, cfg.max_depth, 0.0)  # pairs touching at q0 may slide
+            start = scene.probe(j0)
+        here = start
         s = 0.0
         checks = 1
         evaluations = 0
         while True:
-            sigma = np.full(proxies.n_pairs, np.inf)
-            np.minimum.at(sigma, pair, distance)  # PyBullet's signed distance per pair at s
-            sigma[np.isinf(sigma)] = -np.inf  # not reported: the bounds alone
-            s_next, s_safe, n = proxies.certify(j0, dj, s, min_step, active, rho, curvature,
-                                                allowance, sigma)  # fmt: skip
+            s_next, s_safe, n = self.proxies.walk(j0, dj, s, cfg.bisection_tolerance,
+                                                  cfg.max_depth, start, here)  # fmt: skip
             evaluations += n
-            probe = self._probe(j0 + s_next * dj)
-            pair, distance = self._pairs_of(probe)
+            if n == 0:  # no motion at all
+                scene.set_configuration(q1)
+                return SweepResult(1.0, q1, "target", checks, scene.max_penetration())
+            here = scene.probe(j0 + s_next * dj)
             checks += 1
+            distance = here[1]
             depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
             if depth > cfg.max_depth:
-                result, probe = self._bisect(j0, dj, q_at, s_safe, s_next, checks)
+                result, probe = self._bisect(j0, dj, q0, q1, s_safe, s_next, checks)
                 result.evaluations = evaluations
                 return self._finish(result, probe)
-            if depth > 0 and not touching0[pair[distance < 0]].all():
-                return self._finish(SweepResult(s_next, q_at(s_next), "contact", checks, depth,
-                                                evaluations), probe)  # fmt: skip
+            if depth > 0 and self._new_contact(start, here):
+                return self._finish(SweepResult(s_next, q0 + s_next * (q1 - q0), "contact",
+                                                checks, depth, evaluations), here)  # fmt: skip
             if s_next >= 1.0:
                 return self._finish(SweepResult(1.0, q1.copy(), "target", checks, depth,
-                                                evaluations), probe)  # fmt: skip
+                                                evaluations), here)  # fmt: skip
             s = s_next
 
-    def _pairs_of(self, probe) -> tuple[np.ndarray, np.ndarray]:
-        """(pair numbers, signed distances) of a probe's contact points."""
-        link_a, link_b, _, distance = probe
-        pair = self.proxies.pair_index[link_a + 1, link_b + 1]
-        if (pair < 0).any():
-            k = int(np.flatnonzero(pair < 0)[0])
-            raise RuntimeError(
-                f"kinematic sweep: PyBullet reports links {int(link_a[k])} and {int(link_b[k])} "
-                "in contact, a pair the collision proxies do not check"
-            )
-        return pair, distance
+    def _new_contact(self, start, here) -> bool:
+        """Whether a link pair penetrates in `here` that did not at the sweep's start."""
+        index = self.proxies.pair_index
+        (ids0, d0), (ids, d) = start, here
+        before = index[ids0[d0 < 0, 2] + 1, ids0[d0 < 0, 3] + 1]
+        now = index[ids[d < 0, 2] + 1, ids[d < 0, 3] + 1]
+        return not np.isin(now, before).all()
 
     def sweep_stepped(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
         """The stepped sweep (module docstring): PyBullet checks at most `sweep_step` of
@@ -262,7 +245,7 @@ class KinematicSampler:
             checks += 1
             depth = float(max(0.0, -distance.min())) if len(distance) else 0.0
             if depth > cfg.max_depth:
-                return self._finish(self._bisect(j0, dj, q_at, s, s_next, checks)[0])
+                return self._finish(self._bisect(j0, dj, q0, q1, s, s_next, checks, keyed=True)[0])
             if depth > 0 and any(k not in touching0 for k in keys[distance < 0].tolist()):
                 return self._finish(SweepResult(s_next, q_at(s_next), "contact", checks, depth),
                                     probe)  # fmt: skip
@@ -275,14 +258,15 @@ class KinematicSampler:
         self._last_query = (result.motors_deg.copy(), probe) if probe is not None else None
         return result
 
-    def _bisect(self, j0, dj, q_at, s_lo: float, s_hi: float, checks: int):
+    def _bisect(self, j0, dj, q0, q1, s_lo: float, s_hi: float, checks: int, keyed=False):
         """Find s in (s_lo, s_hi] with 0 < depth <= max_depth; s_lo is within max_depth.
-        Returns the result and the probe at its s (the scene is left there)."""
+        Returns the result and the probe at its s (the scene is left there): `scene.probe`'s
+        (ids, distances), or the stepped sweep's view of it when `keyed`."""
         cfg = self.config
 
         def probe_at(s: float):
-            probe = self._probe(j0 + s * dj)
-            distance = probe[3]
+            probe = self._probe(j0 + s * dj) if keyed else self.scene.probe(j0 + s * dj)
+            distance = probe[-1]
             return probe, (float(max(0.0, -distance.min())) if len(distance) else 0.0)
 
         for _ in range(cfg.max_bisections):
@@ -292,11 +276,11 @@ class KinematicSampler:
             if depth > cfg.max_depth:
                 s_hi = mid
             elif depth > 0.0:
-                return SweepResult(mid, q_at(mid), "depth", checks, depth), probe
+                return SweepResult(mid, q0 + mid * (q1 - q0), "depth", checks, depth), probe
             else:
                 s_lo = mid
             if (s_hi - s_lo) <= 1e-6:
                 break
         checks += 1
         probe, depth = probe_at(s_lo)
-        return SweepResult(s_lo, q_at(s_lo), "depth", checks, depth), probe
+        return SweepResult(s_lo, q0 + s_lo * (q1 - q0), "depth", checks, depth), probe

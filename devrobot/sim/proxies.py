@@ -249,6 +249,10 @@ class Tables(NamedTuple):
     shape_radius: np.ndarray  # (shapes,) sweeping radius (padded)
     shape_segment: np.ndarray  # (shapes,) bool: a segment or a point (capsule, sphere)
     shape_reach: np.ndarray  # (shapes,) bounding sphere radius about the centre
+    pair_index: np.ndarray  # (n + 1, n + 1) pair number of PyBullet links (a + 1, b + 1), or -1
+    link_weights: np.ndarray  # (n + 1, joints) w_Lj (m), row n the base
+    side_joints: np.ndarray  # (pairs, 2, chain) joints below the common ancestor, from it down
+    side_weights: np.ndarray  # (pairs, 2, chain) their w of the pair's link on that side
 
 
 class Scratch(NamedTuple):
@@ -513,6 +517,74 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
 
 
 @njit(cache=True)
+def _walk(j0, dj, s0, tolerance, max_depth, ids0, d0, ids, d, tb, sc):
+    """See `CollisionProxies.walk`: the motion bounds of the segment (eq. M), the pairs
+    touching at its start (ids0, d0: PyBullet's contact ids and distances there) and
+    PyBullet's distances at s0 (ids, d), then `_certify`. Returns (s_probe, s_safe,
+    evaluations, link_a, link_b): link_a, link_b = -2, -2, or the PyBullet links of a reported
+    contact that no proxy pair covers (the walk is then not done)."""
+    n_pairs = len(tb.pair_a)
+    n_joints = len(dj)
+    speed = np.empty(n_joints + 1)
+    for j in range(n_joints):
+        speed[j] = abs(dj[j])
+    speed[n_joints] = 0.0  # the padding of side_joints
+    max_travel = 0.0
+    for slot in range(tb.link_weights.shape[0]):
+        travel = 0.0
+        for j in range(n_joints):
+            travel += tb.link_weights[slot, j] * speed[j]
+        max_travel = max(max_travel, travel)
+    if max_travel <= 0.0:
+        return 1.0, 1.0, 0, -2, -2
+    rho = np.zeros(n_pairs)
+    curvature = np.zeros(n_pairs)
+    for p in range(n_pairs):
+        for side in range(2):
+            total = 0.0  # sum d_k w_k over the side
+            for c in range(tb.side_joints.shape[2]):
+                total += speed[tb.side_joints[p, side, c]] * tb.side_weights[p, side, c]
+            above = 0.0  # Omega_<j
+            done = 0.0  # sum of d_k w_k above j
+            for c in range(tb.side_joints.shape[2]):
+                dk = speed[tb.side_joints[p, side, c]]
+                wk = tb.side_weights[p, side, c]
+                curvature[p] += dk * (2.0 * above * wk + total - done)  # eq. M
+                above += dk
+                done += dk * wk
+            rho[p] += total
+    n_active = 0
+    for p in range(n_pairs):
+        if rho[p] > 0.0:
+            n_active += 1
+    active = np.empty(n_active, dtype=np.int64)
+    n_active = 0
+    for p in range(n_pairs):
+        if rho[p] > 0.0:
+            active[n_active] = p
+            n_active += 1
+    allowance = np.zeros(n_pairs)
+    for k in range(len(d0)):
+        p = tb.pair_index[ids0[k, 2] + 1, ids0[k, 3] + 1]
+        if p < 0 or ids0[k, 0] != ids0[k, 1]:
+            return 1.0, 1.0, 0, ids0[k, 2], ids0[k, 3]
+        if d0[k] < 0.0:
+            allowance[p] = max_depth  # touching at the start: may slide, not sink deeper
+    init_sigma = np.full(n_pairs, np.inf)
+    for k in range(len(d)):
+        p = tb.pair_index[ids[k, 2] + 1, ids[k, 3] + 1]
+        if p < 0 or ids[k, 0] != ids[k, 1]:
+            return 1.0, 1.0, 0, ids[k, 2], ids[k, 3]
+        init_sigma[p] = min(init_sigma[p], d[k])
+    for p in range(n_pairs):
+        if init_sigma[p] == np.inf:
+            init_sigma[p] = -np.inf  # not reported: the bounds alone
+    s_probe, s_safe, evaluations = _certify(j0, dj, s0, tolerance / max_travel, active, rho,
+                                            curvature, allowance, init_sigma, tb, sc)  # fmt: skip
+    return s_probe, s_safe, evaluations, -2, -2
+
+
+@njit(cache=True)
 def _cluster_step(c, p, best, finer, allow, start, rho_p, curv_p, dj, cluster_pairs, cluster_link,
                   cluster_r, cluster_t, cluster_half, cluster_reach, box_centres, box_rotations,
                   box_posed, chain_start, chain_link, chain_side, jcol, axis, world_r, world_t):  # fmt: skip
@@ -708,9 +780,19 @@ class CollisionProxies:
             shape_radius=shapes["radius"],
             shape_segment=shapes["segment"],
             shape_reach=shapes["reach"],
+            pair_index=self.pair_index,
+            link_weights=np.zeros((n + 1, len(col))),  # set by _motion_tables
+            side_joints=np.zeros((len(self.pairs), 2, 1), dtype=np.int64),
+            side_weights=np.zeros((len(self.pairs), 2, 1)),
         )
         self.scratch = self._new_scratch()
         self._motion_tables(chains, reach)
+        self.tables = self.tables._replace(
+            pair_index=self.pair_index,
+            link_weights=self.link_weights,
+            side_joints=self._side_joints,
+            side_weights=self._side_weights,
+        )
 
     @property
     def n_pairs(self) -> int:
@@ -942,6 +1024,37 @@ class CollisionProxies:
         out = np.zeros(self.n_pairs)
         _all_pair_bounds(np.asarray(joint_rad, dtype=float), self.tables, self._new_scratch(), out)
         return out
+
+    def walk(
+        self,
+        j0: np.ndarray,
+        dj: np.ndarray,
+        s0: float,
+        tolerance: float,
+        max_depth: float,
+        start: tuple[np.ndarray, np.ndarray],
+        here: tuple[np.ndarray, np.ndarray],
+    ) -> tuple[float, float, int]:
+        """Walk j0 + s dj (link-joint angles, rad) from s0: (s_probe, s_safe, evaluations).
+
+        `start`, `here`: PyBullet's contact ids (n, 4: body a, body b, link a, link b) and
+        signed distances (m) at s = 0 (the pairs penetrating there may stay touching within
+        `max_depth`; all others must stay apart) and at s0 (trusted there only). The smallest
+        step is `tolerance` (m) over the largest travel of any link. Every s in [s0, s_safe] is
+        certified; s_probe >= s_safe is where PyBullet must look: 1.0 when the rest of the
+        segment is certified, else the first point where a margin is used up (at most the
+        smallest step past a point where it was positive). With no motion: (1.0, 1.0, 0).
+        """
+        s_probe, s_safe, evaluations, a, b = _walk(
+            j0, dj, float(s0), float(tolerance), float(max_depth), start[0], start[1], here[0],
+            here[1], self.tables, self.scratch,
+        )  # fmt: skip
+        if a != -2:
+            raise RuntimeError(
+                f"kinematic sweep: PyBullet reports links {a} and {b} in contact, a pair the "
+                "collision proxies do not check"
+            )
+        return s_probe, s_safe, evaluations
 
     def certify(
         self,

@@ -173,6 +173,13 @@ class SelfTouchScene:
         self._cache["distances"] = (self._token(), result)
         return result
 
+    def skin_is_quiet(self) -> bool:
+        """True when no contact point is within the skin's `contact_margin` now: then no taxel
+        feels anything, `read_skin()` reads all zeros and draws no noise (`Skin.read`), so the
+        kinematic sampler skips it. Uses the cached contact distances of the last probe."""
+        _, distance = self.contact_distances()
+        return not (distance <= self.skin.config.contact_margin).any()
+
     def max_penetration(self) -> float:
         """Deepest interpenetration (m, >= 0) among current contacts."""
         contacts = self.contacts()
