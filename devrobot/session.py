@@ -325,7 +325,9 @@ class BabbleSession:
             else (None, motor_slices[stream.source])
             for stream in streams
         ]  # fmt: skip
-        quiet_ports = {part: np.zeros(scene.skin.layouts[part].positions.shape[0]) for part in SKIN_PARTS}
+        quiet_ports = {
+            part: np.zeros(scene.skin.layouts[part].positions.shape[0]) for part in SKIN_PARTS
+        }
         quiet_chips = np.zeros(sum(scene.skin.n_chips[p] for p in SKIN_PARTS), dtype=bool)
         quiet_pairs = pair_vector(set())
         add_row = self.groundtruth.add

@@ -160,8 +160,9 @@ class KinematicSampler:
         scene = self.scene
         j0 = self.coupling @ (q0 * DEG)
         dj = self.coupling @ ((q1 - q0) * DEG)  # link-joint change per unit s (rad)
-        if self._last_query is not None and np.array_equal(self._last_query[0], q0):
-            start = self._last_query[1]
+        last = self._last_query
+        if last is not None and (last[0] is q0 or np.array_equal(last[0], q0)):
+            start = last[1]
         else:
             start = scene.probe(j0)
         here = start
@@ -195,9 +196,8 @@ class KinematicSampler:
         """Whether a link pair penetrates in `here` that did not at the sweep's start."""
         index = self.proxies.pair_index
         (ids0, d0), (ids, d) = start, here
-        before = index[ids0[d0 < 0, 2] + 1, ids0[d0 < 0, 3] + 1]
-        now = index[ids[d < 0, 2] + 1, ids[d < 0, 3] + 1]
-        return not np.isin(now, before).all()
+        before = set(index[ids0[d0 < 0, 2] + 1, ids0[d0 < 0, 3] + 1].tolist())
+        return any(p not in before for p in index[ids[d < 0, 2] + 1, ids[d < 0, 3] + 1].tolist())
 
     def sweep_stepped(self, q0: np.ndarray, q1: np.ndarray) -> SweepResult:
         """The stepped sweep (module docstring): PyBullet checks at most `sweep_step` of
@@ -255,7 +255,7 @@ class KinematicSampler:
 
     def _finish(self, result: SweepResult, probe=None) -> SweepResult:
         """Remember the last probe (the next sweep starts there) and leave the scene in sync."""
-        self._last_query = (result.motors_deg.copy(), probe) if probe is not None else None
+        self._last_query = (result.motors_deg, probe) if probe is not None else None
         return result
 
     def _bisect(self, j0, dj, q0, q1, s_lo: float, s_hi: float, checks: int, keyed=False):

@@ -13,6 +13,7 @@ of :data:`FLOAT_STYLES`), :class:`PortDumpWriter`, :class:`DumpSet`. The reader 
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 import os
@@ -102,6 +103,11 @@ _TRAILING_ZEROS = re.compile(r"(\.\d)(\d*?)0+(?!\S)")
 _SMALL_INT_TEXT = np.array([f"{i}.0" for i in range(256)], dtype=object)
 
 
+@functools.lru_cache(maxsize=16)
+def _zeros_text(n: int) -> str:
+    return " ".join(["0.0"] * n)
+
+
 def format_floats(values: Any, style: str = "repr") -> str:
     """Bottle text for a 1-D float array: values separated by single spaces.
 
@@ -120,6 +126,8 @@ def format_floats(values: Any, style: str = "repr") -> str:
         raise ValueError(f"expected a 1-D array of values, got shape {arr.shape}")
     if style not in FLOAT_STYLES:
         raise ValueError(f"float_style must be one of {FLOAT_STYLES}, got {style!r}")
+    if arr.size and not arr.any() and not np.signbit(arr).any():
+        return _zeros_text(arr.size)  # an idle skin port: "0.0" in every style
     if arr.size and 0.0 <= arr.min() and arr.max() <= 255.0:
         # Skin ports: small non-negative integers read "12.0" in every style; a table is 4x
         # faster than formatting each float.
@@ -223,6 +231,8 @@ class PortDumpWriter:
         with open(self._data_path, "ab") as fh:
             self._size = os.fstat(fh.fileno()).st_size
         self._buffer: list[str] = []
+        self._last_values: tuple | None = None  # (shape, bytes) of the last values written
+        self._last_payload = ""
         self._closed = False
 
     @property
@@ -280,7 +290,14 @@ class PortDumpWriter:
             if rx is not None:
                 raise ValueError(f"rx given but the writer stamps {self.stamp_mode!r} only")
             head = f"{seq} {stamp:.6f}"
-        payload = format_floats(values, self.float_style)
+        # A port often repeats its last values (a held arm, an idle skin): reuse that text.
+        arr = np.asarray(values, dtype=np.float64)
+        key = (arr.shape, arr.tobytes())
+        if key == self._last_values:
+            payload = self._last_payload
+        else:
+            payload = format_floats(arr, self.float_style)
+            self._last_values, self._last_payload = key, payload
         self._buffer.append(f"{head} {payload}\n" if payload else f"{head}\n")
 
     def flush(self) -> int:

@@ -71,8 +71,9 @@ except ImportError:  # pragma: no cover - exercised only without numba
 from devrobot.sim import body_model as bm
 
 PAD = 2e-5  # m added to every proxy radius: URDF rounding (~5e-7 m) and round-off, with room
+BULLET_BOX_MARGIN = 0.001  # m: PyBullet's URDF collision margin; a box is its inner box + this
+STALL_SLACK = 2 * PAD  # m: a pair's proxies must overlap by more than their padding to stop
 AP_ITERATIONS = 4  # alternating projections between two inner boxes (closest-point direction)
-REFINE_STEP = 0.05  # certified step (in s) below which a pair is bounded by finer proxies
 _SEGMENT_EPS = 1e-18
 _PHALANX = re.compile(r"^(.*_(?:thumb|index|middle|ring|little))_\d$")
 
@@ -240,8 +241,10 @@ class Tables(NamedTuple):
     cluster_link: np.ndarray  # (clusters,) link slot
     cluster_r: np.ndarray  # (clusters, 3, 3) bounding box axes in the link frame
     cluster_t: np.ndarray  # (clusters, 3) bounding box centre in the link frame
-    cluster_half: np.ndarray  # (clusters, 3) half extents
-    cluster_reach: np.ndarray  # (clusters,) bounding sphere radius about the box centre
+    cluster_half: np.ndarray  # (clusters, 3) half extents of the inner box
+    cluster_radius: np.ndarray  # (clusters,) sweeping radius (a capsule around a finger)
+    cluster_segment: np.ndarray  # (clusters,) bool: a capsule (its members all are)
+    cluster_reach: np.ndarray  # (clusters,) bounding sphere radius about the centre
     shape_link: np.ndarray  # (shapes,) link slot
     shape_r: np.ndarray  # (shapes, 3, 3) inner box axes in the link frame
     shape_t: np.ndarray  # (shapes, 3) inner box centre in the link frame
@@ -323,41 +326,48 @@ def _frame(slot, k, local_r, local_t, out_r, out_t, world_r, world_t):
 
 
 @njit(cache=True)
-def _closing_speed(p, nx, ny, nz, cax, cay, caz, reach_a, cbx, cby, cbz, reach_b, dj, chain_start,
-                   chain_link, chain_side, jcol, axis, world_r, world_t):  # fmt: skip
+def _twists(p, tw, dj, chain_start, chain_link, chain_side, jcol, axis, world_r, world_t):
+    """Motion of link pair p's two links relative to their common ancestor, per unit s, at the
+    current configuration: tw[6 side : 6 side + 3] = w = sum_j dj_j a_j and the next three
+    V = -sum_j dj_j a_j x o_j, so a point c of the link moves at v = w x c + V (the joints j
+    between the ancestor and the link, world axis a_j through the origin o_j)."""
+    tw[:] = 0.0
+    for c in range(chain_start[p], chain_start[p + 1]):
+        i = chain_link[c]
+        base = 6 * chain_side[c]
+        rate = dj[jcol[i]]
+        a0 = rate * (world_r[i, 0, 0] * axis[i, 0] + world_r[i, 0, 1] * axis[i, 1]
+                     + world_r[i, 0, 2] * axis[i, 2])  # fmt: skip
+        a1 = rate * (world_r[i, 1, 0] * axis[i, 0] + world_r[i, 1, 1] * axis[i, 1]
+                     + world_r[i, 1, 2] * axis[i, 2])  # fmt: skip
+        a2 = rate * (world_r[i, 2, 0] * axis[i, 0] + world_r[i, 2, 1] * axis[i, 1]
+                     + world_r[i, 2, 2] * axis[i, 2])  # fmt: skip
+        ox, oy, oz = world_t[i, 0], world_t[i, 1], world_t[i, 2]
+        tw[base] += a0
+        tw[base + 1] += a1
+        tw[base + 2] += a2
+        tw[base + 3] -= a1 * oz - a2 * oy
+        tw[base + 4] -= a2 * ox - a0 * oz
+        tw[base + 5] -= a0 * oy - a1 * ox
+
+
+@njit(cache=True)
+def _closing(tw, nx, ny, nz, cax, cay, caz, reach_a, cbx, cby, cbz, reach_b):
     """b of eq. T: bound on how fast the gap along the axis n (fixed to the pair's common
     ancestor) between a body within reach_a of c_a on link A and one within reach_b of c_b on
-    link B closes at the current configuration, per unit s (m): the sum over both sides of
-    +-n . v_L + R_L |n x w_L|, w_L = sum_j dj_j a_j and v_L = sum_j dj_j a_j x (c_L - o_j) over
-    the joints j between the ancestor and L (world axis a_j, origin o_j)."""
+    link B closes, per unit s (m): +n . v_A + R_A |n x w_A| - n . v_B + R_B |n x w_B|, with
+    v_L = w_L x c_L + V_L (`_twists`)."""
     b = 0.0
     for side in range(2):
+        o = 6 * side
+        wx, wy, wz = tw[o], tw[o + 1], tw[o + 2]
         if side == 0:
             cx, cy, cz, reach, sign = cax, cay, caz, reach_a, 1.0
         else:
             cx, cy, cz, reach, sign = cbx, cby, cbz, reach_b, -1.0
-        wx = wy = wz = 0.0
-        vx = vy = vz = 0.0
-        for c in range(chain_start[p], chain_start[p + 1]):
-            if chain_side[c] != side:
-                continue
-            i = chain_link[c]
-            rate = dj[jcol[i]]
-            a0 = rate * (world_r[i, 0, 0] * axis[i, 0] + world_r[i, 0, 1] * axis[i, 1]
-                         + world_r[i, 0, 2] * axis[i, 2])  # fmt: skip
-            a1 = rate * (world_r[i, 1, 0] * axis[i, 0] + world_r[i, 1, 1] * axis[i, 1]
-                         + world_r[i, 1, 2] * axis[i, 2])  # fmt: skip
-            a2 = rate * (world_r[i, 2, 0] * axis[i, 0] + world_r[i, 2, 1] * axis[i, 1]
-                         + world_r[i, 2, 2] * axis[i, 2])  # fmt: skip
-            ex = cx - world_t[i, 0]
-            ey = cy - world_t[i, 1]
-            ez = cz - world_t[i, 2]
-            wx += a0
-            wy += a1
-            wz += a2
-            vx += a1 * ez - a2 * ey
-            vy += a2 * ex - a0 * ez
-            vz += a0 * ey - a1 * ex
+        vx = wy * cz - wz * cy + tw[o + 3]
+        vy = wz * cx - wx * cz + tw[o + 4]
+        vz = wx * cy - wy * cx + tw[o + 5]
         tx = ny * wz - nz * wy
         ty = nz * wx - nx * wz
         tz = nx * wy - ny * wx
@@ -407,21 +417,46 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
     # The tables as plain arrays (cheap to pass to the helpers).
     parent, jcol, axis, fixed_r, fixed_t = tb.parent, tb.jcol, tb.axis, tb.fixed_r, tb.fixed_t
     link_sphere, pair_a, pair_b = tb.link_sphere, tb.pair_a, tb.pair_b
-    pair_clusters, cluster_pairs, cluster_shapes = (tb.pair_clusters, tb.cluster_pairs,
-                                                    tb.cluster_shapes)  # fmt: skip
+    pair_clusters, cluster_pairs = tb.pair_clusters, tb.cluster_pairs
+    cluster_shapes = tb.cluster_shapes
     chain_start, chain_link, chain_side = tb.chain_start, tb.chain_link, tb.chain_side
     cluster_link, cluster_r, cluster_t = tb.cluster_link, tb.cluster_r, tb.cluster_t
     cluster_half, cluster_reach = tb.cluster_half, tb.cluster_reach
-    shape_pairs, shape_link, shape_r, shape_t = (tb.shape_pairs, tb.shape_link, tb.shape_r,
-                                                 tb.shape_t)  # fmt: skip
-    shape_half, shape_radius, shape_segment, shape_reach = (tb.shape_half, tb.shape_radius,
-                                                            tb.shape_segment, tb.shape_reach)  # fmt: skip
+    cluster_radius, cluster_segment = tb.cluster_radius, tb.cluster_segment
+    shape_pairs, shape_link, shape_r, shape_t = (
+        tb.shape_pairs,
+        tb.shape_link,
+        tb.shape_r,
+        tb.shape_t,
+    )
+    shape_half, shape_radius = tb.shape_half, tb.shape_radius
+    shape_segment, shape_reach = tb.shape_segment, tb.shape_reach
     world_r, world_t, link_posed, chain, q = sc.world_r, sc.world_t, sc.link_posed, sc.chain, sc.q
     centres, rotations, shape_posed = sc.centres, sc.rotations, sc.shape_posed
     box_centres, box_rotations, box_posed = sc.box_centres, sc.box_rotations, sc.box_posed
     n = len(parent)
     n_active = len(active)
     order_key = np.empty(n_active)
+    most = 1
+    for p in range(len(pair_a)):
+        most = max(most, pair_clusters[p + 1] - pair_clusters[p])
+    cluster_key = np.empty(most)
+    tw = np.empty(12)
+    horizon = np.full(n_active, s0)  # each active pair is certified up to there
+    # Poses kept from the last walk stay valid for links whose chain has the same angles now;
+    # during this walk only the links whose chain moves (dj != 0) are posed again.
+    moving = np.zeros(n + 1, dtype=np.bool_)
+    for i in range(n):  # parents come first (PyBullet's link order)
+        j = jcol[i]
+        if q[j] != j0[j] + s0 * dj[j] or not link_posed[parent[i]]:
+            link_posed[i] = False
+        moving[i] = dj[j] != 0.0 or moving[parent[i]]
+    for k in range(len(shape_link)):
+        if not link_posed[shape_link[k]]:
+            shape_posed[k] = False
+    for k in range(len(cluster_link)):
+        if not link_posed[cluster_link[k]]:
+            box_posed[k] = False
     s = s0
     safe = s0
     evaluations = 0
@@ -429,9 +464,15 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
     while True:
         for i in range(len(j0)):
             q[i] = j0[i] + s * dj[i]
-        link_posed[:n] = False
-        shape_posed[:] = False
-        box_posed[:] = False
+        for i in range(n):
+            if moving[i]:
+                link_posed[i] = False
+        for k in range(len(shape_link)):
+            if moving[shape_link[k]]:
+                shape_posed[k] = False
+        for k in range(len(cluster_link)):
+            if moving[cluster_link[k]]:
+                box_posed[k] = False
         for a in range(n_active):  # sphere Lipschitz steps: the visiting order
             p = active[a]
             ia, ib = pair_a[p], pair_b[p]
@@ -451,7 +492,8 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
             g = math.sqrt(d2) - link_sphere[ia, 3] - link_sphere[ib, 3] + allowance[p]
             if first:
                 g = max(g, init_sigma[p] + allowance[p])
-            order_key[a] = g / rho[p]
+            # A pair stays certified up to the horizon of its last refinement.
+            order_key[a] = max(g / rho[p], horizon[a] - s)
         order = np.argsort(order_key)
         best = 1.0 - s  # a step reaching the end is as good as any longer one
         least = np.inf  # least margin of the shape pairs bounded exactly
@@ -465,6 +507,7 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
             rho_p, curv_p = rho[p], curvature[p]
             ia, ib = pair_a[p], pair_b[p]
             # Level 0: the links' bounding spheres, Taylor step.
+            _twists(p, tw, dj, chain_start, chain_link, chain_side, jcol, axis, world_r, world_t)
             cax, cay, caz = world_t[ia, 0], world_t[ia, 1], world_t[ia, 2]
             cbx, cby, cbz = world_t[ib, 0], world_t[ib, 1], world_t[ib, 2]
             for j in range(3):
@@ -479,34 +522,52 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
             m = g + allow
             step = order_key[a]
             if m > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
-                b = _closing_speed(p, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb, dj,
-                                   chain_start, chain_link, chain_side, jcol, axis, world_r,
-                                   world_t)  # fmt: skip
-                step = _certified_step(m, max(m, start), rho_p, b, curv_p)
+                b = _closing(tw, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb)
+                step = max(step, _certified_step(m, max(m, start), rho_p, b, curv_p))
             if step < best:
+                # Its cluster pairs, from the shortest sphere step: one whose sphere step
+                # reaches past the pair's least step so far cannot shorten it.
+                lo, hi = pair_clusters[p], pair_clusters[p + 1]
+                for c in range(lo, hi):
+                    ka, kb = cluster_pairs[c, 0], cluster_pairs[c, 1]
+                    for k in (ka, kb):
+                        if not box_posed[k]:
+                            _frame(cluster_link[k], k, cluster_r, cluster_t, box_rotations,
+                                   box_centres, world_r, world_t)  # fmt: skip
+                            box_posed[k] = True
+                    d2 = 0.0
+                    for r in range(3):
+                        d2 += (box_centres[ka, r] - box_centres[kb, r]) ** 2
+                    gc = math.sqrt(d2) - cluster_reach[ka] - cluster_reach[kb] + allow
+                    gc = max(gc, start)
+                    cluster_key[c - lo] = gc / rho_p if gc > 0.0 else 0.0
+                corder = np.argsort(cluster_key[: hi - lo])
                 finer = np.inf
-                for c in range(pair_clusters[p], pair_clusters[p + 1]):
-                    cs = _cluster_step(c, p, best, finer, allow, start, rho_p, curv_p, dj,
-                                       cluster_pairs, cluster_link, cluster_r, cluster_t,
-                                       cluster_half, cluster_reach, box_centres, box_rotations,
-                                       box_posed, chain_start, chain_link, chain_side, jcol,
-                                       axis, world_r, world_t)  # fmt: skip
+                for ci in corder:
+                    if cluster_key[ci] >= min(best, finer):
+                        finer = min(finer, cluster_key[ci])  # and so are the rest
+                        break
+                    c = lo + ci
+                    cs = _cluster_step(c, min(best, finer), allow, start, rho_p, curv_p, tw,
+                                       cluster_pairs, cluster_half, cluster_radius,
+                                       cluster_segment, cluster_reach, box_centres,
+                                       box_rotations)  # fmt: skip
                     if cs < best and cs < finer:
                         shapes = np.inf
                         for k in range(cluster_shapes[c], cluster_shapes[c + 1]):
-                            ks, mk = _shape_step(k, p, best, shapes, allow, start, rho_p, curv_p,
-                                                 dj, shape_pairs, shape_link, shape_r, shape_t,
-                                                 shape_half, shape_radius, shape_segment,
-                                                 shape_reach, centres, rotations, shape_posed,
-                                                 chain_start, chain_link, chain_side, jcol,
-                                                 axis, world_r, world_t)  # fmt: skip
+                            ks, mk = _shape_step(k, min(best, shapes), allow, start, rho_p,
+                                                 curv_p, tw, shape_pairs, shape_link, shape_r,
+                                                 shape_t, shape_half, shape_radius,
+                                                 shape_segment, shape_reach, centres, rotations,
+                                                 shape_posed, world_r, world_t)  # fmt: skip
                             least = min(least, mk)
                             shapes = min(shapes, ks)
                         cs = max(cs, shapes)
                     finer = min(finer, cs)
                 step = max(step, finer)
+            horizon[a] = max(horizon[a], s + step)
             best = min(best, step)
-        if least <= 0.0 and not first:
+        if least <= -STALL_SLACK and not first:
             return s, safe, evaluations  # a margin is used up here: PyBullet decides
         if best > 0.0:
             safe = s
@@ -585,17 +646,12 @@ def _walk(j0, dj, s0, tolerance, max_depth, ids0, d0, ids, d, tb, sc):
 
 
 @njit(cache=True)
-def _cluster_step(c, p, best, finer, allow, start, rho_p, curv_p, dj, cluster_pairs, cluster_link,
-                  cluster_r, cluster_t, cluster_half, cluster_reach, box_centres, box_rotations,
-                  box_posed, chain_start, chain_link, chain_side, jcol, axis, world_r, world_t):  # fmt: skip
-    """A certified step of cluster pair c: its spheres (Lipschitz, Taylor), then its boxes
-    while still below best and finer (the pair's least cluster step so far)."""
+def _cluster_step(c, limit, allow, start, rho_p, curv_p, tw, cluster_pairs, cluster_half,
+                  cluster_radius, cluster_segment, cluster_reach, box_centres,
+                  box_rotations):  # fmt: skip
+    """A certified step of cluster pair c (its frames posed): its spheres (Lipschitz,
+    Taylor), then its capsules or boxes while still below `limit`."""
     ka, kb = cluster_pairs[c, 0], cluster_pairs[c, 1]
-    for k in (ka, kb):
-        if not box_posed[k]:
-            _frame(cluster_link[k], k, cluster_r, cluster_t, box_rotations, box_centres, world_r,
-                   world_t)  # fmt: skip
-            box_posed[k] = True
     cax, cay, caz = box_centres[ka, 0], box_centres[ka, 1], box_centres[ka, 2]
     cbx, cby, cbz = box_centres[kb, 0], box_centres[kb, 1], box_centres[kb, 2]
     ra, rb = cluster_reach[ka], cluster_reach[kb]
@@ -603,35 +659,31 @@ def _cluster_step(c, p, best, finer, allow, start, rho_p, curv_p, dj, cluster_pa
     m = g + allow
     m_best = max(m, start)
     step = m_best / rho_p if m_best > 0.0 else 0.0
-    limit = min(best, finer)
     if step < limit and m > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
-        b = _closing_speed(p, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb, dj, chain_start,
-                           chain_link, chain_side, jcol, axis, world_r, world_t)  # fmt: skip
+        b = _closing(tw, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb)
         step = _certified_step(m, m_best, rho_p, b, curv_p)
     if step < limit:
         g, nx, ny, nz = _bound_and_axis(
-            box_centres[ka], box_rotations[ka], cluster_half[ka], 0.0, False,
-            box_centres[kb], box_rotations[kb], cluster_half[kb], 0.0, False,
+            box_centres[ka], box_rotations[ka], cluster_half[ka], cluster_radius[ka],
+            cluster_segment[ka], box_centres[kb], box_rotations[kb], cluster_half[kb],
+            cluster_radius[kb], cluster_segment[kb],
         )  # fmt: skip
         m = g + allow
         m_best = max(m, start)
         box = m_best / rho_p if m_best > 0.0 else 0.0
         if box < limit and m > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
-            b = _closing_speed(p, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb, dj,
-                               chain_start, chain_link, chain_side, jcol, axis, world_r,
-                               world_t)  # fmt: skip
+            b = _closing(tw, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb)
             box = _certified_step(m, m_best, rho_p, b, curv_p)
         step = max(step, box)
     return step
 
 
 @njit(cache=True)
-def _shape_step(k, p, best, shapes, allow, start, rho_p, curv_p, dj, shape_pairs, shape_link,
-                shape_r, shape_t, shape_half, shape_radius, shape_segment, shape_reach, centres,
-                rotations, shape_posed, chain_start, chain_link, chain_side, jcol, axis, world_r,
-                world_t):  # fmt: skip
+def _shape_step(k, limit, allow, start, rho_p, curv_p, tw, shape_pairs, shape_link, shape_r,
+                shape_t, shape_half, shape_radius, shape_segment, shape_reach, centres,
+                rotations, shape_posed, world_r, world_t):  # fmt: skip
     """(step, margin) of shape pair k: its spheres, then the exact bound while still below
-    best and shapes (the cluster pair's least shape step so far); margin +inf if not exact."""
+    `limit`; margin +inf if it was not bounded exactly."""
     sa, sb = shape_pairs[k, 0], shape_pairs[k, 1]
     for sh in (sa, sb):
         if not shape_posed[sh]:
@@ -644,10 +696,8 @@ def _shape_step(k, p, best, shapes, allow, start, rho_p, curv_p, dj, shape_pairs
     m = g + allow
     m_best = max(m, start)
     step = m_best / rho_p if m_best > 0.0 else 0.0
-    limit = min(best, shapes)
     if step < limit and m > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
-        b = _closing_speed(p, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb, dj, chain_start,
-                           chain_link, chain_side, jcol, axis, world_r, world_t)  # fmt: skip
+        b = _closing(tw, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb)
         step = _certified_step(m, m_best, rho_p, b, curv_p)
     margin = np.inf
     if step < limit:
@@ -660,9 +710,7 @@ def _shape_step(k, p, best, shapes, allow, start, rho_p, curv_p, dj, shape_pairs
         m_best = max(m, start)
         exact = m_best / rho_p if m_best > 0.0 else 0.0
         if exact < limit and m > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
-            b = _closing_speed(p, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb, dj,
-                               chain_start, chain_link, chain_side, jcol, axis, world_r,
-                               world_t)  # fmt: skip
+            b = _closing(tw, nx, ny, nz, cax, cay, caz, ra, cbx, cby, cbz, rb)
             exact = _certified_step(m, m_best, rho_p, b, curv_p)
         step = max(step, exact)
     return step, margin
@@ -691,6 +739,17 @@ def _all_pair_bounds(q, tb, sc, out):
             )[0]  # fmt: skip
             g = min(g, value)
         out[p] = g
+
+
+def _compiled_entry(dispatcher):
+    """The compiled function of a numba dispatcher with one signature, callable without the
+    dispatcher's per-call type resolution (about 10 us for the walk's two named tuples of
+    arrays); the dispatcher itself where numba is absent or its internals differ."""
+    try:
+        (signature,) = dispatcher.signatures
+        return dispatcher.overloads[signature].entry_point
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return dispatcher
 
 
 # -- the tables ----------------------------------------------------------------------------------
@@ -772,6 +831,8 @@ class CollisionProxies:
             cluster_r=clusters["r"],
             cluster_t=clusters["t"],
             cluster_half=clusters["half"],
+            cluster_radius=clusters["radius"],
+            cluster_segment=clusters["segment"],
             cluster_reach=clusters["reach"],
             shape_link=shapes["link"],
             shape_r=shapes["r"],
@@ -786,6 +847,7 @@ class CollisionProxies:
             side_weights=np.zeros((len(self.pairs), 2, 1)),
         )
         self.scratch = self._new_scratch()
+        self._walk_entry = None  # the compiled entry point after the first walk
         self._motion_tables(chains, reach)
         self.tables = self.tables._replace(
             pair_index=self.pair_index,
@@ -813,8 +875,9 @@ class CollisionProxies:
                 pose = np.eye(4)
                 pose[:3, :3] = bm.rpy_to_matrix(shape.rpy)
                 pose[:3, 3] = shape.xyz
-                if shape.kind == "box":
-                    half, radius = tuple(shape.size), 0.0
+                if shape.kind == "box":  # Bullet's box: rounded by its collision margin
+                    half = tuple(h - BULLET_BOX_MARGIN for h in shape.size)
+                    radius = BULLET_BOX_MARGIN
                 elif shape.kind == "capsule":  # size: radius, cylinder length along z
                     half, radius = (0.0, 0.0, shape.size[1] / 2), shape.size[0]
                 elif shape.kind == "sphere":
@@ -850,12 +913,14 @@ class CollisionProxies:
         return float((centre - extent).min()), float((centre + extent).max())
 
     def _clusters(self, shapes) -> dict[str, np.ndarray]:
-        """A bounding box per cluster in its link's frame: axes by principal components of the
-        inner boxes' corners, extents by the exact support of the shapes along them."""
+        """A bounding proxy per cluster in its link's frame, axes by principal components of
+        the inner boxes' corners: for capsules only (a finger), the capsule around the main
+        axis that holds them all; else the box with the exact support of the shapes."""
         signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
         n_clusters = int(shapes["cluster"].max()) + 1
         out = {"link": np.zeros(n_clusters, dtype=np.int64), "r": np.zeros((n_clusters, 3, 3)),
                "t": np.zeros((n_clusters, 3)), "half": np.zeros((n_clusters, 3)),
+               "radius": np.zeros(n_clusters), "segment": np.zeros(n_clusters, dtype=bool),
                "reach": np.zeros(n_clusters)}  # fmt: skip
         for c in range(n_clusters):
             members = np.flatnonzero(shapes["cluster"] == c)
@@ -869,11 +934,22 @@ class CollisionProxies:
                 axes = np.linalg.eigh(spread)[1]
                 if np.linalg.det(axes) < 0:
                     axes[:, 0] = -axes[:, 0]
-            lo_hi = np.array([self._support(shapes, members, axes[:, i]) for i in range(3)])
             out["link"][c] = shapes["link"][members[0]]
             out["r"][c] = axes
-            out["t"][c] = axes @ lo_hi.mean(1)
-            out["half"][c] = (lo_hi[:, 1] - lo_hi[:, 0]) / 2
+            if shapes["segment"][members].all() and len(members) > 1:
+                # Members' segment ends: within the axis' span, at most `perp` off the axis.
+                u, origin = axes[:, 2], corners.mean(0)
+                along = (corners - origin) @ u
+                perp = np.linalg.norm(corners - origin - np.outer(along, u), axis=1)
+                radii = np.repeat(shapes["radius"][members], len(signs))
+                out["t"][c] = origin + u * (along.max() + along.min()) / 2
+                out["half"][c] = (0.0, 0.0, (along.max() - along.min()) / 2)
+                out["radius"][c] = float((perp + radii).max())
+                out["segment"][c] = True
+            else:
+                lo_hi = np.array([self._support(shapes, members, axes[:, i]) for i in range(3)])
+                out["t"][c] = axes @ lo_hi.mean(1)
+                out["half"][c] = (lo_hi[:, 1] - lo_hi[:, 0]) / 2
             out["reach"][c] = max(
                 float(np.linalg.norm(signs * shapes["half"][k] @ shapes["r"][k].T
                                      + shapes["t"][k] - out["t"][c], axis=1).max())
@@ -1045,10 +1121,16 @@ class CollisionProxies:
         segment is certified, else the first point where a margin is used up (at most the
         smallest step past a point where it was positive). With no motion: (1.0, 1.0, 0).
         """
-        s_probe, s_safe, evaluations, a, b = _walk(
-            j0, dj, float(s0), float(tolerance), float(max_depth), start[0], start[1], here[0],
-            here[1], self.tables, self.scratch,
-        )  # fmt: skip
+        args = (j0, dj, float(s0), float(tolerance), float(max_depth), start[0], start[1],
+                here[0], here[1], self.tables, self.scratch)  # fmt: skip
+        if self._walk_entry is None:  # the first walk: compile (or load) it
+            s_probe, s_safe, evaluations, a, b = _walk(*args)
+            self._walk_entry = _compiled_entry(_walk)
+        else:
+            try:
+                s_probe, s_safe, evaluations, a, b = self._walk_entry(*args)
+            except TypeError:  # argument types other than the compiled ones
+                s_probe, s_safe, evaluations, a, b = _walk(*args)
         if a != -2:
             raise RuntimeError(
                 f"kinematic sweep: PyBullet reports links {a} and {b} in contact, a pair the "
