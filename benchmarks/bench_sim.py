@@ -10,7 +10,10 @@ Run: ``python benchmarks/bench_sim.py [--quick] [--no-peer]``.
    as pyCub forces it) made headless (no GUI, no log, ray casting on 1 thread), stepped a fixed
    number of times with ``update_simulation(None)``; only the stepping calls are timed.
 3. Both steps/s figures and the ratio ours / peer are printed and written with everything else
-   to ``benchmarks/results/sim.json``. If the peer cannot run here, the reason is printed and
+   to ``benchmarks/results/sim.json``. With ``--kinematic-base CHECKOUT`` (another checkout,
+   e.g. ``git worktree add /tmp/wt-base <commit>``) the kinematic CLI figure is measured there
+   too, on the same core right after ours, and ``kinematic_cli_comparison`` gives the ratio
+   ours / base per hand setting. If the peer cannot run here, the reason is printed and
    the SPEC's recorded peer figure (230-310 steps/s) is used, labelled "recorded, not
    re-measured".
 
@@ -197,13 +200,34 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--peer-steps", type=int, default=2000, help="timed pyCub steps")
     parser.add_argument("--peer-timeout", type=float, default=600.0, help="s")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--no-cli", action="store_true", help="skip the kinematic CLI figure")
+    parser.add_argument("--kinematic-base", type=Path, default=None, metavar="CHECKOUT",
+                        help="time the kinematic CLI figure here too (the ratio)")  # fmt: skip
     args = parser.parse_args(argv)
 
-    from devrobot.bench.sim import format_bench, run_sim_bench
+    from devrobot.bench.sim import bench_kinematic_cli, format_bench, run_sim_bench
 
-    ours = run_sim_bench(quick=args.quick, cpu=args.cpu)
+    ours = run_sim_bench(quick=args.quick, cpu=args.cpu, cli=not args.no_cli)
     print(format_bench(ours))
     print()
+    cli_comparison = None
+    if args.kinematic_base is not None and ours.get("kinematic_cli"):
+        mine = ours["kinematic_cli"]
+        base = bench_kinematic_cli(checkout=args.kinematic_base.resolve(),
+                                   samples=tuple(mine["samples"]), cpu=args.cpu)  # fmt: skip
+        cli_comparison = {"base": base}
+        for hand in ("spread", "none"):
+            cli_comparison[hand] = {
+                "ours_configs_per_s": mine[hand]["configs_per_s"],
+                "base_configs_per_s": base[hand]["configs_per_s"],
+                "ratio_wall": mine[hand]["configs_per_s"] / base[hand]["configs_per_s"],
+                "ratio_cpu": mine[hand]["configs_per_cpu_s"] / base[hand]["configs_per_cpu_s"],
+            }
+            c = cli_comparison[hand]
+            print(f"kinematic CLI, hand_joints={hand}: ours {c['ours_configs_per_s']:,.0f} / "
+                  f"base {c['base_configs_per_s']:,.0f} configs/s = {c['ratio_wall']:.1f} x "
+                  f"(CPU time {c['ratio_cpu']:.1f} x)")  # fmt: skip
+        print()
     if args.no_peer:
         peer, why = None, "--no-peer given"
     else:
@@ -216,6 +240,7 @@ def main(argv: list[str] | None = None) -> int:
         "ours": ours,
         "peer": peer if peer is not None else {**RECORDED_PEER, "why_not_measured": why},
         "comparison": comparison,
+        "kinematic_cli_comparison": cli_comparison,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

@@ -275,6 +275,63 @@ def test_kinematic_session_labels_match_skin(tmp_path):
         np.testing.assert_array_equal(s, stamps[0])
 
 
+@pytest.mark.parametrize("hand_joints", ["none", "spread"])
+def test_kinematic_labels_are_what_a_replay_feels(tmp_path, hand_joints):
+    """Every recorded configuration, replayed alone in a fresh scene, feels the same chips as
+    its label (the label agreement of the experiment's kinematic datasets), with the finger
+    spread articulated too; the summary says configurations, not simulated seconds."""
+    from devrobot.config import TorsoConfig
+    from devrobot.sim.replay import replay_labels
+
+    config = SessionConfig(
+        mode="kinematic", samples=200, seed=3, torso=TorsoConfig(hand_joints=hand_joints)
+    )
+    session = BabbleSession(config, tmp_path / "kin", progress=False)
+    summary = session.run()
+    gt = read_groundtruth(tmp_path / "kin")
+    replay = replay_labels(gt["motors_deg"][:, 3:35], gt["chips_touched"], torso=config.torso)
+    assert 0.05 < replay.label_touch.mean() < 0.95
+    np.testing.assert_array_equal(replay.replay_chips, replay.label_chips)
+    line = summary.line()
+    assert "200 configurations" in line and "virtual port time" in line
+    assert "simulated" not in line
+    assert summary.sim_time == pytest.approx(200 * 0.05)  # the SessionSummary keys stay
+
+
+def test_quiet_skin_reads_nothing(tmp_path):
+    """Where no contact is within the skin's margin the kinematic session skips the readout:
+    the skin would read all zeros there, and draw no noise."""
+    from devrobot.config import KinematicConfig, PhysicsConfig, RandomStepConfig
+    from devrobot.control.kinematic import KinematicSampler
+    from devrobot.sim.scene import SelfTouchScene
+
+    scene = SelfTouchScene(PhysicsConfig(contact_breaking_threshold=0.08))
+    try:
+        sampler = KinematicSampler(
+            scene, KinematicConfig(), RandomStepConfig(), np.random.default_rng(4)
+        )
+        sampler.reset()
+        quiet = 0
+        for _ in range(150):
+            sampler.next_sample()
+            if scene.skin_is_quiet():
+                quiet += 1
+                noise = scene.skin.rng.bit_generator.state
+                reading = scene.read_skin()
+                assert not any(v.any() for v in reading.ports.values())
+                assert not any(v.any() for v in reading.chips_touched.values())
+                assert not reading.touched_part_pairs
+                assert scene.skin.rng.bit_generator.state == noise
+            else:
+                assert (
+                    any(v.any() for v in scene.chips_touched().values())
+                    or min(scene.contact_distances()[1]) <= scene.skin.config.contact_margin
+                )
+        assert 30 < quiet < 150
+    finally:
+        scene.close()
+
+
 def test_kinematic_session_resumes_identically(tmp_path, monkeypatch):
     import devrobot.session as session_module
 

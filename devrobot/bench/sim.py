@@ -7,6 +7,10 @@
   simulated seconds per wall second of `session.run()`; `steps_per_s` physics steps per second.
 - `kinematic`: a real `BabbleSession(mode="kinematic")`; `configs_per_s` labeled
   configurations (one per sample, written to the ports and the ground truth) per wall second.
+- `kinematic_cli`: the same end to end through the CLI (`python -m devrobot.cli babble --mode
+  kinematic`, fresh interpreters on the same core) for `[torso] hand_joints` "spread" (the
+  experiment's) and "none": (n_big - n_small) / (T(n_big) - T(n_small)), so start-up (imports,
+  the compiled kernels' cache) does not count; wall clock and CPU time (`bench_kinematic_cli`).
 - `skin`: median time of `Skin.read(Torso.contacts())` (the contact query included) on a scene
   at rest and on a pose where the hands press each other and the forearms lie on the torso.
 - `profile`: where the wall time of a second, instrumented copy of the dynamic run goes
@@ -19,18 +23,22 @@ ground_truth (the per-control-step row: chips and part pairs, + the npz chunks),
 dump_writing (formatting the port samples, flush/fsync), checkpoints (.bullet save + reload,
 JSON), snapshots (in-memory states), joint_state_queries, controller, health_check,
 sensor_streams (scheduling, arm/torso samples), session_open (one-off: folders, info.log).
-Kinematic: probe_detect (teleport + collision detection per sweep check), sweep_logic (the
-sweep's own Python), contact_queries, skin_readout, ground_truth, dump_writing, ...
+Kinematic: probe_detect (teleport + collision detection per sweep check), sweep_bounds (the
+certified walk on the collision proxies, `CollisionProxies.walk`), sweep_logic (the sweep's own
+Python), contact_queries, skin_readout, ground_truth, dump_writing (the port writes), ...
 
-Figures and their targets (SPEC): RTF >= 15, >= 2,000 configs/s, <= 100 us / <= 300 us.
+Figures and their targets (SPEC): RTF >= 15, >= 2,000 configs/s (in the session and through the
+CLI, both hands), <= 100 us / <= 300 us.
 The figure runs are not instrumented; timing targets are reported (`met`), never asserted here.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import platform
+import shutil
 import statistics
 import tempfile
 import time
@@ -46,13 +54,17 @@ import numpy as np
 TARGETS: dict[str, float] = {
     "dynamic_rtf": 15.0,  # >=, at 240 Hz physics with skin and self-collision
     "kinematic_configs_per_s": 2000.0,  # >=
+    "kinematic_cli_configs_per_s": 2000.0,  # >=, through the CLI, spread and rigid hands
     "skin_read_us_no_contact": 100.0,  # <=
     "skin_read_us_contacts": 300.0,  # <=
 }
 
 # Sizes: full run, quick run.
-FULL = {"sim_seconds": 60.0, "samples": 3000, "skin_reads": 2000, "repeats": 3}
-QUICK = {"sim_seconds": 10.0, "samples": 500, "skin_reads": 500, "repeats": 1}
+FULL = {"sim_seconds": 60.0, "samples": 3000, "skin_reads": 2000, "repeats": 3,
+        "cli_samples": (5000, 25000)}  # fmt: skip
+QUICK = {"sim_seconds": 10.0, "samples": 500, "skin_reads": 500, "repeats": 1,
+         "cli_samples": (500, 2500)}  # fmt: skip
+CLI_HANDS = ("spread", "none")  # the experiment's hand first
 
 # Skin-contact pose: left forearm swung onto the chest, right one a little higher, so the hands
 # press each other and both forearms and hands lie on the torso (5-6 contact points, all four
@@ -80,6 +92,7 @@ KINEMATIC_CATEGORIES = (
     "set_configuration",
     "collision_detection",
     "contact_queries",
+    "sweep_bounds",
     "sweep_logic",
     "skin_readout",
     "ground_truth",
@@ -241,13 +254,16 @@ def _instrument_kinematic(session, timers: _Timers) -> dict:
     timers.patch(scene, "read_skin", "skin_readout")
     timers.patch(session, "_commit", "dump_writing")
     timers.patch(session, "_checkpoint", "checkpoints")
-    _instrument_writers(session, timers)
-    counts = {"checks": 0, "samples": 0, "reasons": defaultdict(int)}
+    if getattr(sampler, "proxies", None) is not None:
+        timers.patch(sampler.proxies, "walk", "sweep_bounds")
+    _instrument_writers(session, timers, port_writes=True)
+    counts = {"checks": 0, "evaluations": 0, "samples": 0, "reasons": defaultdict(int)}
     next_sample = timers.wrap("sweep_logic", sampler.next_sample)
 
     def counted():
         result = next_sample()
         counts["checks"] += int(result.checks)
+        counts["evaluations"] += int(getattr(result, "evaluations", 0))
         counts["samples"] += 1
         counts["reasons"][result.reason] += 1
         return result
@@ -256,14 +272,18 @@ def _instrument_kinematic(session, timers: _Timers) -> dict:
     return counts
 
 
-def _instrument_writers(session, timers: _Timers) -> None:
-    """The dump and ground-truth writers are created inside `run()`: wrap them once they exist."""
+def _instrument_writers(session, timers: _Timers, port_writes: bool = False) -> None:
+    """The dump and ground-truth writers are created inside `run()`: wrap them once they exist
+    (`port_writes`: each port writer's write() too, which the kinematic loop calls directly)."""
     open_dumps = session._open_dumps
 
     def open_and_instrument() -> None:
         open_dumps()
         for name in ("checkpoint", "close_all"):  # write() is inside _commit already
             timers.patch(session.dumps, name, "dump_writing")
+        if port_writes:
+            for port in session.dumps:
+                timers.patch(session.dumps[port], "write", "dump_writing")
         for name in ("add", "flush"):
             timers.patch(session.groundtruth, name, "ground_truth")
 
@@ -377,11 +397,84 @@ def bench_kinematic(samples: int, seed: int = 0, profile: bool = True, repeats: 
         n = max(counts["samples"], 1)
         prof["configs_per_s_instrumented"] = configs / prun["wall_s"]
         prof["collision_checks_per_sample"] = counts["checks"] / n
+        prof["bound_evaluations_per_sample"] = counts["evaluations"] / n
         prof["us_per_collision_check"] = (
             1e6 * prun["wall_s"] / counts["checks"] if counts["checks"] else None
         )
         prof["stop_reasons"] = dict(counts["reasons"])
         out["profile"] = prof
+    return out
+
+
+def _cli_run(checkout: Path, hand_joints: str, samples: int, seed: int, cpu: int | None,
+             out: Path) -> tuple[float, float]:  # fmt: skip
+    """(wall s, CPU s) of `python -m devrobot.cli babble --mode kinematic` in `checkout` (its
+    code on PYTHONPATH), a fresh interpreter pinned to `cpu`; the run's folder is `out`."""
+    import resource
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "devrobot.cli", "babble", "--mode", "kinematic",
+               "--samples", str(samples), "--seed", str(seed), "--hand-joints", hand_joints,
+               "--out", str(out), "--no-progress"]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+
+    def pin() -> None:
+        if cpu is not None and hasattr(os, "sched_setaffinity"):
+            allowed = sorted(os.sched_getaffinity(0))
+            os.sched_setaffinity(0, {cpu if cpu in allowed else allowed[0]})
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(command, cwd=checkout, env=env, capture_output=True, text=True,
+                          preexec_fn=pin, timeout=3600)  # fmt: skip
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} (in {checkout}) failed:\n{proc.stderr[-2000:]}")
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu_s
+
+
+def bench_kinematic_cli(
+    checkout: Path | None = None,
+    hands: tuple[str, ...] = CLI_HANDS,
+    samples: tuple[int, int] = FULL["cli_samples"],
+    seed: int = 1,
+    cpu: int | None = 0,
+    repeats: int = 1,
+) -> dict:
+    """Labelled configurations per second end to end through the CLI, start-up excluded:
+    (n_big - n_small) / (T(n_big) - T(n_small)) of `devrobot babble --mode kinematic` runs
+    (fresh interpreters, dumps + ground truth + checkpoints written), per `hands` setting
+    (`[torso] hand_joints`), wall clock and CPU time; each time the fastest of `repeats`.
+    The big run's summary gives the touch counts (what the labels look like)."""
+    checkout = Path(checkout) if checkout is not None else Path(__file__).resolve().parents[2]
+    small, big = (int(n) for n in samples)
+    if not 0 < small < big:
+        raise ValueError(f"cli samples must be 0 < small < big, got {samples}")
+    out: dict[str, Any] = {"checkout": str(checkout), "samples": [small, big], "seed": seed}
+    with tempfile.TemporaryDirectory(prefix="devrobot-bench-cli-") as tmp:
+        for hand in hands:
+            runs = {small: [], big: []}
+            summary = {}
+            for _ in range(max(1, int(repeats))):
+                for n in (small, big):
+                    folder = Path(tmp) / f"{hand}-{n}"
+                    runs[n].append(_cli_run(checkout, hand, n, seed, cpu, folder))
+                    if n == big:
+                        summary = json.loads((folder / "summary.json").read_text())
+                    shutil.rmtree(folder)
+            wall = min(w for w, _ in runs[big]) - min(w for w, _ in runs[small])
+            cpu_s = min(c for _, c in runs[big]) - min(c for _, c in runs[small])
+            out[hand] = {
+                "configs_per_s": (big - small) / wall,
+                "configs_per_cpu_s": (big - small) / cpu_s,
+                "wall_s": {str(n): [w for w, _ in runs[n]] for n in runs},
+                "cpu_s": {str(n): [c for _, c in runs[n]] for n in runs},
+                "touch_samples_per_part": summary.get("touch_samples_per_part"),
+                "touching_configs": summary.get("settled_touch_moves"),
+            }
     return out
 
 
@@ -475,6 +568,8 @@ def run_sim_bench(
     seed: int = 0,
     cpu: int | None = 0,
     profile: bool = True,
+    cli: bool = True,
+    cli_samples: tuple[int, int] | None = None,
 ) -> dict:
     """Measure the three simulator figures on one core; a JSON-ready dict (see module doc).
 
@@ -498,16 +593,29 @@ def run_sim_bench(
         dynamic = bench_dynamic(sizes["sim_seconds"], seed=seed, profile=profile, repeats=n)
         kinematic = bench_kinematic(int(sizes["samples"]), seed=seed, profile=profile, repeats=n)
         skin = bench_skin(int(sizes["skin_reads"]), seed=seed)
+    kinematic_cli = None
+    if cli:  # fresh interpreters, pinned to the same core
+        kinematic_cli = bench_kinematic_cli(
+            samples=tuple(cli_samples or sizes["cli_samples"]), cpu=pin["pinned_cpu"],
+            repeats=n,
+        )  # fmt: skip
     fig = dynamic["figure"]
     met = {
         "dynamic_rtf": fig["rtf"] >= TARGETS["dynamic_rtf"],
         "kinematic_configs_per_s": kinematic["configs_per_s"] >= TARGETS["kinematic_configs_per_s"],
         "skin_read_us_no_contact": skin["read_us_no_contact"] <= TARGETS["skin_read_us_no_contact"],
         "skin_read_us_contacts": skin["read_us_contacts"] <= TARGETS["skin_read_us_contacts"],
+        "kinematic_cli_configs_per_s": None
+        if kinematic_cli is None
+        else all(
+            kinematic_cli[hand]["configs_per_s"] >= TARGETS["kinematic_cli_configs_per_s"]
+            for hand in CLI_HANDS
+        ),
     }
     result = {
         "dynamic": fig,
         "kinematic": kinematic,
+        "kinematic_cli": kinematic_cli,
         "skin": skin,
         "profile": dynamic["profile"],
         "machine": {
@@ -555,6 +663,13 @@ def format_bench(result: dict) -> str:
          f">= {t['dynamic_rtf'] * d['physics_hz']:,.0f}", _yes(met["dynamic_rtf"])),
         ("kinematic sampling configs/s", f"{k['configs_per_s']:,.0f}",
          f">= {t['kinematic_configs_per_s']:,.0f}", _yes(met["kinematic_configs_per_s"])),
+    ]  # fmt: skip
+    cli = result.get("kinematic_cli")
+    for hand in CLI_HANDS if cli else ():
+        rate, target = cli[hand]["configs_per_s"], t["kinematic_cli_configs_per_s"]
+        rows.append((f"kinematic configs/s through the CLI, hand_joints={hand}", f"{rate:,.0f}",
+                     f">= {target:,.0f}", _yes(rate >= target)))  # fmt: skip
+    rows += [
         ("skin read, no contact (us, median)", f"{s['read_us_no_contact']:.1f}",
          f"<= {t['skin_read_us_no_contact']:g}", _yes(met["skin_read_us_no_contact"])),
         (f"skin read, {s['contact_points']} contact points (us, median)",

@@ -5,16 +5,15 @@ Each move of the random-step walk (`RandomStepBabbler.next_targets`) goes from t
 configuration q0 toward the new target q1 along the joint-space segment q(s) = q0 + s (q1 - q0).
 
 Stopping rule (documented and tested):
-1. Certified steps. Between PyBullet checks the sweep advances on collision proxies that
-   contain every collision shape (`devrobot.sim.proxies`): a lower bound G_p on the signed
-   distance of each link pair p, and a bound rho_p on how fast it can change along the segment
-   (the joints of only one of the two links' chains, times their lever arms). From a point where
-   every pair keeps a positive margin, the next min_p margin_p / rho_p of the segment is
-   certified (conservative advancement), so no link can pass through another, however thin.
-   PyBullet is asked only where a margin is used up (and at the end of the move); there the
-   bounds restart from PyBullet's own distances. Where the margins shrink below
-   `bisection_tolerance / max travel` the sweep takes that smallest step, so it always
-   progresses.
+1. Certified steps. Between PyBullet checks the sweep advances on collision proxies that hold
+   every collision shape as Bullet sees it (`devrobot.sim.proxies`): a lower bound on the signed
+   distance of each link pair, and bounds on how fast it can change along the segment (the
+   joints of only one of the two links' chains, with their lever arms; eqs. M, T there). From a
+   point where every pair keeps a positive margin, the next stretch over which no margin can be
+   used up is certified, so no link can pass through another, however thin. PyBullet is asked
+   only where a margin is used up, and at the end of the move. Where the certified steps
+   shrink below `bisection_tolerance / max travel` the sweep takes that smallest step (as the
+   stepped sweep's floor), so it always progresses.
 2. The sweep stops at the first checked s where a pair that was apart at q0 is in contact
    (penetration > 0): the arm touched something.
 3. If at that s any penetration exceeds `max_depth` (the skin's compliance), bisect between the
@@ -24,12 +23,14 @@ Stopping rule (documented and tested):
    stay within `max_depth` (their margin is G + max_depth); rule 3 applies to them too.
 5. Without any contact the move reaches q1.
 
-The labels are PyBullet's (the skin reads the contacts of the last check, at the recorded
-configuration), as in a replay of that configuration; only where the sweep checks changed.
-`sweep_stepped` is the earlier rule, kept as the reference and for a world with other bodies
-(the proxies know only the torso): fixed steps of at most `sweep_step` of relative travel
-(14 mm by default, less than a finger's 15 mm thickness), shortened near pairs by conservative
-advancement on PyBullet's distances.
+The labels are PyBullet's, as before: the skin reads the contacts of the last check, at the
+recorded configuration, which a replay of that configuration reproduces. What changed with the
+certified steps is where the checks fall, hence where a stopping move stops (the first checked
+contact): the same seed gives other stopping configurations than the stepped sweep, with the
+same rule. `sweep_stepped` is that earlier sweep, kept as the reference and for a world with
+other bodies (the proxies know only the torso): fixed steps of at most `sweep_step` of relative
+travel (14 mm by default, less than a finger's 15 mm thickness), shortened near pairs by
+conservative advancement on PyBullet's distances.
 
 A restart pose (a jump, not a sweep) that penetrates deeper than `max_depth` is redrawn.
 """

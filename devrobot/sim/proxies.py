@@ -4,12 +4,13 @@ signed-distance bounds along a joint-space segment, compiled with numba when it 
 
 Shapes. Every collision shape of the body model (`devrobot.sim.body_model`: boxes, capsules,
 spheres) becomes an inner box (centre c, axes R, half extents h >= 0, zero along degenerate
-axes) swept by a sphere of radius r: a capsule is its segment (h = (0, 0, L/2)) swept by its
-radius, a sphere a point swept by its radius, a box itself (r = 0). Radii are padded by `PAD`
-(URDF text rounding, round-off), so each proxy contains the shape that PyBullet collides
-(Bullet rounds a box's edges inside its nominal extents by the collision margin; capsules and
-spheres it takes as they are). Shapes are grouped in clusters (a finger's phalanges, else one
-shape each) with a bounding box, and links have a bounding sphere: three levels of proxies.
+axes) swept by a sphere of radius r, which is how Bullet itself sees them: a capsule is its
+segment (h = (0, 0, L/2)) swept by its radius, a sphere a point swept by its radius, a box its
+extents less Bullet's collision margin swept by that margin (`BULLET_BOX_MARGIN`: PyBullet
+rounds a URDF box's edges by 1 mm inside its nominal extents). Radii are padded by `PAD` (URDF
+text rounding, round-off), so each proxy holds the shape that PyBullet collides. The shapes of a
+finger's phalanges form a cluster bounded by one capsule, every other shape is its own cluster
+(its box), and each link has a bounding sphere: three levels of proxies.
 
 Bounds. sigma is the signed distance of two shapes (m): their distance when apart, minus their
 penetration depth when they overlap. For one pair of proxies, G <= sigma:
@@ -41,10 +42,16 @@ common ancestor, the gap cannot close before
     m - b d - M d^2 / 2 = 0,   b = sum_L (+-n . v_L + R_L |n x w_L|)                (eq. T)
 (Taylor: v_L, w_L the velocity of the proxy's centre and the angular velocity of L relative to
 the ancestor at s, R_L the proxy's radius about its centre), nor before m' / rho with m' the
-best margin known at s (Lipschitz). `certify` walks the segment by event-driven conservative
-advancement on these steps and stops where a shape pair's margin is used up: there PyBullet
-decides. The allowance is 0 for a pair that must not touch and `max_depth` for a pair already
-touching at the start, which may slide but not sink deeper.
+best margin known at s (Lipschitz; at the walk's start PyBullet's own distance counts). The
+allowance is 0 for a pair that must not touch and `max_depth` for a pair already touching at
+the segment's start, which may slide but not sink deeper.
+
+The walk (`CollisionProxies.walk`) advances by the least certified step over the link pairs
+that move relative to each other, each bounded by its spheres first and refined (clusters,
+then shapes) only while it could be the least; a pair stays certified up to the horizon of its
+last refinement. Where the least step falls below the smallest step it takes that step blind
+(as the stepped sweep does), and it stops where a shape pair's proxies overlap by more than
+their padding (`STALL_SLACK`): there PyBullet decides.
 """
 
 from __future__ import annotations
@@ -231,7 +238,6 @@ class Tables(NamedTuple):
     pair_a: np.ndarray  # (pairs,) link slots
     pair_b: np.ndarray
     pair_clusters: np.ndarray  # (pairs + 1,) ranges into cluster_pairs
-    pair_ancestor: np.ndarray  # (pairs,) slot of the deepest link both hang on (n: the base)
     chain_start: np.ndarray  # (pairs + 1,) ranges into chain_link
     chain_link: np.ndarray  # links below the pair's common ancestor, on A's or B's side
     chain_side: np.ndarray  # 0: on A's side, 1: on B's
@@ -578,6 +584,42 @@ def _certify(j0, dj, s0, min_step, active, rho, curvature, allowance, init_sigma
 
 
 @njit(cache=True)
+def _motion_bounds(dj, side_joints, side_weights, link_weights):
+    """(rho, curvature, max_travel) along a segment with link-joint change dj (rad): per link
+    pair the Lipschitz bound of sigma and the relative acceleration bound (eq. M, m), and the
+    longest travel bound of any link (m)."""
+    n_pairs, _, chain = side_joints.shape
+    n_joints = len(dj)
+    speed = np.empty(n_joints + 1)
+    for j in range(n_joints):
+        speed[j] = abs(dj[j])
+    speed[n_joints] = 0.0  # the padding of side_joints
+    max_travel = 0.0
+    for slot in range(link_weights.shape[0]):
+        travel = 0.0
+        for j in range(n_joints):
+            travel += link_weights[slot, j] * speed[j]
+        max_travel = max(max_travel, travel)
+    rho = np.zeros(n_pairs)
+    curvature = np.zeros(n_pairs)
+    for p in range(n_pairs):
+        for side in range(2):
+            total = 0.0  # sum of d_k w_k over the side
+            for c in range(chain):
+                total += speed[side_joints[p, side, c]] * side_weights[p, side, c]
+            above = 0.0  # Omega_<j
+            done = 0.0  # sum of d_k w_k above j
+            for c in range(chain):
+                dk = speed[side_joints[p, side, c]]
+                wk = side_weights[p, side, c]
+                curvature[p] += dk * (2.0 * above * wk + total - done)  # eq. M
+                above += dk
+                done += dk * wk
+            rho[p] += total
+    return rho, curvature, max_travel
+
+
+@njit(cache=True)
 def _walk(j0, dj, s0, tolerance, max_depth, ids0, d0, ids, d, tb, sc):
     """See `CollisionProxies.walk`: the motion bounds of the segment (eq. M), the pairs
     touching at its start (ids0, d0: PyBullet's contact ids and distances there) and
@@ -585,35 +627,10 @@ def _walk(j0, dj, s0, tolerance, max_depth, ids0, d0, ids, d, tb, sc):
     evaluations, link_a, link_b): link_a, link_b = -2, -2, or the PyBullet links of a reported
     contact that no proxy pair covers (the walk is then not done)."""
     n_pairs = len(tb.pair_a)
-    n_joints = len(dj)
-    speed = np.empty(n_joints + 1)
-    for j in range(n_joints):
-        speed[j] = abs(dj[j])
-    speed[n_joints] = 0.0  # the padding of side_joints
-    max_travel = 0.0
-    for slot in range(tb.link_weights.shape[0]):
-        travel = 0.0
-        for j in range(n_joints):
-            travel += tb.link_weights[slot, j] * speed[j]
-        max_travel = max(max_travel, travel)
+    rho, curvature, max_travel = _motion_bounds(dj, tb.side_joints, tb.side_weights,
+                                                tb.link_weights)  # fmt: skip
     if max_travel <= 0.0:
         return 1.0, 1.0, 0, -2, -2
-    rho = np.zeros(n_pairs)
-    curvature = np.zeros(n_pairs)
-    for p in range(n_pairs):
-        for side in range(2):
-            total = 0.0  # sum d_k w_k over the side
-            for c in range(tb.side_joints.shape[2]):
-                total += speed[tb.side_joints[p, side, c]] * tb.side_weights[p, side, c]
-            above = 0.0  # Omega_<j
-            done = 0.0  # sum of d_k w_k above j
-            for c in range(tb.side_joints.shape[2]):
-                dk = speed[tb.side_joints[p, side, c]]
-                wk = tb.side_weights[p, side, c]
-                curvature[p] += dk * (2.0 * above * wk + total - done)  # eq. M
-                above += dk
-                done += dk * wk
-            rho[p] += total
     n_active = 0
     for p in range(n_pairs):
         if rho[p] > 0.0:
@@ -817,10 +834,6 @@ class CollisionProxies:
             pair_a=np.array([self._slot(a) for a, _ in self.pairs], dtype=np.int64),
             pair_b=np.array([self._slot(b) for _, b in self.pairs], dtype=np.int64),
             pair_clusters=np.array(pair_clusters, dtype=np.int64),
-            pair_ancestor=np.array(
-                [self._ancestor(parent, self._slot(a), self._slot(b)) for a, b in self.pairs],
-                dtype=np.int64,
-            ),  # fmt: skip
             chain_start=np.cumsum([0] + [len(c) for c in chains]).astype(np.int64),
             chain_link=np.array([link for c in chains for link, _ in c], dtype=np.int64),
             chain_side=np.array([side for c in chains for _, side in c], dtype=np.int64),
@@ -1006,10 +1019,6 @@ class CollisionProxies:
             slot = n if parent[slot] == -1 else int(parent[slot])
         return out[::-1]
 
-    def _ancestor(self, parent: np.ndarray, a: int, b: int) -> int:
-        common = [x for x, y in zip(self._path(parent, a), self._path(parent, b)) if x == y]
-        return common[-1] if common else self.n_links
-
     def _chains(self, parent: np.ndarray, a: int, b: int) -> list[tuple[int, int]]:
         """(link, side) for the links below the common ancestor of slots a and b, each side
         from the ancestor down: side 0 on a's path, 1 on b's (each such link's joint moves one
@@ -1071,19 +1080,12 @@ class CollisionProxies:
 
     # -- queries ---------------------------------------------------------------------------------
     def pair_rates(self, dj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds along j0 + s dj (dj: link-joint change, rad) per link pair: rho (m) on
-        |d sigma / ds|, and M (m) on the relative acceleration of the two links (eq. M)."""
-        speed = np.append(np.abs(dj), 0.0)[self._side_joints]  # (pairs, 2, chain) d_j
-        weighted = speed * self._side_weights  # d_j w_Lj
-        above = np.cumsum(speed, axis=2) - speed  # Omega_<j
-        below = np.cumsum(weighted[:, :, ::-1], axis=2)[:, :, ::-1]  # sum_{k >= j} d_k w_Lk
-        rho = weighted.sum(axis=(1, 2))
-        curvature = (speed * (2.0 * above * self._side_weights + below)).sum(axis=(1, 2))
+        """Bounds along j0 + s dj (dj: link-joint change, rad) per link pair, as the walk uses
+        them: rho (m) on |d sigma / ds|, and M (m) on the relative acceleration (eq. M)."""
+        tb = self.tables
+        rho, curvature, _ = _motion_bounds(np.asarray(dj, dtype=float), tb.side_joints,
+                                           tb.side_weights, tb.link_weights)  # fmt: skip
         return rho, curvature
-
-    def link_travel(self, dj: np.ndarray) -> np.ndarray:
-        """(links + 1,) bound on how far any point of each link moves per unit s (m)."""
-        return self.link_weights @ np.abs(dj)
 
     def forward(self, joint_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (links + 1, 3, 3) and origins (links + 1, 3) of the link frames at
@@ -1137,28 +1139,3 @@ class CollisionProxies:
                 "collision proxies do not check"
             )
         return s_probe, s_safe, evaluations
-
-    def certify(
-        self,
-        j0: np.ndarray,
-        dj: np.ndarray,
-        s0: float,
-        min_step: float,
-        active: np.ndarray,
-        rho: np.ndarray,
-        curvature: np.ndarray,
-        allowance: np.ndarray,
-        init_sigma: np.ndarray,
-    ) -> tuple[float, float, int]:
-        """Walk j0 + s dj (link-joint angles, rad) from s0: (s_probe, s_safe, evaluations).
-
-        `active`: pairs that move relative to each other (rho > 0); `rho`, `curvature`:
-        `pair_rates(dj)`; `allowance` (m): 0 for a pair that must stay apart, max_depth for
-        one that may stay touching; `init_sigma` (m): PyBullet's signed distance of each pair
-        at s0 (-inf where it reported none), trusted at s0 only. Every s in [s0, s_safe] is
-        certified (each margin >= 0); s_probe >= s_safe is where to ask PyBullet: 1.0 when the
-        rest of the segment is certified, else the first point where a margin is used up, at
-        most `min_step` past a point where it was positive.
-        """
-        return _certify(j0, dj, float(s0), float(min_step), active, rho, curvature, allowance,
-                        init_sigma, self.tables, self.scratch)  # fmt: skip

@@ -2,7 +2,9 @@
 
 Scene as in a kinematic session: `PhysicsConfig(contact_breaking_threshold=0.08)` and a query
 threshold of 0.08 m. Ground truth for "would it interpenetrate" comes from sampling the
-joint-space segment densely with teleport + collision query, independently of the sweep.
+joint-space segment densely with teleport + collision query, independently of the sweep. The
+certified sweep (`KinematicSampler.sweep`, collision proxies) and the stepped one it replaced
+(`sweep_stepped`, the reference) follow the same stopping rule.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from devrobot.config import KinematicConfig, PhysicsConfig, RandomStepConfig
+from devrobot.config import KinematicConfig, PhysicsConfig, RandomStepConfig, TorsoConfig
 from devrobot.control.kinematic import KinematicSampler
 from devrobot.sim.scene import SelfTouchScene
 
@@ -21,13 +23,24 @@ CONFIG = KinematicConfig()
 LEFT, RIGHT = 3, 19
 
 
-def make_scene() -> SelfTouchScene:
-    return SelfTouchScene(physics=PhysicsConfig(contact_breaking_threshold=THRESHOLD))
+def make_scene(hand_joints: str = "none") -> SelfTouchScene:
+    return SelfTouchScene(
+        physics=PhysicsConfig(contact_breaking_threshold=THRESHOLD),
+        torso=TorsoConfig(hand_joints=hand_joints),
+    )
 
 
 @pytest.fixture(scope="module")
 def scene():
     s = make_scene()
+    yield s
+    s.close()
+
+
+@pytest.fixture(scope="module", params=["none", "spread"])
+def any_scene(request):
+    """The rigid hand and the hand with its finger spread articulated (the experiment's)."""
+    s = make_scene(request.param)
     yield s
     s.close()
 
@@ -164,7 +177,8 @@ def crossing(scene, case) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("case", [FOREARM_CROSSING, HAND_CROSSING], ids=["forearm", "hand"])
-def test_crossing_cases_are_thin_obstacles_between_free_ends(scene, case):
+def test_crossing_cases_are_thin_obstacles_between_free_ends(any_scene, case):
+    scene = any_scene
     q0, q1 = crossing(scene, case)
     for q in (q0, q1):
         scene.set_configuration(q)
@@ -178,17 +192,23 @@ def test_crossing_cases_are_thin_obstacles_between_free_ends(scene, case):
     assert pairs and all(a.startswith("left_") and b.startswith("right_") for a, b in pairs)
 
 
-def test_sweep_does_not_tunnel_through_the_other_forearm(scene):
+@pytest.mark.parametrize("stepped", [False, True], ids=["certified", "stepped"])
+def test_sweep_does_not_tunnel_through_the_other_forearm(any_scene, stepped):
+    scene = any_scene
     q0, q1 = crossing(scene, FOREARM_CROSSING)
-    result = sampler(scene).sweep(q0, q1)
+    ks = sampler(scene)
+    result = ks.sweep_stepped(q0, q1) if stepped else ks.sweep(q0, q1)
     check_stop(scene, q0, q1, result)
     scene.set_configuration(result.motors_deg)
     assert ("left_hand", "right_forearm") in scene.read_skin().touched_part_pairs
 
 
-def test_sweep_does_not_tunnel_through_the_other_hand(scene):
+@pytest.mark.parametrize("stepped", [False, True], ids=["certified", "stepped"])
+def test_sweep_does_not_tunnel_through_the_other_hand(any_scene, stepped):
+    scene = any_scene
     q0, q1 = crossing(scene, HAND_CROSSING)
-    result = sampler(scene).sweep(q0, q1)
+    ks = sampler(scene)
+    result = ks.sweep_stepped(q0, q1) if stepped else ks.sweep(q0, q1)
     check_stop(scene, q0, q1, result)
 
 
@@ -203,8 +223,9 @@ def taxels_world(scene) -> np.ndarray:
     return out
 
 
-def test_sweep_steps_at_most_sweep_step_when_nothing_is_near(scene):
+def test_stepped_sweep_steps_at_most_sweep_step_when_nothing_is_near(scene):
     ks = sampler(scene)
+    ks.proxies = None  # the stepped sweep checks with PyBullet every sweep_step
     checked = []
     probe = ks._probe
 
@@ -226,3 +247,145 @@ def test_sweep_steps_at_most_sweep_step_when_nothing_is_near(scene):
         scene.set_configuration(b)
         travel.append(float(np.linalg.norm(taxels_world(scene) - pa, axis=1).max()))
     assert max(travel) <= CONFIG.sweep_step * 1.05, f"taxels moved {max(travel):.3f} m"
+
+
+def new_contact_s(scene, q0, q1, s) -> float:
+    """First s of `s` (sorted) where a link pair that was apart at q0 penetrates (inf: none),
+    each configuration queried in a fresh contact state (no manifold left from the last)."""
+
+    def penetrating(q):
+        scene.set_configuration(scene.torso.rest_motors_deg)
+        scene.contact_distances()
+        scene.set_configuration(q)
+        return penetrating_pairs(scene)
+
+    before = {tuple(sorted(p)) for p in penetrating(q0)}
+    for x in s:
+        if {tuple(sorted(p)) for p in penetrating(q0 + x * (q1 - q0))} - before:
+            return float(x)
+    return np.inf
+
+
+def test_certified_sweep_misses_no_contact_of_a_dense_scan(any_scene):
+    """Random moves of the walk: where the sweep reaches its target, a dense scan of the
+    segment finds no new contact; where it stops, none before the stop (no contact is jumped
+    over, none is found late)."""
+    scene = any_scene
+    ks = sampler(scene, seed=11)
+    ks.reset()
+    proposed = []
+    walk_next = ks.walk.next_targets
+
+    def spy(clip):
+        proposed.append(walk_next(clip).copy())
+        return proposed[-1]
+
+    ks.walk.next_targets = spy
+    grid = np.linspace(0.0, 1.0, 161)[1:]
+    stops = 0
+    for _ in range(40):
+        q0 = ks.current.copy()
+        redrawn = ks.redrawn
+        result = ks.next_sample()
+        if ks.redrawn != redrawn or (ks.walk.moves % ks.walk.config.restart_every) == 0:
+            continue  # a restart jumps, it does not sweep
+        q1 = proposed[-1]
+        first = new_contact_s(scene, q0, q1, grid)
+        if result.reason == "target":
+            assert first == np.inf, f"the sweep reached its target across a contact at s={first}"
+        else:
+            stops += 1
+            # the stop may precede the scan's first contact (a graze between grid points)
+            # but never follow it by more than a grid step
+            assert result.s <= first + 1.0 / 160 + 1e-9, (result.s, first)
+        scene.set_configuration(result.motors_deg)  # back where the walk stands
+        ks._last_query = None
+    assert stops >= 3
+
+
+@pytest.mark.parametrize("hand_joints", ["none", "spread"])
+def test_proxies_bound_pybullet_from_below(hand_joints):
+    """At random configurations (each from a fresh contact state), every link pair PyBullet
+    reports is one the proxies check; where PyBullet sees the pair apart their bound is below
+    its distance, and where it sees them touch the proxies overlap too (what certifies that no
+    contact is missed). Penetration depths are PyBullet's own, checked at each probe."""
+    scene = make_scene(hand_joints)
+    try:
+        proxies = KinematicSampler(
+            scene, CONFIG, RandomStepConfig(), np.random.default_rng(0)
+        ).proxies
+        rng = np.random.default_rng(5)
+        rest = scene.torso.rest_motors_deg
+        checked = 0
+        for _ in range(250):
+            q = scene.torso.clip_motors(rest + rng.uniform(-60.0, 60.0, rest.shape))
+            scene.set_configuration(rest)
+            scene.contact_distances()
+            scene.set_configuration(q)
+            ids, distance = scene.contact_distances()
+            bounds = proxies.pair_bounds(scene.torso.motor_to_joint_rad(q))
+            pair = proxies.pair_index[ids[:, 2] + 1, ids[:, 3] + 1]
+            assert (pair >= 0).all(), "PyBullet checks a pair the proxies do not"
+            for p, d in zip(pair.tolist(), distance.tolist()):
+                assert bounds[p] <= max(d, 0.0) + 1e-7, (proxies.pairs[p], bounds[p], d)
+                checked += d >= 0.0
+        assert checked > 50
+    finally:
+        scene.close()
+
+
+def test_motion_bounds_hold_along_random_segments(any_scene):
+    """Per link pair, rho bounds the speed of the two links' points relative to their common
+    ancestor link, summed over both (so the Lipschitz constant of their distance), and the
+    curvature their acceleration (eq. M); measured by finite differences of the forward
+    kinematics at points of every shape (centres and ends)."""
+    scene = any_scene
+    proxies = sampler(scene).proxies
+    tb = proxies.tables
+    n = proxies.n_links
+
+    def path(slot):
+        out = []
+        while slot != n:
+            out.append(int(slot))
+            slot = tb.parent[slot]
+        return out[::-1]
+
+    points = {}  # per link slot: points of its shapes (link frame)
+    for k in range(len(tb.shape_link)):
+        axis = tb.shape_r[k][:, 2] * tb.shape_half[k][2]
+        points.setdefault(int(tb.shape_link[k]), []).extend(
+            [tb.shape_t[k], tb.shape_t[k] + axis, tb.shape_t[k] - axis]
+        )
+    rng = np.random.default_rng(2)
+    rest = scene.torso.rest_motors_deg
+    h = 1e-3
+    for _ in range(4):
+        q0 = scene.torso.clip_motors(rest + rng.uniform(-40.0, 40.0, rest.shape))
+        q1 = scene.torso.clip_motors(q0 + rng.uniform(-30.0, 30.0, rest.shape))
+        j0 = scene.torso.motor_to_joint_rad(q0)
+        dj = scene.torso.motor_to_joint_rad(q1) - j0
+        rho, curvature = proxies.pair_rates(dj)
+        for s in (0.25, 0.75):
+            poses = [proxies.forward(j0 + (s + k * h) * dj) for k in (-1, 0, 1)]
+            for p in range(proxies.n_pairs):
+                a, b = int(tb.pair_a[p]), int(tb.pair_b[p])
+                common = [x for x, y in zip(path(a), path(b)) if x == y]
+                anc = common[-1] if common else n
+                speed = acceleration = 0.0
+                for slot in (a, b):
+                    if slot == n:
+                        continue
+                    v_max = a_max = 0.0
+                    for c in points.get(slot, []):
+                        x = [r[anc].T @ (r[slot] @ c + t[slot] - t[anc]) for r, t in poses]
+                        v_max = max(v_max, np.linalg.norm(x[2] - x[0]) / (2 * h))
+                        a_max = max(a_max, np.linalg.norm(x[2] - 2 * x[1] + x[0]) / h**2)
+                    speed += v_max
+                    acceleration += a_max
+                assert speed <= rho[p] * 1.001 + 1e-9, (proxies.pairs[p], speed, rho[p])
+                assert acceleration <= curvature[p] * 1.01 + 1e-6, (
+                    proxies.pairs[p],
+                    acceleration,
+                    curvature[p],
+                )
