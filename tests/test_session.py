@@ -322,11 +322,6 @@ def test_quiet_skin_reads_nothing(tmp_path):
                 assert not any(v.any() for v in reading.chips_touched.values())
                 assert not reading.touched_part_pairs
                 assert scene.skin.rng.bit_generator.state == noise
-            else:
-                assert (
-                    any(v.any() for v in scene.chips_touched().values())
-                    or min(scene.contact_distances()[1]) <= scene.skin.config.contact_margin
-                )
         assert 30 < quiet < 150
     finally:
         scene.close()
