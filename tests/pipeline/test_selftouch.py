@@ -514,8 +514,8 @@ def test_two_workers_give_the_numbers_of_one(tmp_path):
 @pytest.mark.slow
 def test_models_learn_the_self_touch_of_a_real_babbling_session(tmp_path):
     """One seed of the experiment's settings on the move-grouped split: seed 2, the hardest of
-    the five by complete.success_strict in experiments/results/selftouch.json (63.9 %; its
-    filter 91.2 %, BAL test 10-30 %, 6.5 % of the touch rows fully right). Every stage must
+    the five by complete.success_strict in experiments/results/selftouch.json (64.5 %; its
+    filter 91.3 %, BAL test 9-30 %, 5.5 % of the touch rows fully right). Every stage must
     learn something it can show on held-out moves; the complete model does not beat the
     trivial baselines on this split (README), so that is not asserted."""
     config = replace(load_config(REPO / "experiments" / "selftouch.toml", SelfTouchConfig),
