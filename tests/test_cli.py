@@ -307,3 +307,12 @@ def test_train_bal_and_filter_show_progress_and_no_tensorflow_chatter(
     for noise in ("cuInit", "NodeDef", "oneDNN", "absl", "cpu_feature_guard"):
         assert noise not in done.stderr, done.stderr
     assert "train filter" in done.stderr and "2/2" in done.stderr  # only the progress bar
+
+
+def test_the_parser_names_the_pipelines_chains_and_regions():
+    """The parser keeps its own copy (building it must not import the pipeline): the same."""
+    from devrobot import cli
+    from devrobot.pipeline import selftouch
+
+    assert cli._CHAINS == list(selftouch.CHAINS)
+    assert cli._MRF_REGIONS == selftouch.MRF_REGIONS
