@@ -544,16 +544,20 @@ def _from_dict(cls: type, data: dict, where: _Place) -> Any:
         raise ConfigError(f"{where}: {exc}") from None
 
 
-def load_config(path: str | Path, cls: type = SessionConfig) -> Any:
-    """Load a TOML file into `cls`; errors name the file."""
+def read_toml(path: str | Path, what: str = "config") -> dict:
+    """The tables of a TOML file; a missing file or bad TOML is a `ConfigError` naming it."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
-        raise ConfigError(f"{path}: config file not found") from None
+        raise ConfigError(f"{path}: {what} file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: invalid TOML: {exc}") from None
-    return from_dict(cls, data, str(path))
+
+
+def load_config(path: str | Path, cls: type = SessionConfig) -> Any:
+    """Load a TOML file into `cls`; errors name the file."""
+    return from_dict(cls, read_toml(path), str(path))
 
 
 def replace(config: Any, **changes: Any) -> Any:
@@ -590,6 +594,7 @@ __all__ = [
     "TorsoConfig",
     "from_dict",
     "load_config",
+    "read_toml",
     "replace",
     "to_dict",
 ]

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from devrobot.io.dump_reader import _CleanLines, _Lines, _majority
+from devrobot.io.dump_reader import _Lines, _majority
 
 __all__ = ["MIN_BYTES", "MIN_BYTES_PER_FIELD", "as_bytes", "converter", "split_lines", "worth_it"]
 
@@ -268,7 +268,7 @@ class _BodyText:
         return text[:-1] if text.endswith("\r") else text
 
 
-class _TableLines(_CleanLines):
+class _TableLines:
     """Clean lines ``idx`` and the float64 table pandas converted them into (a row per line)."""
 
     def __init__(

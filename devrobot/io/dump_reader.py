@@ -36,6 +36,7 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -398,7 +399,7 @@ class _Rows:
         return _Rows(idx[order], head, values)
 
 
-class _CleanLines:
+class _CleanLines(Protocol):
     """Lines already converted by a C parser (see :mod:`devrobot.io.dump_fastpath`).
 
     Every one of them holds exactly ``width`` plain numbers separated by single spaces (or
@@ -412,14 +413,11 @@ class _CleanLines:
     idx: np.ndarray
     width: int
 
-    def head(self, k: int) -> np.ndarray:  # pragma: no cover - interface
-        raise NotImplementedError
+    def head(self, k: int) -> np.ndarray: ...
 
-    def values(self, k: int) -> np.ndarray:  # pragma: no cover - interface
-        raise NotImplementedError
+    def values(self, k: int) -> np.ndarray: ...
 
-    def text(self, j: int) -> str:  # pragma: no cover - interface
-        raise NotImplementedError
+    def text(self, j: int) -> str: ...
 
 
 class _CleanWidthMismatch(Exception):

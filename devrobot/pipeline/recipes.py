@@ -50,10 +50,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-import tomllib
-
 from devrobot import __version__
-from devrobot.config import ConfigError, SessionConfig, from_dict, replace, to_dict
+from devrobot.config import ConfigError, SessionConfig, from_dict, read_toml, replace, to_dict
 from devrobot.data.preprocess import PreprocessConfig
 from devrobot.io.atomic import atomic_write_json
 
@@ -230,12 +228,7 @@ def load_recipe(path: str | Path) -> tuple[Recipe, str]:
     """Read a recipe TOML file: (the recipe, `recipe_digest` of its content). Errors
     (`ConfigError`) name the file and the key."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: recipe file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    data = read_toml(path, "recipe")
     stem = path.name.removesuffix(".toml")
     return Recipe.from_dict(data, str(path), default_name=stem), recipe_digest(data)
 
