@@ -2,6 +2,8 @@
 <robot name="devrobot_icub_torso">
   <material name="white"><color rgba="0.9 0.9 0.88 1"/></material>
   <material name="skin"><color rgba="0.35 0.55 0.85 1"/></material>
+  <material name="dark"><color rgba="0.25 0.25 0.28 1"/></material>
+  <material name="pad"><color rgba="0.85 0.35 0.25 1"/></material>
   <link name="base_link">
     <inertial><origin xyz="0 0 -0.05" rpy="0 0 0"/><mass value="0"/><inertia ixx="1e-05" ixy="0" ixz="0" iyy="1e-05" iyz="0" izz="1e-05"/></inertial>
     <visual><origin xyz="0 0 -0.05" rpy="0 0 0"/><geometry><box size="0.1 0.14 0.08"/></geometry><material name="white"/></visual>

@@ -19,6 +19,7 @@ import hashlib
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -66,6 +67,9 @@ class Link:
     shapes: tuple[Shape, ...] = ()
     part: str = ""  # body part for contact bookkeeping: torso, head, left_upper_arm, left_hand...
     colour: str = "white"
+    # smallest principal inertia written (kg m^2): PyBullet's joint stops go soft on lighter
+    # links (a hand's phalanx of 8 g yields 14 deg to 0.01 N m; 1e-5 holds it within 0.01 deg)
+    inertia_floor: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -327,11 +331,21 @@ def all_motor_names() -> list[str]:
 # ---------------------------------------------------------------------------------------------
 # URDF writing
 
-_COLOURS = {"white": "0.9 0.9 0.88 1", "skin": "0.35 0.55 0.85 1"}
+_COLOURS = {
+    "white": "0.9 0.9 0.88 1",
+    "skin": "0.35 0.55 0.85 1",
+    "dark": "0.25 0.25 0.28 1",
+    "pad": "0.85 0.35 0.25 1",
+}
 
 
 def _fmt(values, digits: int = 6) -> str:
     return " ".join(f"{v:.{digits}g}" for v in values)
+
+
+def link_inertia(link: Link) -> tuple[float, float, float]:
+    """The diagonal inertia (kg m^2) written for `link`: its first shape's, at least its floor."""
+    return tuple(max(i, link.inertia_floor) for i in _inertia(link.mass, link.shapes))
 
 
 def _inertia(mass: float, shapes: tuple[Shape, ...]) -> tuple[float, float, float]:
@@ -421,7 +435,7 @@ def subtree_inertia(model: BodyModel, joint: Joint) -> float:
             com = pose[:3, :3] @ np.asarray(link.shapes[0].xyz if link.shapes else (0, 0, 0))
             com = com + pose[:3, 3]
             r_perp = com - axis * (com @ axis)
-            total += link.mass * float(r_perp @ r_perp) + min(_inertia(link.mass, link.shapes))
+            total += link.mass * float(r_perp @ r_perp) + min(link_inertia(link))
         for j in children.get(name, []):
             stack.append((j.child, pose @ joint_transform(j, 0.0)))
     return total
@@ -463,15 +477,23 @@ def joint_angles_for(model: BodyModel, motors_deg: dict[str, float]) -> dict[str
     return angles
 
 
-def to_urdf(model: BodyModel, locked_joints: dict[str, float] | None = None) -> str:
+def to_urdf(
+    model: BodyModel,
+    locked_joints: dict[str, float] | None = None,
+    robot_name: str = "devrobot_icub_torso",
+    damping: Callable[[BodyModel, Joint], float] | None = None,
+) -> str:
     """URDF text for the model (revolute joints in radians, limits from degrees).
 
     `locked_joints` maps joint names to angles (radians): those joints are written as fixed
     joints frozen at that angle, so PyBullet can merge their links into the parent
-    (URDF_MERGE_FIXED_LINKS) and simulate far fewer bodies.
+    (URDF_MERGE_FIXED_LINKS) and simulate far fewer bodies. `damping(model, joint)` gives each
+    revolute joint's URDF damping (N m s/rad; default `joint_damping`); the hands apply their
+    joint damping themselves (devrobot.sim.hands.tendon) and write 0 here.
     """
     locked = locked_joints or {}
-    out = ['<?xml version="1.0"?>', '<robot name="devrobot_icub_torso">']
+    damping = damping or joint_damping
+    out = ['<?xml version="1.0"?>', f'<robot name="{robot_name}">']
     out += [
         f'  <material name="{name}"><color rgba="{rgba}"/></material>'
         for name, rgba in _COLOURS.items()
@@ -479,7 +501,7 @@ def to_urdf(model: BodyModel, locked_joints: dict[str, float] | None = None) -> 
     for link in model.links:
         out.append(f'  <link name="{link.name}">')
         com = link.shapes[0].xyz if link.shapes else (0.0, 0.0, 0.0)
-        ixx, iyy, izz = _inertia(link.mass, link.shapes)
+        ixx, iyy, izz = link_inertia(link)
         out.append(
             f'    <inertial><origin xyz="{_fmt(com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
             f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" izz="{izz:.6g}"/>'
@@ -506,8 +528,7 @@ def to_urdf(model: BodyModel, locked_joints: dict[str, float] | None = None) -> 
                 f'    <limit lower="{lo:.8f}" upper="{hi:.8f}" effort="{j.effort:.6g}" '
                 f'velocity="{math.radians(j.velocity_deg):.6g}"/>'
             )
-            damping = joint_damping(model, j)
-            out.append(f'    <dynamics damping="{damping:.6g}" friction="0.0"/>')
+            out.append(f'    <dynamics damping="{damping(model, j):.6g}" friction="0.0"/>')
         out.append("  </joint>")
     out.append("</robot>")
     return "\n".join(out) + "\n"

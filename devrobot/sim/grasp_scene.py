@@ -1,0 +1,228 @@
+"""The grasp scene: backend + one hand + the objects placed on its palm, stepped in control steps.
+
+The counterpart of `devrobot.sim.scene.SelfTouchScene` for the hands: controllers drive it, the
+Gymnasium env `devrobot/Grasp-v0` wraps it, and recording sessions attach sensor streams as
+observers of `advance` (called after the physics steps they are due at). The scene holds no
+controller logic. Every physics step it lets the hand's tendons compute their torques first.
+
+Frames: world z up; the hand's mount sits at `MOUNT_XYZ`, palm face up, fingers along +x. An
+object is placed `drop_gap` (m) above the palm centre and settles under gravity.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from devrobot.config import PhysicsConfig
+from devrobot.sim._bullet import pybullet
+from devrobot.sim.backend import Backend, steps_per_period
+from devrobot.sim.hands.builder import hand_model
+from devrobot.sim.hands.hand import Hand
+from devrobot.sim.hands.model import HandModel
+from devrobot.sim.objects import ObjectSpec, object_spec, spawn
+
+MOUNT_XYZ = (0.0, 0.0, 0.10)
+GRASP_PHYSICS = PhysicsConfig(physics_dt=1.0 / 300.0, solver_iterations=30)
+MAX_LINK_SPEED = 20.0  # m/s: anything faster is a physics blow-up
+
+
+@dataclass
+class HandReading:
+    """One noisy reading of a hand's sensors: bend (deg), pressure (counts), and the exact
+    pad forces (N) the counts came from (ground truth)."""
+
+    bend: np.ndarray
+    pressure: np.ndarray
+    pad_force: np.ndarray
+
+
+@dataclass
+class PlacedObject:
+    spec: ObjectSpec
+    body: int
+    placed_at: float  # s of sim time
+
+
+@dataclass
+class ContactTruth:
+    """Ground truth of one state: hand link and object of every contact point, forces (N)."""
+
+    hand_links: np.ndarray
+    other_bodies: np.ndarray
+    forces: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+class GraspScene:
+    """A hand fixed to the world, its sensors, and objects put on and taken off its palm."""
+
+    def __init__(
+        self,
+        hand: str | HandModel = "tendon13",
+        physics: PhysicsConfig | None = None,
+        control_dt: float = 0.08,
+        sensor_rng: np.random.Generator | None = None,
+        gui: bool = False,
+        friction: float = 0.8,
+    ) -> None:
+        self.backend = Backend(physics or GRASP_PHYSICS, gui=gui)
+        model = hand_model(hand) if isinstance(hand, str) else hand
+        self.hand = Hand(self.backend, model, MOUNT_XYZ)
+        c = self.backend.client
+        self.ground = c.createMultiBody(0.0, c.createCollisionShape(pybullet.GEOM_PLANE))
+        self.control_dt = control_dt
+        self.control_steps = steps_per_period(control_dt, self.backend.physics_dt, "control_dt")
+        self.sensor_rng = sensor_rng
+        self.object: PlacedObject | None = None
+        self._reading: tuple[int, HandReading] | None = None
+        self.set_friction(friction)
+
+    # -- clock ----------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.backend.time
+
+    @property
+    def model(self) -> HandModel:
+        return self.hand.model
+
+    def step_physics(self, n: int = 1) -> None:
+        """`n` physics steps, the tendons' torques recomputed before each."""
+        for _ in range(n):
+            self.hand.apply_torques()
+            self.backend.step(1)
+
+    def advance(
+        self,
+        n_control_steps: int = 1,
+        on_step: Callable[[GraspScene], None] | None = None,
+        next_due_step: Callable[[], int] | None = None,
+    ) -> None:
+        """Run `n_control_steps` control steps; `on_step(scene)` after every physics step that
+        reaches `next_due_step()` (sensor streams), as `SelfTouchScene.advance` does."""
+        backend = self.backend
+        end = backend.step_count + n_control_steps * self.control_steps
+        while backend.step_count < end:
+            self.step_physics(1)
+            if on_step is not None and backend.step_count >= next_due_step():
+                on_step(self)
+
+    # -- objects --------------------------------------------------------------------------------
+    def place_object(
+        self, name: str | ObjectSpec, offset: tuple[float, float] = (0.0, 0.0),
+        drop_gap: float = 0.002,
+    ) -> PlacedObject:  # fmt: skip
+        """Put an object on the palm centre (`offset` (m) along the palm's x, y); a cylinder or
+        box lies with its long axis across the palm (along y). Replaces any object there."""
+        self.remove_object()
+        spec = object_spec(name) if isinstance(name, str) else name
+        palm_xyz, rot = self.hand.palm_pose()
+        centre = np.array([0.045 + offset[0], offset[1], 0.011 + spec.half_height + drop_gap])
+        xyz = palm_xyz + rot @ centre
+        c = self.backend.client
+        orientation = (0.0, 0.0, 0.0, 1.0)
+        if spec.shape == "cylinder":
+            orientation = c.getQuaternionFromEuler([np.pi / 2, 0.0, 0.0])  # axis along y
+        body = spawn(self.backend, spec, xyz, tuple(orientation))
+        self.object = PlacedObject(spec, body, self.time)
+        self._reading = None
+        return self.object
+
+    def remove_object(self) -> None:
+        """Take the object away (the experimenter lifts it off the hand)."""
+        if self.object is not None:
+            self.backend.client.removeBody(self.object.body)
+            self.object = None
+            self._reading = None
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """World position (m) and quaternion (x, y, z, w) of the object, or None."""
+        if self.object is None:
+            return None
+        pos, orn = self.backend.client.getBasePositionAndOrientation(self.object.body)
+        return np.asarray(pos), np.asarray(orn)
+
+    def object_in_palm_frame(self) -> np.ndarray | None:
+        """Object centre in the palm frame (m), or None."""
+        pose = self.object_pose()
+        if pose is None:
+            return None
+        palm_xyz, rot = self.hand.palm_pose()
+        return rot.T @ (pose[0] - palm_xyz)
+
+    def object_contacts(self) -> int:
+        """Number of hand links touching the object now."""
+        if self.object is None:
+            return 0
+        points = self.backend.client.getContactPoints(bodyA=self.hand.body, bodyB=self.object.body)
+        return len({p[3] for p in points})
+
+    # -- morphology -----------------------------------------------------------------------------
+    def set_friction(self, friction: float) -> None:
+        """Lateral friction of every hand link (a covering material raises it)."""
+        c = self.backend.client
+        for link in self.hand.link_index.values():
+            c.changeDynamics(self.hand.body, link, lateralFriction=friction)
+        self.friction = friction
+
+    # -- sensing --------------------------------------------------------------------------------
+    def read_sensors(self) -> HandReading:
+        """Bend and pressure readings now (noise drawn once per physics step, then reused)."""
+        step = self.backend.step_count
+        if self._reading is not None and self._reading[0] == step:
+            return self._reading[1]
+        forces = self.hand.pad_forces()
+        reading = HandReading(
+            bend=self.hand.bend_deg(self.sensor_rng),
+            pressure=self.hand.pressure_counts(forces, self.sensor_rng),
+            pad_force=forces,
+        )
+        self._reading = (step, reading)
+        return reading
+
+    def contact_truth(self) -> ContactTruth:
+        points = self.hand.contact_points()
+        return ContactTruth(
+            hand_links=np.array([p[0] for p in points], dtype=np.int64),
+            other_bodies=np.array([p[3] for p in points], dtype=np.int64),
+            forces=np.array([p[2] for p in points]),
+        )
+
+    def is_healthy(self) -> str:
+        """'' when the physics is sane, else why not (NaN or a link faster than 20 m/s)."""
+        c = self.backend.client
+        states = c.getJointStates(self.hand.body, self.hand.tendon_joint_ids)
+        q = np.array([s[0] for s in states])
+        dq = np.array([s[1] for s in states])
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            return "non-finite joint state"
+        if np.abs(dq).max(initial=0.0) > 200.0:
+            return "joint faster than 200 rad/s"
+        pose = self.object_pose()
+        if pose is not None:
+            v, _ = c.getBaseVelocity(self.object.body)
+            if not np.isfinite(pose[0]).all() or np.linalg.norm(v) > MAX_LINK_SPEED:
+                return "object state exploded"
+        return ""
+
+    # -- state ----------------------------------------------------------------------------------
+    def save_state(self) -> tuple[int, int, dict]:
+        return (self.backend.save_state(), self.backend.step_count, self.hand.drive.state())
+
+    def restore_state(self, snapshot: tuple[int, int, dict]) -> None:
+        state_id, step, drive = snapshot
+        self.backend.restore_state(state_id, step)
+        self.hand.drive.load_state(drive)
+        self._reading = None
+
+    def close(self) -> None:
+        self.backend.close()
+
+    def __enter__(self) -> GraspScene:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

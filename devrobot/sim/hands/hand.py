@@ -1,0 +1,255 @@
+"""A hand in the physics world: its URDF loaded, tendons driving its joints, pads and bend
+sensors read from PyBullet's contacts and joint states.
+
+Every physics step the scene calls `apply_torques()` before stepping: the tendon model turns
+servo angles and joint states into joint torques (TORQUE_CONTROL; PyBullet's default velocity
+motors are switched off on those joints). Position servos and the rig's tilt joint use
+PyBullet's position motor. Readings: pad forces (N), FSR counts (0..`pressure_counts`, the
+divider's saturating curve reading = full * F / (F + F_half), F_half = full_scale / 9, plus
+Gaussian noise), bend sensors (deg, mean flexion of their joints, clipped to 0-90, plus noise).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from devrobot.sim._bullet import pybullet
+from devrobot.sim.backend import Backend
+from devrobot.sim.hands.builder import hand_urdf, urdf_file
+from devrobot.sim.hands.model import HandModel
+from devrobot.sim.hands.tendon import TendonDrive
+
+JOINT_LIMIT_FORCE = 20.0  # N m: the most a joint stop pushes back (PyBullet's jointLimitForce)
+
+
+class Hand:
+    """One hand, fixed to the world at `base_xyz` (m) with `base_rpy` (rad)."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        model: HandModel,
+        base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.1),
+        base_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        self_collision: bool = True,
+    ) -> None:
+        self.backend = backend
+        self.model = model
+        path = urdf_file(model.name)
+        if not path.exists() or path.read_text() != hand_urdf(model):
+            raise FileNotFoundError(
+                f"{path} is missing or stale; run `python -m devrobot.sim.hands.builder`"
+            )
+        c = backend.client
+        flags = pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT if self_collision else 0
+        self.body = backend.load_urdf(
+            path, basePosition=list(base_xyz),
+            baseOrientation=c.getQuaternionFromEuler(list(base_rpy)), useFixedBase=True,
+            flags=flags | pybullet.URDF_USE_INERTIA_FROM_FILE,
+        )  # fmt: skip
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {"mount": -1}
+        for k in range(c.getNumJoints(self.body)):
+            info = c.getJointInfo(self.body, k)
+            self.joint_index[info[1].decode()] = k
+            self.link_index[info[12].decode()] = k
+        self.drive = TendonDrive(model, backend.physics_dt)
+        self.tendon_joint_ids = [self.joint_index[name] for name in self.drive.arrays.joints]
+        self._position_servos = [s for s in model.servos if s.kind == "position"]
+        self._tendon_servo_col = {name: k for k, name in enumerate(self.drive.arrays.servos)}
+        self._position_targets = {s.name: 0.0 for s in self._position_servos}
+        c.setJointMotorControlArray(
+            self.body, self.tendon_joint_ids, pybullet.VELOCITY_CONTROL,
+            forces=[0.0] * len(self.tendon_joint_ids),
+        )  # fmt: skip
+        self._exclude_shapeless_parents()
+        for joint in model.body.joints:  # PyBullet reads the limits but not their force
+            if joint.name in self.joint_index and joint.limits_deg[0] < joint.limits_deg[1]:
+                lo, hi = np.radians(joint.limits_deg)
+                c.changeDynamics(
+                    self.body, self.joint_index[joint.name], jointLowerLimit=float(lo),
+                    jointUpperLimit=float(hi), jointLimitForce=JOINT_LIMIT_FORCE,
+                )  # fmt: skip
+        self._bend_cols = [[self.joint_index[j] for j in b.joints] for b in model.bends]
+        self._bend_joints = sorted({k for cols in self._bend_cols for k in cols})
+        self._pad_arrays()
+        self.tilt_deg = 0.0
+        self.set_tilt(0.0)
+        self.open()
+
+    def _exclude_shapeless_parents(self) -> None:
+        """A link whose parent has no shape (a knuckle between two joints) does not collide with
+        its grandparent either: the two meet at the joint by design."""
+        body = self.model.body
+        parent = {j.child: j.parent for j in body.joints}
+        c = self.backend.client
+        for link in body.links:
+            up = parent.get(link.name)
+            if up is not None and not body.link(up).shapes and up in parent:
+                c.setCollisionFilterPair(
+                    self.body, self.body, self.link_index[link.name],
+                    self.link_index[parent[up]], 0,
+                )  # fmt: skip
+
+    # -- actuation ------------------------------------------------------------------------------
+    @property
+    def servo_names(self) -> list[str]:
+        return self.model.servo_names
+
+    def set_servo_targets(self, targets_deg: dict[str, float]) -> None:
+        """Servo target angles (deg) by servo name; servos not named keep their targets."""
+        tendon_targets = self.drive.servo_target.copy()
+        for name, deg in targets_deg.items():
+            if name in self._tendon_servo_col:
+                tendon_targets[self._tendon_servo_col[name]] = math.radians(deg)
+            elif name in self._position_targets:
+                self._position_targets[name] = float(deg)
+            else:
+                raise KeyError(f"hand {self.model.name!r} has no servo {name!r}")
+        self.drive.set_targets(tendon_targets)
+        self._command_position_servos()
+
+    def servo_targets_deg(self) -> dict[str, float]:
+        out = dict(zip(self.drive.arrays.servos, np.degrees(self.drive.servo_target).tolist()))
+        out.update(self._position_targets)
+        return {name: out[name] for name in self.servo_names}
+
+    def servo_angles_deg(self) -> np.ndarray:
+        """Servo angles (deg) in `servo_names` order (position servos: their joint angle)."""
+        angles = dict(zip(self.drive.arrays.servos, np.degrees(self.drive.servo_angle)))
+        c = self.backend.client
+        for s in self._position_servos:
+            angles[s.name] = math.degrees(c.getJointState(self.body, self.joint_index[s.joint])[0])
+        return np.array([angles[name] for name in self.servo_names])
+
+    def _command_position_servos(self) -> None:
+        c = self.backend.client
+        for s in self._position_servos:
+            c.setJointMotorControl2(
+                self.body, self.joint_index[s.joint], pybullet.POSITION_CONTROL,
+                targetPosition=math.radians(self._position_targets[s.name]),
+                force=s.stall_torque, positionGain=s.position_gain,
+            )  # fmt: skip
+
+    def set_tilt(self, deg: float) -> None:
+        """Rig tilt of the palm (deg about the palm's y axis), held by a stiff position motor."""
+        self.tilt_deg = float(deg)
+        self.backend.client.setJointMotorControl2(
+            self.body, self.joint_index[self.model.tilt_joint], pybullet.POSITION_CONTROL,
+            targetPosition=math.radians(deg), force=50.0, positionGain=0.05,
+        )  # fmt: skip
+
+    def open(self) -> None:
+        """Teleport to the open pose: joints straight, servos at `open_servo_deg`, no tension."""
+        c = self.backend.client
+        for name, k in self.joint_index.items():
+            if name != self.model.tilt_joint:
+                c.resetJointState(self.body, k, 0.0, 0.0)
+        pose = np.zeros(len(self.drive.arrays.servos))
+        for name, deg in self.model.open_servo_deg.items():
+            if name in self._tendon_servo_col:
+                pose[self._tendon_servo_col[name]] = math.radians(deg)
+            elif name in self._position_targets:
+                self._position_targets[name] = deg
+        self.drive.reset(pose)
+        self._command_position_servos()
+
+    def apply_torques(self) -> None:
+        """Tendon torques for the coming physics step (call once before every step)."""
+        cid = self.backend.client_id
+        states = pybullet.getJointStates(self.body, self.tendon_joint_ids, physicsClientId=cid)
+        q = np.array([s[0] for s in states])
+        dq = np.array([s[1] for s in states])
+        torque = self.drive.step(q, dq)
+        pybullet.setJointMotorControlArray(
+            self.body, self.tendon_joint_ids, pybullet.TORQUE_CONTROL, forces=torque.tolist(),
+            physicsClientId=cid,
+        )  # fmt: skip
+
+    @property
+    def tendon_tensions(self) -> np.ndarray:
+        """(n_tendons,) N, in the model's tendon order."""
+        return self.drive.tension.copy()
+
+    # -- sensing --------------------------------------------------------------------------------
+    def _pad_arrays(self) -> None:
+        pads = self.model.pads
+        self._pad_link = np.array([self.link_index[p.link] for p in pads])
+        self._pad_centre = np.array([p.centre for p in pads])
+        self._pad_half = np.array([p.half_extents for p in pads]) + np.array(
+            [[p.margin] * 3 for p in pads]
+        )
+        self._pad_links = sorted(set(self._pad_link.tolist()))
+
+    def joint_angles(self, names: list[str]) -> np.ndarray:
+        """Joint angles (rad) by name."""
+        ids = [self.joint_index[n] for n in names]
+        return np.array([s[0] for s in self.backend.client.getJointStates(self.body, ids)])
+
+    def contact_points(self) -> list[tuple[int, np.ndarray, float, int]]:
+        """(hand link, world position on the hand (m), normal force (N), other body) for every
+        contact point of the hand now; a self-contact counts on both links."""
+        points = []
+        for c in self.backend.client.getContactPoints(bodyA=self.body):
+            force = c[9]
+            points.append((c[3], np.asarray(c[5]), force, c[2]))
+            if c[2] == self.body:
+                points.append((c[4], np.asarray(c[6]), force, c[1]))
+        return points
+
+    def pad_forces(self, points=None) -> np.ndarray:
+        """Normal force (N) on every pad (model order) from the contact points inside it."""
+        forces = np.zeros(len(self.model.pads))
+        points = self.contact_points() if points is None else points
+        if not points:
+            return forces
+        links = np.array([p[0] for p in points])
+        where = np.array([p[1] for p in points])
+        normal = np.array([p[2] for p in points])
+        c = self.backend.client
+        for link in set(links.tolist()) & set(self._pad_links):
+            if link < 0:
+                pos, orn = c.getBasePositionAndOrientation(self.body)
+            else:
+                state = c.getLinkState(self.body, link)
+                pos, orn = state[4], state[5]
+            rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            mine = links == link
+            local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
+            for k in np.flatnonzero(self._pad_link == link):
+                inside = (np.abs(local - self._pad_centre[k]) <= self._pad_half[k]).all(axis=1)
+                forces[k] += normal[mine][inside].sum()
+        return forces
+
+    def pressure_counts(self, forces: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """FSR readings (integer counts) for pad forces (N), with noise when `rng` is given."""
+        full = self.model.pressure_counts
+        half = np.array([p.full_scale for p in self.model.pads]) / 9.0
+        reading = full * forces / (forces + half)
+        if rng is not None:
+            reading = reading + rng.normal(0.0, self.model.noise.pressure_counts, reading.shape)
+        return np.clip(np.rint(reading), 0, full).astype(np.int64)
+
+    def bend_deg(self, rng: np.random.Generator | None) -> np.ndarray:
+        """Bend sensor readings (deg), one per `model.bends`."""
+        c = self.backend.client
+        angle = {
+            k: s[0]
+            for k, s in zip(self._bend_joints, c.getJointStates(self.body, self._bend_joints))
+        }
+        out = np.array(
+            [math.degrees(np.mean([angle[k] for k in cols])) for cols in self._bend_cols]
+        )
+        if rng is not None:
+            out = out + rng.normal(0.0, self.model.noise.bend_deg, out.shape)
+        lo = np.array([b.range_deg[0] for b in self.model.bends])
+        hi = np.array([b.range_deg[1] for b in self.model.bends])
+        return np.clip(out, lo, hi)
+
+    def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """World position (m) and 3x3 rotation of the palm frame."""
+        state = self.backend.client.getLinkState(self.body, self.link_index[self.model.palm_link])
+        rot = np.asarray(self.backend.client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        return np.asarray(state[4]), rot
