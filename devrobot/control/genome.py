@@ -35,8 +35,8 @@ integer genes, so any real vector decodes to a valid spec. Layout:
   middle of the range (they decode to nothing, so spec -> vector -> spec is exact).
 Not genes (kept from the template): sensor_size, n_activities (fixed by the hand), the number of
 receptor slots per field and the weight initialisation (mean 0.0002, sigma 0.0001: the paper
-prints "sigma=0001", read as 0.0001 - an order below the mean's 0.0002 would be a
-near-deterministic init; 0.0001 keeps it small and positive like Fig. 7).
+prints "sigma=0001", read here as 0.0001, half the mean, so nearly all initial weights are small
+and positive as in Fig. 7).
 """
 
 from __future__ import annotations

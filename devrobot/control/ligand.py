@@ -54,8 +54,8 @@ The three closed-loop targets and how the default spec (genome.default_spec) mee
    finger moved in), so they are rewarded first and self-fire while touching: the finger
    keeps closing until the extend neurons catch up and the co-contraction holds it.
 3. Open pose: with nothing on the palm the rest ligand silences the contract activities; the
-   extend activities still fire (randomly driven motor neurons, about 2 cycles in 3 at theta2 =
-   0.5), so every finger can only extend until it is open, and stays open.
+   extend activities still fire (driven by randomly firing motor neurons: about every other
+   cycle at theta2 = 0.5), so every finger can only extend until it is open, and stays open.
 Other readings of the paper are reachable by evolution: e.g. motor neurons that bind only the
 explore ligand (no random firing without an object), hidden rows 5-7 (palm, bend, back)
 connected to motor neurons, activities silenced by the explore ligand.

@@ -198,6 +198,38 @@ def test_random_share_is_theta2_without_learning(theta2, palm):
     assert abs(fired / n - theta2) < tolerance
 
 
+def test_eq5_self_firing_and_hidden_activity():
+    net = make_network(3, learning_rate=0.0)
+    spec = net.spec
+    state = net.state()
+    rng = np.random.Generator(np.random.PCG64(5))
+    w = rng.uniform(-0.04, 0.05, size=net.mask_hidden_motor.shape) * net.mask_hidden_motor
+    state["weights_hidden_motor"] = w.tolist()
+    net.load_state(state)
+    field = touching_field(0.8)
+    fired_self = []
+    for _ in range(20):
+        out = net.step(field, palm_pressed=True, finger_pressure_change=np.zeros(5))
+        ws = net.weights_sensor_hidden
+        u = (ws @ field) / np.abs(ws).sum(axis=1)
+        h = 1 / (1 + np.exp(-spec.hidden_slope * (u - spec.hidden_threshold)))
+        np.testing.assert_allclose(net.hidden_activity, h, rtol=1e-12)
+        sigma = 1 / (1 + np.exp(-spec.sigmoid_slope * (w @ h)))  # eq. 5
+        np.testing.assert_allclose(net.motor_sigma, sigma, rtol=1e-12)
+        self_fire = sigma >= spec.theta1
+        assert net.fired_self == self_fire.sum()
+        assert np.all(net.last_motor_output[self_fire] == 1.0)
+        fired_self.append(net.fired_self)
+        share = net.weights_motor_activity @ net.last_motor_output
+        share /= np.abs(net.weights_motor_activity).sum(axis=1)
+        np.testing.assert_array_equal(out, (share >= spec.activity_threshold).astype(float))
+    assert 5 < np.mean(fired_self) < 59  # sigma straddles theta1
+    assert (spec.theta1 <= net.motor_sigma).any() and (net.motor_sigma < spec.theta1 + 0.2).any()
+    # with no input at all nothing fires by itself, whatever the learned weights
+    net.step(np.zeros(16), palm_pressed=False, finger_pressure_change=np.zeros(5))
+    assert net.fired_self == 0 and np.all(net.hidden_activity < 0.003)
+
+
 def test_random_firing_needs_the_released_ligand():
     spec = default_spec()
     motor = [list(r) for r in spec.motor_receptors]
