@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-CHILDREN: tuple[str, ...] = ("world", "controller", "skin_noise", "ports", "split", "models")
+CHILDREN: tuple[str, ...] = (
+    "world", "controller", "skin_noise", "ports", "split", "models", "hand_noise",
+)  # fmt: skip
 
 
 def make_rngs(seed: int) -> dict[str, np.random.Generator]:

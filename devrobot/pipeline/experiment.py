@@ -114,7 +114,7 @@ class ExperimentResult:
         )
 
 
-def _pin_threads() -> None:
+def pin_threads() -> None:
     """One thread for BLAS and TensorFlow in this process: a seed's numbers then do not depend
     on how many seeds run beside it (call before TensorFlow is imported)."""
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -173,7 +173,7 @@ def run_seed(
     if metrics_path.exists():
         progress(f"seed {seed}: done before, {metrics_path}")
         return json.loads(metrics_path.read_text())
-    _pin_threads()
+    pin_threads()
     started = time.perf_counter()
     session = replace(config.session, seed=seed)
     for line in (_babble(session, seed_dir / "babble"),

@@ -77,6 +77,7 @@ class GraspScene:
         self.control_steps = steps_per_period(control_dt, self.backend.physics_dt, "control_dt")
         self.sensor_rng = sensor_rng
         self.object: PlacedObject | None = None
+        self.disabled_pads: list[int] = []  # pads (model order) that read nothing (broken)
         self._reading: tuple[int, HandReading] | None = None
         self.set_friction(friction)
 
@@ -175,6 +176,7 @@ class GraspScene:
         if self._reading is not None and self._reading[0] == step:
             return self._reading[1]
         forces = self.hand.pad_forces()
+        forces[self.disabled_pads] = 0.0
         reading = HandReading(
             bend=self.hand.bend_deg(self.sensor_rng),
             pressure=self.hand.pressure_counts(forces, self.sensor_rng),

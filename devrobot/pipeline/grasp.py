@@ -1,0 +1,151 @@
+"""Grasp-learning trials: one learning run of a network specification on one object and seed.
+
+A trial builds the grasp scene and the ligand-receptor network, runs the schedule of
+`devrobot.control.grasp_learning` (place, explore, grasp, the tilted holding test, removal,
+re-opening) and returns flat numbers: whether the object was held, the holding force, and the
+Fig. 8 shares of randomly firing motor neurons. Trials are independent and picklable, so the
+evolution and the experiment run them in worker processes (`map_trials`).
+
+Morphology changes (the paper's future work): `disabled_pads` read zero, `weak_servo` is
+scaled to `weak_factor` of its stall torque, `friction` is the covering of the hand's links.
+With `learning=False` the network never changes its weights (learning rate 0): the
+"before learning" baseline of exploration alone.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+from multiprocessing import get_context
+
+import numpy as np
+
+from devrobot.control.grasp_learning import ActuationSettings, GraspLearningRun, GraspSchedule
+from devrobot.control.ligand import (
+    LigandReceptorNetwork,
+    NetworkSpec,
+    default_spec,
+    spec_from_dict,
+)
+from devrobot.rng import make_rngs
+
+SHARE_WINDOW = 10  # cycles averaged for each Fig. 8 share
+
+
+@dataclass(frozen=True)
+class Morphology:
+    """Changes to the hand's body (defaults: the intact hand)."""
+
+    disabled_pads: tuple[str, ...] = ()
+    weak_servo: str = ""
+    weak_factor: float = 0.5
+    friction: float = 0.8
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One learning run: specification (None: the hand-designed default), object, seed."""
+
+    object_name: str
+    seed: int
+    spec: dict | None = None
+    schedule: GraspSchedule = field(default_factory=GraspSchedule)
+    actuation: ActuationSettings = field(default_factory=ActuationSettings)
+    learning: bool = True
+    morphology: Morphology = field(default_factory=Morphology)
+    keep_records: bool = False
+    hand: str = "tendon13"
+
+
+def trial_spec(trial: Trial, rng: np.random.Generator) -> NetworkSpec:
+    spec = default_spec(rng) if trial.spec is None else spec_from_dict(trial.spec)
+    return spec if trial.learning else replace(spec, learning_rate=0.0)
+
+
+def build_scene(trial: Trial, sensor_rng: np.random.Generator):
+    """The grasp scene of a trial, with its morphology changes applied."""
+    from devrobot.sim.grasp_scene import GraspScene  # the pipeline imports pybullet only here
+    from devrobot.sim.hands.builder import hand_model
+
+    model = hand_model(trial.hand)
+    m = trial.morphology
+    if m.weak_servo:
+        model.servos = [
+            replace(s, stall_torque=s.stall_torque * m.weak_factor) if s.name == m.weak_servo else s
+            for s in model.servos
+        ]
+        if m.weak_servo not in model.servo_names:
+            raise ValueError(f"no servo {m.weak_servo!r} to weaken; servos: {model.servo_names}")
+    unknown = set(m.disabled_pads) - set(model.pad_names)
+    if unknown:
+        raise ValueError(f"no pads {sorted(unknown)} to disable; pads: {model.pad_names}")
+    scene = GraspScene(model, sensor_rng=sensor_rng, friction=m.friction)
+    scene.disabled_pads = [model.pad_names.index(p) for p in m.disabled_pads]
+    return scene
+
+
+def run_trial(trial: Trial) -> dict:
+    """Run one trial; returns flat metrics (and the per-cycle records if `keep_records`)."""
+    rngs = make_rngs(trial.seed)
+    network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
+    scene = build_scene(trial, rngs["hand_noise"])
+    try:
+        run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
+        run.reset(scene)
+        while not run.done:
+            run.cycle(scene)
+    finally:
+        scene.close()
+    return trial_metrics(trial, run)
+
+
+def trial_metrics(trial: Trial, run: GraspLearningRun) -> dict:
+    """Flat numbers of a finished run (Fig. 8 shares are of all motor neurons)."""
+    s = trial.schedule
+    random_share = np.array([r.fired_random / max(r.n_motor, 1) for r in run.records])
+    self_share = np.array([r.fired_self / max(r.n_motor, 1) for r in run.records])
+
+    def window(start: int, stop: int) -> float:
+        part = random_share[max(start, 0) : max(stop, 0)]
+        return float(part.mean()) if len(part) else float("nan")
+
+    removal = s.remove_cycle if s.remove_cycle < s.cycles else s.cycles
+    out = {
+        "object": trial.object_name,
+        "seed": trial.seed,
+        "success": float(bool(run.hold_success)),
+        "hold_force": float(run.hold_force or 0.0),
+        "firing.random_share_start": window(s.place_cycle, s.place_cycle + SHARE_WINDOW),
+        "firing.random_share_before_removal": window(removal - SHARE_WINDOW, removal),
+        "firing.random_share_after_removal": window(
+            removal + SHARE_WINDOW, removal + 3 * SHARE_WINDOW
+        ),
+        "firing.self_share_before_removal": float(
+            self_share[max(removal - SHARE_WINDOW, 0) : removal].mean()
+        )
+        if removal > 0
+        else float("nan"),
+    }
+    if trial.keep_records:
+        out["records"] = [r.to_dict() for r in run.records]
+        out["weights_hidden_motor"] = run.weight_snapshots
+    return out
+
+
+def _run(trial: Trial) -> dict:
+    from devrobot.pipeline.experiment import pin_threads
+
+    pin_threads()
+    return run_trial(trial)
+
+
+def map_trials(trials: list[Trial], workers: int = 1) -> list[dict]:
+    """Run trials in order (`workers` spawned processes; the numbers do not depend on it)."""
+    if workers <= 1 or len(trials) <= 1:
+        return [run_trial(t) for t in trials]
+    with ProcessPoolExecutor(min(workers, len(trials)), mp_context=get_context("spawn")) as pool:
+        return list(pool.map(_run, trials, chunksize=1))
+
+
+def trial_to_dict(trial: Trial) -> dict:
+    return asdict(trial)
