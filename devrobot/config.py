@@ -444,6 +444,161 @@ class SelfTouchConfig:
             raise ConfigError(f"workers must be >= 1, got {self.workers}")
 
 
+# --- grasp learning (seed 004) ------------------------------------------------------------------
+@dataclass(frozen=True)
+class GraspSchedule:
+    """When things happen in a learning run, in learning cycles (0.08 s each)."""
+
+    cycles: int = 300
+    place_cycle: int = 5
+    tilt_cycle: int = 110  # the holding test starts here (0: no test)
+    tilt_cycles: int = 10
+    hold_cycles: int = 25  # 2 s at 0.08 s per cycle
+    remove_cycle: int = 160  # the object is taken away (>= cycles: never)
+    tilt_deg: float = 30.0
+    hold_tolerance: float = 0.02  # m: the object may move this much during the test
+    min_fingers: int = 3  # fingers (thumb included) on the object at the end: an enclosing grasp
+    snapshot_cycles: tuple[int, ...] = (0, 40, 80, 120, 159, 200, 299)  # weights kept (Fig. 10)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.place_cycle < self.cycles:
+            raise ConfigError(f"place_cycle {self.place_cycle} must lie in [0, {self.cycles})")
+        if self.tilt_cycle:
+            end = self.tilt_end
+            if not (
+                self.place_cycle < self.tilt_cycle and end <= min(self.remove_cycle, self.cycles)
+            ):
+                raise ConfigError(
+                    f"the holding test (cycles {self.tilt_cycle}-{end}, levelling included) "
+                    f"must fit between placing ({self.place_cycle}) and removal "
+                    f"({self.remove_cycle}) within {self.cycles} cycles"
+                )
+
+    @property
+    def hold_end(self) -> int:
+        return self.tilt_cycle + self.tilt_cycles + self.hold_cycles
+
+    @property
+    def tilt_end(self) -> int:
+        """First cycle after the palm is level again."""
+        return self.hold_end + self.tilt_cycles
+
+    def tilt_at(self, cycle: int) -> float:
+        """Palm tilt (deg) commanded during `cycle`."""
+        if not self.tilt_cycle or cycle < self.tilt_cycle or cycle >= self.tilt_end:
+            return 0.0
+        if cycle < self.tilt_cycle + self.tilt_cycles:
+            return self.tilt_deg * (cycle - self.tilt_cycle + 1) / self.tilt_cycles
+        if cycle < self.hold_end:
+            return self.tilt_deg
+        return self.tilt_deg * (self.tilt_end - cycle - 1) / self.tilt_cycles
+
+
+@dataclass(frozen=True)
+class ActuationSettings:
+    """How motor activities move the servos."""
+
+    servo_step_deg: float = 12.0
+    extensor_ratio: float = 0.45
+
+
+@dataclass(frozen=True)
+class EvolutionSettings:
+    """CMA-ES settings: `population` offspring per generation, `generations` in all."""
+
+    generations: int = 30
+    population: int = 24
+    sigma0: float = 0.15  # initial step size in the unit cube of genes
+    diagonal: bool = True  # separable CMA-ES: a few hundred genes, a few hundred evaluations
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if self.generations < 1 or self.population < 2:
+            raise ConfigError("evolution needs generations >= 1 and population >= 2")
+        if not 0 < self.sigma0 <= 1:
+            raise ConfigError(f"sigma0 must be in (0, 1], got {self.sigma0}")
+
+
+@dataclass(frozen=True)
+class Morphology:
+    """Changes to the hand's body (defaults: the intact hand)."""
+
+    disabled_pads: tuple[str, ...] = ()
+    weak_servo: str = ""
+    weak_factor: float = 0.5
+    friction: float = 0.8
+
+
+@dataclass(frozen=True)
+class RobustnessSettings:
+    """The paper's future work: morphology changes the learning must cope with. Each change
+    is scored on the experiment's objects and seeds, learning from scratch on the changed hand,
+    beside the intact hand."""
+
+    disabled_pads: tuple[str, ...] = ("index_tip", "middle_tip")  # 2 pressure sensors dead
+    weak_servo: str = "index_flexor"
+    weak_factor: float = 0.4  # share of its stall torque left to the weakened motor
+    friction: float = 1.5  # a rubber-like covering of the links (intact: 0.8)
+
+
+@dataclass(frozen=True)
+class GraspExperimentConfig:
+    """The grasp-learning experiment of seed 004 (`devrobot experiment run
+    experiments/grasp_ligand.toml`): learning runs of the hand-designed network with and
+    without learning on `objects` x `seeds`, an evolution of the network specification whose
+    fitness sees only `fitness_objects` x `fitness_seeds` (shorter `fitness_schedule`), the
+    evolved specification scored on the same objects and seeds as the hand-designed one and
+    on `heldout_objects` x `heldout_seeds` that its fitness never saw, and the morphology
+    changes of `robustness`. `workers`: trials run in parallel processes (results do not
+    depend on it)."""
+
+    kind: str = "grasp_ligand"
+    name: str = "grasp_ligand"
+    hand: str = "tendon13"
+    objects: tuple[str, ...] = (
+        "sphere-60",
+        "cylinder-50",
+        "box-40x60x40",
+        "sphere-50",
+        "cylinder-40",
+    )
+    seeds: tuple[int, ...] = (1, 2, 3, 4, 5, 6, 7, 8, 9, 10)
+    fitness_objects: tuple[str, ...] = ("sphere-60", "cylinder-50", "box-40x60x40")
+    fitness_seeds: tuple[int, ...] = (101,)
+    heldout_objects: tuple[str, ...] = (
+        "cylinder-60",
+        "box-50x70x50",
+        "sphere-60-rubber",
+        "box-45x45x45",
+    )
+    heldout_seeds: tuple[int, ...] = (201, 202, 203, 204, 205, 206, 207, 208, 209, 210)
+    schedule: GraspSchedule = GraspSchedule()
+    fitness_schedule: GraspSchedule = GraspSchedule(
+        cycles=150, tilt_cycle=100, remove_cycle=150, snapshot_cycles=()
+    )
+    actuation: ActuationSettings = ActuationSettings()
+    evolution: EvolutionSettings = EvolutionSettings()
+    robustness: RobustnessSettings = RobustnessSettings()
+    workers: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind != "grasp_ligand":
+            raise ConfigError(f"kind must be 'grasp_ligand', got {self.kind!r}")
+        for name in ("objects", "seeds", "fitness_objects", "fitness_seeds", "heldout_objects",
+                     "heldout_seeds"):  # fmt: skip
+            values = getattr(self, name)
+            if not values or len(set(values)) != len(values):
+                raise ConfigError(f"{name} must be a non-empty list of distinct values")
+        seen = set(self.fitness_objects) & set(self.heldout_objects)
+        if seen:
+            raise ConfigError(f"heldout_objects must be unseen by the fitness: {sorted(seen)}")
+        seen = set(self.fitness_seeds) & (set(self.heldout_seeds) | set(self.seeds))
+        if seen:
+            raise ConfigError(f"fitness_seeds must differ from the scoring seeds: {sorted(seen)}")
+        if self.workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {self.workers}")
+
+
 # --- loading and saving -------------------------------------------------------------------------
 def to_dict(config: Any) -> dict:
     """A JSON-ready dict of a (nested) config dataclass."""

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from devrobot.config import EvolutionSettings
 from devrobot.control.genome import (
     NetworkSpec,
     gene_bounds,
@@ -37,23 +38,6 @@ from devrobot.io.atomic import atomic_write_json
 
 CHECKPOINT_FORMAT = "devrobot.evolution/1"
 FitnessFn = Callable[[list[NetworkSpec], int], list[float]]  # (specs, generation) -> fitness
-
-
-@dataclass(frozen=True)
-class EvolutionSettings:
-    """CMA-ES settings: `population` offspring per generation, `generations` in all."""
-
-    generations: int = 30
-    population: int = 24
-    sigma0: float = 0.15  # initial step size in the unit cube of genes
-    diagonal: bool = True  # separable CMA-ES: a few hundred genes, a few hundred evaluations
-    seed: int = 1
-
-    def __post_init__(self) -> None:
-        if self.generations < 1 or self.population < 2:
-            raise ValueError("evolution needs generations >= 1 and population >= 2")
-        if not 0 < self.sigma0 <= 1:
-            raise ValueError(f"sigma0 must be in (0, 1], got {self.sigma0}")
 
 
 @dataclass

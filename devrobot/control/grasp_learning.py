@@ -21,63 +21,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from devrobot.config import ActuationSettings, GraspSchedule
 from devrobot.control.ligand import SENSOR_NAMES, LigandReceptorNetwork, finger_commands
-
-
-@dataclass(frozen=True)
-class GraspSchedule:
-    """When things happen in a learning run, in learning cycles (0.08 s each)."""
-
-    cycles: int = 300
-    place_cycle: int = 5
-    tilt_cycle: int = 110  # the holding test starts here (0: no test)
-    tilt_cycles: int = 10
-    hold_cycles: int = 25  # 2 s at 0.08 s per cycle
-    remove_cycle: int = 160  # the object is taken away (>= cycles: never)
-    tilt_deg: float = 30.0
-    hold_tolerance: float = 0.02  # m: the object may move this much during the test
-    snapshot_cycles: tuple[int, ...] = (0, 40, 80, 120, 159, 200, 299)  # weights kept (Fig. 10)
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.place_cycle < self.cycles:
-            raise ValueError(f"place_cycle {self.place_cycle} must lie in [0, {self.cycles})")
-        if self.tilt_cycle:
-            end = self.tilt_end
-            if not (
-                self.place_cycle < self.tilt_cycle and end <= min(self.remove_cycle, self.cycles)
-            ):
-                raise ValueError(
-                    f"the holding test (cycles {self.tilt_cycle}-{end}, levelling included) "
-                    f"must fit between placing ({self.place_cycle}) and removal "
-                    f"({self.remove_cycle}) within {self.cycles} cycles"
-                )
-
-    @property
-    def hold_end(self) -> int:
-        return self.tilt_cycle + self.tilt_cycles + self.hold_cycles
-
-    @property
-    def tilt_end(self) -> int:
-        """First cycle after the palm is level again."""
-        return self.hold_end + self.tilt_cycles
-
-    def tilt_at(self, cycle: int) -> float:
-        """Palm tilt (deg) commanded during `cycle`."""
-        if not self.tilt_cycle or cycle < self.tilt_cycle or cycle >= self.tilt_end:
-            return 0.0
-        if cycle < self.tilt_cycle + self.tilt_cycles:
-            return self.tilt_deg * (cycle - self.tilt_cycle + 1) / self.tilt_cycles
-        if cycle < self.hold_end:
-            return self.tilt_deg
-        return self.tilt_deg * (self.tilt_end - cycle - 1) / self.tilt_cycles
-
-
-@dataclass(frozen=True)
-class ActuationSettings:
-    """How motor activities move the servos."""
-
-    servo_step_deg: float = 12.0
-    extensor_ratio: float = 0.45
 
 
 @dataclass
@@ -95,6 +40,7 @@ class CycleRecord:
     finger_force: float  # N, sum over the finger pads (not palm / back)
     palm_force: float
     contacts: int
+    fingers: int  # fingers (thumb included) touching the object
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -206,6 +152,7 @@ class GraspLearningRun:
             fired_random=int(self.network.fired_random), fired_self=int(self.network.fired_self),
             n_motor=int(self.network.n_motor), commands=commands.tolist(),
             finger_force=finger_force, palm_force=palm_force, contacts=scene.object_contacts(),
+            fingers=scene.fingers_on_object(),
         )  # fmt: skip
         self.records.append(record)
         self.cycle_index += 1
@@ -217,13 +164,15 @@ class GraspLearningRun:
         return [names.index(p) for f in scene.model.fingers for p in f.pads]
 
     def _judge_hold(self, scene) -> None:
-        """The holding test: still within `hold_tolerance` of the reference after the hold."""
+        """The holding test: still within `hold_tolerance` of the reference after the hold, and
+        held by at least `min_fingers` fingers (not merely resting against fingers in its way)."""
         where = scene.object_in_palm_frame()
         if self.hold_reference is None or where is None:
             self.hold_success = False
         else:
             moved = float(np.linalg.norm(where - np.asarray(self.hold_reference)))
-            self.hold_success = moved <= self.schedule.hold_tolerance
+            enclosed = scene.fingers_on_object() >= self.schedule.min_fingers
+            self.hold_success = moved <= self.schedule.hold_tolerance and enclosed
         self.hold_force = float(np.mean(self._hold_forces)) if self._hold_forces else 0.0
 
     # -- checkpoints ----------------------------------------------------------------------------

@@ -20,7 +20,8 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from devrobot.control.grasp_learning import ActuationSettings, GraspLearningRun, GraspSchedule
+from devrobot.config import ActuationSettings, GraspSchedule, Morphology
+from devrobot.control.grasp_learning import GraspLearningRun
 from devrobot.control.ligand import (
     LigandReceptorNetwork,
     NetworkSpec,
@@ -30,16 +31,6 @@ from devrobot.control.ligand import (
 from devrobot.rng import make_rngs
 
 SHARE_WINDOW = 10  # cycles averaged for each Fig. 8 share
-
-
-@dataclass(frozen=True)
-class Morphology:
-    """Changes to the hand's body (defaults: the intact hand)."""
-
-    disabled_pads: tuple[str, ...] = ()
-    weak_servo: str = ""
-    weak_factor: float = 0.5
-    friction: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -53,7 +44,8 @@ class Trial:
     actuation: ActuationSettings = field(default_factory=ActuationSettings)
     learning: bool = True
     morphology: Morphology = field(default_factory=Morphology)
-    keep_records: bool = False
+    keep_records: bool = False  # per-cycle records (Fig. 8)
+    keep_weights: bool = False  # hidden->motor weights at the schedule's snapshot cycles (Fig. 10)
     hand: str = "tendon13"
 
 
@@ -128,6 +120,7 @@ def trial_metrics(trial: Trial, run: GraspLearningRun) -> dict:
     }
     if trial.keep_records:
         out["records"] = [r.to_dict() for r in run.records]
+    if trial.keep_weights:
         out["weights_hidden_motor"] = run.weight_snapshots
     return out
 

@@ -80,6 +80,8 @@ class GraspScene:
         self.disabled_pads: list[int] = []  # pads (model order) that read nothing (broken)
         self._reading: tuple[int, HandReading] | None = None
         self.set_friction(friction)
+        by_name = {link.name: link.part for link in model.body.links}
+        self._link_part = {k: by_name[name] for name, k in self.hand.link_index.items()}
 
     # -- clock ----------------------------------------------------------------------------------
     @property
@@ -160,6 +162,14 @@ class GraspScene:
             return 0
         points = self.backend.client.getContactPoints(bodyA=self.hand.body, bodyB=self.object.body)
         return len({p[3] for p in points})
+
+    def fingers_on_object(self) -> int:
+        """How many fingers (thumb included) touch the object now, by their links' parts."""
+        if self.object is None:
+            return 0
+        points = self.backend.client.getContactPoints(bodyA=self.hand.body, bodyB=self.object.body)
+        fingers = {f.name for f in self.model.fingers}
+        return len({self._link_part[p[3]] for p in points} & fingers)
 
     # -- morphology -----------------------------------------------------------------------------
     def set_friction(self, friction: float) -> None:
