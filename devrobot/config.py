@@ -444,6 +444,9 @@ class SelfTouchConfig:
             raise ConfigError(f"workers must be >= 1, got {self.workers}")
 
 
+GENE_SETS = ("parameters", "structure", "all")
+
+
 # --- grasp learning (seed 004) ------------------------------------------------------------------
 @dataclass(frozen=True)
 class GraspSchedule:
@@ -511,12 +514,18 @@ class EvolutionSettings:
     sigma0: float = 0.15  # initial step size in the unit cube of genes
     diagonal: bool = True  # separable CMA-ES: a few hundred genes, a few hundred evaluations
     seed: int = 1
+    # which genes evolve (the others keep the hand-designed values): "parameters" = the scalar
+    # genes (alpha, theta1, theta2, learning rate, ...) and the ligands; "structure" adds the
+    # field sizes; "all" adds every receptor (508 genes: many more evaluations needed)
+    genes: str = "parameters"
 
     def __post_init__(self) -> None:
         if self.generations < 1 or self.population < 2:
             raise ConfigError("evolution needs generations >= 1 and population >= 2")
         if not 0 < self.sigma0 <= 1:
             raise ConfigError(f"sigma0 must be in (0, 1], got {self.sigma0}")
+        if self.genes not in GENE_SETS:
+            raise ConfigError(f"genes must be one of {GENE_SETS}, got {self.genes!r}")
 
 
 @dataclass(frozen=True)

@@ -10,9 +10,10 @@ the stored fitness) and continues, bit for bit as if it had never stopped. DEAP 
 operators written by hand for such genomes and keeps its state in Python's global `random`.
 
 Genes are searched in the unit cube ([0, 1] per gene, scaled to its bounds when decoded); the
-search starts at the hand-designed specification with step size `sigma0`. CMA-ES minimises,
-so it is told -fitness. Randomness: CMA-ES draws its samples through our Generator (option
-`randn`), never through numpy's global state (option `seed=nan` leaves that alone).
+search starts at the hand-designed specification with step size `sigma0`. `settings.genes`
+picks the genes that evolve (`evolving_genes`); the others keep the template's values.
+CMA-ES minimises, so it is told -fitness. Randomness: CMA-ES draws its samples through our
+Generator (option `randn`), never through numpy's global state (`seed=nan` leaves it alone).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from devrobot.config import EvolutionSettings
 from devrobot.control.genome import (
     NetworkSpec,
     gene_bounds,
+    gene_names,
     spec_from_vector,
     spec_to_dict,
     spec_to_vector,
@@ -58,6 +60,18 @@ class Generation:
         return float(np.mean(self.fitness))
 
 
+def evolving_genes(names: list[str], genes: str) -> np.ndarray:
+    """Boolean mask over the genome: "parameters" (scalar genes and ligands), "structure"
+    (also the four field sizes), "all"."""
+    receptor = np.array(["receptors[" in n for n in names])
+    shape = np.array([n.endswith(("_rows", "_cols")) for n in names])
+    if genes == "all":
+        return np.ones(len(names), dtype=bool)
+    if genes == "structure":
+        return ~receptor
+    return ~receptor & ~shape
+
+
 class Evolution:
     """CMA-ES over network specifications, resumable from its JSON checkpoint."""
 
@@ -68,6 +82,8 @@ class Evolution:
         self.template = template
         self.low, self.high = gene_bounds(template)
         self.span = np.where(self.high > self.low, self.high - self.low, 1.0)
+        self.mask = evolving_genes(gene_names(template), settings.genes)
+        self.start = np.clip(self.to_unit(spec_to_vector(template)), 0.0, 1.0)
         rng = np.random.Generator(np.random.PCG64(settings.seed))
         options = {
             "popsize": settings.population,
@@ -84,8 +100,7 @@ class Evolution:
             "tolfunhist": 0.0,
             "tolstagnation": settings.generations + 1,
         }
-        start = np.clip(self.to_unit(spec_to_vector(template)), 0.0, 1.0)
-        self.es = cma.CMAEvolutionStrategy(start.tolist(), settings.sigma0, options)
+        self.es = cma.CMAEvolutionStrategy(self.start[self.mask].tolist(), settings.sigma0, options)
         self.generations: list[Generation] = []
         self.best_fitness = -math.inf
         self.best_genome: list[float] | None = None
@@ -93,9 +108,10 @@ class Evolution:
     def to_unit(self, vector: np.ndarray) -> np.ndarray:
         return (np.asarray(vector, dtype=float) - self.low) / self.span
 
-    def decode(self, unit: Sequence[float]) -> NetworkSpec:
-        """The specification a unit-cube genome stands for."""
-        unit = np.clip(np.asarray(unit, dtype=float), 0.0, 1.0)
+    def decode(self, genome: Sequence[float]) -> NetworkSpec:
+        """The specification an evolving-genes genome (unit cube) stands for."""
+        unit = self.start.copy()
+        unit[self.mask] = np.clip(np.asarray(genome, dtype=float), 0.0, 1.0)
         return spec_from_vector(self.low + unit * self.span, self.template)
 
     def ask(self) -> list[list[float]]:
