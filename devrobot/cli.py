@@ -17,6 +17,7 @@ import re
 import shlex
 import sys
 import textwrap
+import time
 from collections.abc import Callable
 from contextlib import nullcontext
 from pathlib import Path
@@ -224,20 +225,58 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    """Run a self-touch experiment config (babble -> dataset -> models -> report)."""
-    from devrobot.config import SelfTouchConfig
+    """Run an experiment config: self-touch (babble -> dataset -> models -> report) or, with
+    `kind = "grasp_ligand"`, the grasp-learning experiment of seed 004."""
+    from devrobot.config import read_toml
+
+    if read_toml(args.config).get("kind") == "grasp_ligand":
+        return _grasp_experiment(args)
     from devrobot.pipeline.experiment import run_experiment
 
     config = load_config(args.config, SelfTouchConfig)
     if args.seeds:
-        try:
-            seeds = tuple(int(s) for s in args.seeds.split(","))
-        except ValueError:
-            raise ConfigError(f"--seeds takes a comma-separated list, not {args.seeds!r}") from None
-        config = replace(config, seeds=seeds)
+        config = replace(config, seeds=_seeds(args.seeds))
     out = Path(args.out) if args.out else Path("runs") / config.name
     result = run_experiment(config, out, figures=not args.no_figures)
     print(result.line())
+    return 0
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise ConfigError(f"--seeds takes a comma-separated list, not {text!r}") from None
+
+
+def _grasp_experiment(args: argparse.Namespace) -> int:
+    from devrobot.config import GraspExperimentConfig
+    from devrobot.pipeline.grasp_experiment import run_grasp_experiment, summary_line
+
+    config = load_config(args.config, GraspExperimentConfig)
+    if args.seeds:
+        config = replace(config, seeds=_seeds(args.seeds))
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    started = time.perf_counter()
+    results = run_grasp_experiment(config, out, figures=not args.no_figures)
+    print(summary_line(results, out, time.perf_counter() - started))
+    return 0
+
+
+def cmd_grasp_evolve(args: argparse.Namespace) -> int:
+    """Evolve the ligand-receptor network specification (CMA-ES), resumable."""
+    from devrobot.pipeline.experiment import print_progress
+    from devrobot.pipeline.grasp_stages import evolve_stage, experiment_config
+
+    config = experiment_config(args.config)
+    changes = {k: v for k, v in (("generations", args.generations),
+                                 ("population", args.population), ("seed", args.seed),
+                                 ("genes", args.genes)) if v is not None}  # fmt: skip
+    config = replace(config, evolution=replace(config.evolution, **changes))
+    if args.workers is not None:
+        config = replace(config, workers=args.workers)
+    progress = (lambda line: None) if args.no_progress else print_progress
+    print(evolve_stage(config, args.out, progress))
     return 0
 
 
@@ -735,10 +774,29 @@ def build_parser() -> argparse.ArgumentParser:
                  "Babble, build the dataset, train and evaluate every model for each seed of "
                  "the config, aggregate mean / std into results.json and write report.md. A "
                  "killed run resumes where it stopped when started again.")  # fmt: skip
-    x.add_argument("config", help="TOML file (see experiments/selftouch.toml)")
+    x.add_argument("config", help="TOML file (experiments/selftouch.toml, "
+                   "experiments/grasp_ligand.toml)")  # fmt: skip
     x.add_argument("--out", help="output folder (default: runs/<config name>)")
     x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
     x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
+
+    gr = _command(sub, "grasp", None, "the tendon hand learns to grasp (seed 004)")
+    action = _actions(gr, "action")
+    ev = _command(action, "evolve", cmd_grasp_evolve,
+                  "evolve the network specification (CMA-ES)",
+                  "Artificial evolution of the ligand-receptor network specification: each "
+                  "generation's specifications learn to grasp the fitness objects (settings of "
+                  "--config, default the built-in experiments/grasp_ligand.toml); checkpointed "
+                  "every generation, resumed by running the same command again. Writes "
+                  "best.json, curve.json, checkpoint.json.", parents=(_NO_PROGRESS,))  # fmt: skip
+    ev.add_argument("--out", required=True, help="output folder")
+    ev.add_argument("--generations", type=int, help="default: the config's (30)")
+    ev.add_argument("--population", type=int, help="default: the config's (24)")
+    ev.add_argument("--seed", type=int, help="evolution seed (default: the config's)")
+    ev.add_argument("--workers", type=int, help="processes evaluating a generation")
+    ev.add_argument("--genes", choices=["parameters", "structure", "all"],
+                    help="which genes evolve (default: the config's)")  # fmt: skip
+    ev.add_argument("--config", help="GraspExperimentConfig TOML (default: built-in)")
 
     be = _command(sub, "bench", None, "measure the performance figures")
     what = _actions(be, "what")
@@ -777,6 +835,8 @@ def _interrupted(args: argparse.Namespace) -> str | None:
         return f"`devrobot babble --resume {path}` continues the session"
     if command == "demo":
         return f"`devrobot demo --out {shlex.quote(str(args.out))}` again resumes it"
+    if command == "grasp" and args.action == "evolve":
+        return f"the same `devrobot grasp evolve ... --out {shlex.quote(str(args.out))}` resumes it"
     if command == "experiment":
         out = f" --out {shlex.quote(str(args.out))}" if args.out else ""
         return f"`devrobot experiment run {shlex.quote(str(args.config))}{out}` again resumes it"

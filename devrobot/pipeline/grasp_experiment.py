@@ -257,6 +257,24 @@ def run_grasp_experiment(
     return results
 
 
+def summary_line(results: dict, out: Path, wall_s: float) -> str:
+    """The one-line summary `devrobot experiment run` prints."""
+    m = results["metrics"]
+
+    def show(key: str) -> str:
+        v = m.get(key)
+        return "n/a" if not v else f"{v['mean']:.0%}"
+
+    return (
+        f"experiment {results['name']}: success before learning {show('success.before_learning')}"
+        f", after {show('success.after_learning')}, evolved {show('success.evolved')} (held-out "
+        f"objects {show('success.evolved_heldout')}); random firing "
+        f"{show('firing.random_share_start')} -> {show('firing.random_share_before_removal')} "
+        f"-> {show('firing.random_share_after_removal')}; {wall_s:.0f} s -> "
+        f"{out / 'results.json'}"
+    )
+
+
 def _per_object(results: list[dict]) -> dict[str, dict]:
     """object -> success share and mean hold force over its seeds."""
     out: dict[str, dict] = {}
