@@ -8,17 +8,18 @@ holds no physics: it turns actions into servo targets, advances the scene one co
 Actions, chosen by `action=`:
     "servos"  (default) `Box` (13,) float32: every servo's target angle (deg) in
               `scene.model.servo_names` order, bounded by (and clipped to) each servo's range.
-    "fingers" `MultiDiscrete([3] * 5)`: one command per finger in `scene.model.fingers` order
-              (thumb, index, middle, ring, little): 0 extend, 1 hold, 2 contract. Contract moves
-              the finger's flexor targets by +`finger_step_deg` and its extensor targets by
-              -`extensor_ratio` x `finger_step_deg` (the extensor pays out the cable the
-              closing finger's dorsal path gives up); extend does the opposite. No wind-up: a
-              flexor target stays in its range and at most one step ahead of the servo's
-              measured angle (contract: min(target + step, angle + step)), and the extensors
-              move by -`extensor_ratio` x the flexor's actual travel, so extending undoes
-              contracting. For controllers with two antagonistic motor neurons per finger,
-              `finger_action(contract, extend)` turns their outputs (5 + 5 binaries) into this
-              action.
+    "fingers" `MultiDiscrete([3] * 5, start=-1)`: one command per finger in
+              `scene.model.fingers` order (thumb, index, middle, ring, little): -1 extend,
+              0 hold, +1 contract -- what `devrobot.control.ligand.finger_commands` makes of the
+              network's 10 motor activities. Contract moves the finger's flexor targets by
+              +`finger_step_deg` and its extensor targets by -`extensor_ratio` x that (the
+              extensor pays out the cable the closing finger's dorsal path gives up); extend
+              does the opposite; targets stay in the servo ranges. This is the actuation of
+              `devrobot.control.grasp_learning` (12 deg, 0.45). With `limit_windup=True` a
+              flexor target also stays at most one step ahead of the servo's measured angle
+              (contract: min(target + step, angle + step)) and the extensors move by
+              -`extensor_ratio` x the flexor's actual travel, so a finger stalled on an object
+              does not wind up and extending at once undoes contracting.
 
 Observation (a `Dict`, all float32, fresh arrays every call):
     bend            (5,)  bend sensors, deg, 0..90 (one per finger, thumb first)
@@ -74,7 +75,7 @@ SERVO_ANGLE_TOLERANCE_DEG = 10.0
 back-driven servo can be pushed a little past it); readings are clipped to this band and the
 clipped servos are named in `info["servos_clipped"]`."""
 
-EXTEND, HOLD, CONTRACT = 0, 1, 2
+EXTEND, HOLD, CONTRACT = -1, 0, 1
 """The three values of one finger's command with `action="fingers"`."""
 
 RENDER_CAMERA = Camera(target=(0.09, 0.0, 0.12), distance=0.33, yaw=60.0, pitch=-35.0,
@@ -84,18 +85,6 @@ RENDER_CAMERA = Camera(target=(0.09, 0.0, 0.12), distance=0.33, yaw=60.0, pitch=
 ACTION_KINDS = ("servos", "fingers")
 
 
-def finger_action(contract: np.ndarray, extend: np.ndarray) -> np.ndarray:
-    """The `action="fingers"` command from two antagonistic binary outputs per finger:
-    1 + contract - extend (both firing, or neither: hold)."""
-    contract = np.asarray(contract, dtype=np.int64)
-    extend = np.asarray(extend, dtype=np.int64)
-    if contract.shape != extend.shape or not np.isin(np.r_[contract, extend], (0, 1)).all():
-        raise ValueError(
-            f"contract and extend must be 0/1 arrays of one shape, got {contract} and {extend}"
-        )
-    return HOLD + contract - extend
-
-
 @dataclass(frozen=True)
 class TiltTestResult:
     """Outcome of `GraspEnv.tilt_test`.
@@ -103,12 +92,14 @@ class TiltTestResult:
     held: the object stayed within the tolerance of its start position (palm frame) at every
     control step of the ramp and the hold; held_s: simulated s from the start of the tilt until
     the first step it did not (the whole test when held); max_displacement_m: the largest
-    distance from the start position (m; inf once the object is gone); tilt_deg: the palm's
-    measured tilt at the end (deg about the palm's y axis, + fingertips down)."""
+    distance from the start position (m; inf once the object is gone); final_displacement_m:
+    that distance at the end (what `devrobot.control.grasp_learning` judges); tilt_deg: the
+    palm's measured tilt at the end (deg about the palm's y axis, + fingertips down)."""
 
     held: bool
     held_s: float
     max_displacement_m: float
+    final_displacement_m: float
     tilt_deg: float
 
 
@@ -124,8 +115,9 @@ class GraspEnv(gymnasium.Env):
         objects: str | Sequence[str] = "sphere-60",
         offset_range_m: float = 0.005,
         action: str = "servos",
-        finger_step_deg: float = 10.0,
+        finger_step_deg: float = 12.0,
         extensor_ratio: float = 0.45,
+        limit_windup: bool = False,
         control_dt: float = 0.08,
         settle_steps: int = 5,
         episode_steps: int = 300,
@@ -168,6 +160,7 @@ class GraspEnv(gymnasium.Env):
         self.action_kind = action
         self.finger_step_deg = finger_step_deg
         self.extensor_ratio = extensor_ratio
+        self.limit_windup = limit_windup
         self.control_dt = control_dt
         self.settle_steps = settle_steps
         self.episode_steps = episode_steps
@@ -194,7 +187,8 @@ class GraspEnv(gymnasium.Env):
                 dtype=np.float32,
             )
         else:
-            self.action_space = spaces.MultiDiscrete([3] * len(model.fingers))
+            n_fingers = len(model.fingers)
+            self.action_space = spaces.MultiDiscrete([3] * n_fingers, start=[EXTEND] * n_fingers)
         self._angle_low = (self._servo_range[:, 0] - SERVO_ANGLE_TOLERANCE_DEG).astype(np.float32)
         self._angle_high = (self._servo_range[:, 1] + SERVO_ANGLE_TOLERANCE_DEG).astype(np.float32)
         bend_range = np.array([b.range_deg for b in model.bends], dtype=np.float32)
@@ -318,7 +312,7 @@ class GraspEnv(gymnasium.Env):
         start_tilt = scene.hand.tilt_deg
         hold_steps = math.ceil(hold_s / self.control_dt - 1e-9)
         observation = self._observe()[0]
-        worst, held_s, held = 0.0, 0.0, True
+        worst, distance, held_s, held = 0.0, 0.0, 0.0, True
         for k in range(ramp_steps + hold_steps):
             share = min(1.0, (k + 1) / ramp_steps)
             scene.hand.set_tilt(start_tilt + share * (tilt_deg - start_tilt))
@@ -334,7 +328,7 @@ class GraspEnv(gymnasium.Env):
                 held_s = (k + 1) * self.control_dt
             else:
                 held = False
-        return TiltTestResult(held, held_s, worst, self._palm_tilt_deg())
+        return TiltTestResult(held, held_s, worst, distance, self._palm_tilt_deg())
 
     # -- helpers --------------------------------------------------------------------------------
     def _apply(self, action: Any) -> None:
@@ -353,37 +347,36 @@ class GraspEnv(gymnasium.Env):
             commands = np.asarray(action)
             if (
                 commands.shape != (len(self._finger_servos),)
-                or not np.isin(commands, (0, 1, 2)).all()
+                or not np.isin(commands, (EXTEND, HOLD, CONTRACT)).all()
             ):
                 raise ValueError(
                     f"action must be {len(self._finger_servos)} finger commands in "
-                    f"{{0 extend, 1 hold, 2 contract}}, got {action!r}"
+                    f"{{-1 extend, 0 hold, +1 contract}}, got {action!r}"
                 )
             targets = self._finger_targets(commands)
         targets = np.clip(targets, self._servo_range[:, 0], self._servo_range[:, 1])
         hand.set_servo_targets(dict(zip(self.servo_names, targets.tolist())))
 
     def _finger_targets(self, commands: np.ndarray) -> np.ndarray:
-        """Servo targets (deg) after one command per finger (0 extend, 1 hold, 2 contract)."""
+        """Servo targets (deg) after one command per finger (-1 extend, 0 hold, +1 contract)."""
         hand = self.scene.hand
         targets = np.array(list(hand.servo_targets_deg().values()))
         angles = hand.servo_angles_deg()
         low, high = self._servo_range[:, 0], self._servo_range[:, 1]
         step = self.finger_step_deg
         for command, (flexors, extensors) in zip(commands, self._finger_servos):
-            direction = int(command) - HOLD  # +1 contract, -1 extend
-            if direction == 0:
+            direction = int(command)
+            if direction == HOLD:
                 continue
             old = targets[flexors]
-            # one step, but no wind-up: at most one step ahead of the servo's measured angle
-            if direction > 0:
-                new = np.minimum(old + step, angles[flexors] + step)
-            else:
-                new = np.maximum(old - step, angles[flexors] - step)
+            new = old + direction * step
+            if self.limit_windup:  # at most one step ahead of the servo's measured angle
+                lead = angles[flexors] + direction * step
+                new = np.minimum(new, lead) if direction > 0 else np.maximum(new, lead)
             new = np.clip(new, low[flexors], high[flexors])
             targets[flexors] = new
             # the extensors pay out extensor_ratio x the flexors' travel (and take it back)
-            travel = float(np.mean(new - old))
+            travel = float(np.mean(new - old)) if self.limit_windup else direction * step
             moved = targets[extensors] - self.extensor_ratio * travel
             targets[extensors] = np.clip(moved, low[extensors], high[extensors])
         return targets
