@@ -11,6 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env, env_render_passive_checker
 
 import devrobot.envs
+from devrobot.control.ligand import finger_commands
 from devrobot.envs.grasp import (
     CONTRACT,
     DROP_PENALTY,
@@ -18,7 +19,6 @@ from devrobot.envs.grasp import (
     HOLD,
     PALM_RADIUS_M,
     GraspEnv,
-    finger_action,
 )
 
 pytestmark = pytest.mark.physics
@@ -88,7 +88,7 @@ def test_spaces_match_the_hand(env, finger_env):
     assert env.action_space.dtype == np.float32
     np.testing.assert_array_equal(env.action_space.low, ranges[:, 0])
     np.testing.assert_array_equal(env.action_space.high, ranges[:, 1])
-    assert finger_env.action_space == gymnasium.spaces.MultiDiscrete([3] * 5)
+    assert finger_env.action_space == gymnasium.spaces.MultiDiscrete([3] * 5, start=[-1] * 5)
     assert [f.name for f in model.fingers] == ["thumb", "index", "middle", "ring", "little"]
     space = env.observation_space
     assert {k: s.shape for k, s in space.spaces.items()} == {
@@ -203,7 +203,7 @@ def test_open_hand_drops_the_object_when_tilted(env):
     assert np.linalg.norm(where - env.palm_centre) > PALM_RADIUS_M or where[2] < 0
     env.reset(seed=0)
     result = env.tilt_test()
-    assert not result.held and result.held_s < 1.0 and result.max_displacement_m > 0.02
+    assert not result.held and result.held_s < 1.0 and result.final_displacement_m > 0.1
 
 
 def test_closed_hand_holds_the_object_through_the_tilt_test(env):
@@ -214,7 +214,7 @@ def test_closed_hand_holds_the_object_through_the_tilt_test(env):
     result = env.tilt_test()
     assert result.held, result
     assert result.held_s == pytest.approx(35 * env.control_dt)  # ramp 10 + hold 25 steps
-    assert result.max_displacement_m < 0.02
+    assert result.final_displacement_m <= result.max_displacement_m < 0.02
     assert result.tilt_deg == pytest.approx(30.0, abs=1.0)
     assert env.elapsed_steps == 15  # the test runs outside the episode clock
     observation, *_ = env.step(action)  # still tilted, still holding
@@ -228,49 +228,63 @@ def test_closed_hand_holds_the_object_through_the_tilt_test(env):
 
 def test_finger_commands_close_hold_and_reopen(finger_env):
     env = finger_env
-    observation, _ = env.reset(seed=2)
-    step = env.finger_step_deg
-    names = env.servo_names
-    open_targets = env.scene.hand.servo_targets_deg()
-    flexors = [names.index(f.flexors[0]) for f in env.scene.model.fingers]
-    for _ in range(25):
-        angles_before = env.scene.hand.servo_angles_deg()
-        observation, reward, terminated, _, _ = env.step(np.full(5, CONTRACT))
-        assert not terminated
-        targets = np.array(list(env.scene.hand.servo_targets_deg().values()))
-        assert (targets[flexors] <= angles_before[flexors] + step + 1e-9).all()  # no wind-up
-    stalled = targets[flexors] < 25 * step  # the object stops them short of 25 free steps
-    assert stalled.all(), targets[flexors]
-    assert (observation["bend"] > 40).all() and reward > 1.0
-    assert env.tilt_test().held
     env.reset(seed=2)
+    step, ratio = env.finger_step_deg, env.extensor_ratio
+    open_targets = env.scene.hand.servo_targets_deg()
+    contract_all = finger_commands(np.tile([1, 0], 5))  # every contract neuron fires
+    assert contract_all in env.action_space
     for _ in range(3):
-        env.step(finger_action(np.ones(5, int), np.zeros(5, int)))
+        env.step(contract_all)
     after_contract = env.scene.hand.servo_targets_deg()
-    for finger in env.scene.model.fingers:  # free fingers: flexor +3 steps, extensor -0.45 x
+    for finger in env.scene.model.fingers:  # flexor +3 steps, extensor -0.45 x that
         flexor, extensor = finger.flexors[0], finger.extensors[0]
         assert after_contract[flexor] == pytest.approx(open_targets[flexor] + 3 * step)
-        assert after_contract[extensor] == pytest.approx(
-            open_targets[extensor] - 3 * env.extensor_ratio * step
-        )
-    env.step(np.full(5, HOLD))
+        assert after_contract[extensor] == pytest.approx(open_targets[extensor] - 3 * ratio * step)
+    env.step(finger_commands(np.ones(10, int)))  # both neurons of every finger: hold
     assert env.scene.hand.servo_targets_deg() == after_contract
-    for _ in range(5):
-        observation, *_ = env.step(np.full(5, EXTEND))
+    for _ in range(3):
+        env.step(np.full(5, EXTEND))
     reopened = env.scene.hand.servo_targets_deg()
-    assert reopened == pytest.approx(open_targets)  # extending undoes contracting
-    only_index = np.array([HOLD, CONTRACT, HOLD, HOLD, HOLD])
-    env.step(only_index)
+    assert reopened == pytest.approx(open_targets)
+    env.step(np.array([HOLD, CONTRACT, HOLD, HOLD, HOLD]))
     moved = {n for n, deg in env.scene.hand.servo_targets_deg().items() if deg != reopened[n]}
     assert moved == {"index_flexor", "index_extensor"}
+    env.reset(seed=2)
+    for _ in range(25):
+        observation, reward, terminated, _, _ = env.step(np.full(5, CONTRACT))
+        assert not terminated
+    assert (observation["bend"] > 40).all() and reward > 1.0
+    assert env.tilt_test().held
 
 
-def test_finger_action_maps_two_neurons_per_finger():
-    contract = np.array([1, 0, 1, 0, 1])
-    extend = np.array([0, 1, 1, 0, 0])
-    np.testing.assert_array_equal(finger_action(contract, extend), [2, 0, 1, 1, 2])
-    with pytest.raises(ValueError, match="0/1"):
-        finger_action(contract, np.array([0, 2, 0, 0, 0]))
+@pytest.mark.parametrize("limit_windup", [False, True])
+def test_limit_windup_keeps_a_stalled_finger_ready_to_open(limit_windup):
+    env = GraspEnv(action="fingers", limit_windup=limit_windup)
+    try:
+        env.reset(seed=2)
+        names, step = env.servo_names, env.finger_step_deg
+        flexors = [names.index(f.flexors[0]) for f in env.scene.model.fingers]
+        for _ in range(25):
+            angles_before = env.scene.hand.servo_angles_deg()
+            observation, *_ = env.step(np.full(5, CONTRACT))
+            targets = np.array(list(env.scene.hand.servo_targets_deg().values()))
+            if limit_windup:
+                assert (targets[flexors] <= angles_before[flexors] + step + 1e-9).all()
+        angles = env.scene.hand.servo_angles_deg()
+        assert (angles[flexors] < 200).all()  # the sphere stalls every flexor
+        wound_up = targets[flexors] - angles[flexors]
+        # limited: one step ahead of the angle before the last step (and its back-drive since)
+        assert (wound_up > 4 * step).all() if not limit_windup else (wound_up < 2 * step).all()
+        closed_bend = observation["bend"]
+        for _ in range(5):
+            observation, *_ = env.step(np.full(5, EXTEND))
+        opened_by = closed_bend - observation["bend"]
+        if limit_windup:
+            assert opened_by.mean() > 8.0  # the fingers open at once
+        else:
+            assert np.abs(opened_by).max() < 3.0  # five extend steps only unwind the target
+    finally:
+        env.close()
 
 
 def test_truncates_after_episode_steps():
@@ -315,7 +329,7 @@ def test_reset_options_and_bad_input(env):
 def test_finger_actions_are_validated(finger_env):
     finger_env.reset(seed=0)
     with pytest.raises(ValueError, match="finger commands"):
-        finger_env.step(np.array([0, 1, 2, 3, 1]))
+        finger_env.step(np.array([0, 1, 2, 1, 1]))
     with pytest.raises(ValueError, match="finger commands"):
         finger_env.step(np.ones(4, dtype=int))
 
