@@ -503,6 +503,7 @@ class ActuationSettings:
 
     servo_step_deg: float = 12.0
     extensor_ratio: float = 0.45
+    limit_windup: bool = False  # flexor targets at most one step ahead of the servo angle
 
 
 @dataclass(frozen=True)

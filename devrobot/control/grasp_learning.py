@@ -105,18 +105,10 @@ class GraspLearningRun:
         self._targets = scene.hand.servo_targets_deg()
 
     def _move_fingers(self, scene, commands: np.ndarray) -> None:
-        step = self.actuation.servo_step_deg
-        servos = {s.name: s for s in scene.model.servos}
-        for finger, command in zip(scene.model.fingers, commands):
-            if command == 0:
-                continue
-            for name in finger.flexors:
-                self._targets[name] += step * command
-            for name in finger.extensors:
-                self._targets[name] -= self.actuation.extensor_ratio * step * command
-            for name in finger.flexors + finger.extensors:
-                lo, hi = servos[name].range_deg
-                self._targets[name] = float(np.clip(self._targets[name], lo, hi))
+        a = self.actuation
+        self._targets = scene.hand.finger_targets(
+            commands, a.servo_step_deg, a.extensor_ratio, a.limit_windup
+        )
         scene.hand.set_servo_targets(self._targets)
 
     def cycle(self, scene, on_step=None, next_due_step=None) -> dict:

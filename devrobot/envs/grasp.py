@@ -175,11 +175,7 @@ class GraspEnv(gymnasium.Env):
         model = self.scene.model
         self.servo_names = model.servo_names
         self._servo_range = np.array([s.range_deg for s in model.servos], dtype=float)
-        self._finger_servos = [
-            ([self.servo_names.index(n) for n in f.flexors],
-             [self.servo_names.index(n) for n in f.extensors])
-            for f in model.fingers
-        ]  # fmt: skip
+        self.n_fingers = len(model.fingers)
         if action == "servos":
             self.action_space = spaces.Box(
                 low=self._servo_range[:, 0].astype(np.float32),
@@ -206,8 +202,7 @@ class GraspEnv(gymnasium.Env):
         finger_pads = [name for f in model.fingers for name in f.pads]
         self._finger_pad_cols = np.array([model.pad_names.index(n) for n in finger_pads])
         self._finger_pad_cap = np.array([pads[n].full_scale for n in finger_pads])
-        palm_pad = pads.get(model.palm_link)
-        centre = (0.0, 0.0) if palm_pad is None else palm_pad.centre[:2]
+        centre = model.palm_centre
         self.palm_centre = np.array([centre[0], centre[1], 0.0])  # palm frame, m
         self._link_names = {k: name for name, k in self.scene.hand.link_index.items()}
 
@@ -346,11 +341,11 @@ class GraspEnv(gymnasium.Env):
         else:
             commands = np.asarray(action)
             if (
-                commands.shape != (len(self._finger_servos),)
+                commands.shape != (self.n_fingers,)
                 or not np.isin(commands, (EXTEND, HOLD, CONTRACT)).all()
             ):
                 raise ValueError(
-                    f"action must be {len(self._finger_servos)} finger commands in "
+                    f"action must be {self.n_fingers} finger commands in "
                     f"{{-1 extend, 0 hold, +1 contract}}, got {action!r}"
                 )
             targets = self._finger_targets(commands)
@@ -359,27 +354,10 @@ class GraspEnv(gymnasium.Env):
 
     def _finger_targets(self, commands: np.ndarray) -> np.ndarray:
         """Servo targets (deg) after one command per finger (-1 extend, 0 hold, +1 contract)."""
-        hand = self.scene.hand
-        targets = np.array(list(hand.servo_targets_deg().values()))
-        angles = hand.servo_angles_deg()
-        low, high = self._servo_range[:, 0], self._servo_range[:, 1]
-        step = self.finger_step_deg
-        for command, (flexors, extensors) in zip(commands, self._finger_servos):
-            direction = int(command)
-            if direction == HOLD:
-                continue
-            old = targets[flexors]
-            new = old + direction * step
-            if self.limit_windup:  # at most one step ahead of the servo's measured angle
-                lead = angles[flexors] + direction * step
-                new = np.minimum(new, lead) if direction > 0 else np.maximum(new, lead)
-            new = np.clip(new, low[flexors], high[flexors])
-            targets[flexors] = new
-            # the extensors pay out extensor_ratio x the flexors' travel (and take it back)
-            travel = float(np.mean(new - old)) if self.limit_windup else direction * step
-            moved = targets[extensors] - self.extensor_ratio * travel
-            targets[extensors] = np.clip(moved, low[extensors], high[extensors])
-        return targets
+        targets = self.scene.hand.finger_targets(
+            commands, self.finger_step_deg, self.extensor_ratio, self.limit_windup
+        )
+        return np.array([targets[name] for name in self.servo_names])
 
     def _object_in_palm(self) -> bool:
         where = self.scene.object_in_palm_frame()

@@ -123,7 +123,9 @@ class GraspScene:
         self.remove_object()
         spec = object_spec(name) if isinstance(name, str) else name
         palm_xyz, rot = self.hand.palm_pose()
-        centre = np.array([0.045 + offset[0], offset[1], 0.011 + spec.half_height + drop_gap])
+        centre = np.asarray(self.model.palm_centre) + np.array(
+            [offset[0], offset[1], spec.half_height + drop_gap]
+        )
         xyz = palm_xyz + rot @ centre
         c = self.backend.client
         orientation = (0.0, 0.0, 0.0, 1.0)

@@ -124,6 +124,37 @@ class Hand:
             angles[s.name] = math.degrees(c.getJointState(self.body, self.joint_index[s.joint])[0])
         return np.array([angles[name] for name in self.servo_names])
 
+    def finger_targets(
+        self, commands, step_deg: float, extensor_ratio: float, limit_windup: bool = False
+    ) -> dict[str, float]:
+        """Servo targets (deg) after one command per finger of `model.fingers` (-1 extend,
+        0 hold, +1 contract): its flexors' targets move by command x `step_deg` and its
+        extensors pay out `extensor_ratio` x the flexors' travel (and take it back). With
+        `limit_windup` a flexor's target stays at most one step ahead of its measured angle,
+        so a finger stalled on an object opens at the first extend command."""
+        targets = self.servo_targets_deg()
+        angles = dict(zip(self.servo_names, self.servo_angles_deg()))
+        ranges = {s.name: s.range_deg for s in self.model.servos}
+        for command, finger in zip(commands, self.model.fingers):
+            direction = int(command)
+            if direction == 0:
+                continue
+            travel = []
+            for name in finger.flexors:
+                new = targets[name] + direction * step_deg
+                if limit_windup:
+                    lead = angles[name] + direction * step_deg
+                    new = min(new, lead) if direction > 0 else max(new, lead)
+                new = float(np.clip(new, *ranges[name]))
+                travel.append(new - targets[name])
+                targets[name] = new
+            moved = float(np.mean(travel)) if limit_windup else direction * step_deg
+            for name in finger.extensors:
+                targets[name] = float(
+                    np.clip(targets[name] - extensor_ratio * moved, *ranges[name])
+                )
+        return targets
+
     def _command_position_servos(self) -> None:
         c = self.backend.client
         for s in self._position_servos:

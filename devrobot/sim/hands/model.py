@@ -178,6 +178,7 @@ class HandModel:
     fingers: list[Finger] = field(default_factory=list)
     port_prefix: str = "/hand"
     palm_link: str = "palm"
+    palm_centre: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the palm's surface, palm frame
     tilt_joint: str = "rig_tilt"
     pressure_counts: int = 1023  # 10-bit ADC of the FSR readings
     noise: SensorNoise = field(default_factory=SensorNoise)

@@ -213,6 +213,7 @@ def build_tendon13() -> HandModel:
     model = HandModel(
         name=NAME, body=body, servos=servos, tendons=tendons, springs=springs, pads=pads,
         bends=bends, fingers=fingers, port_prefix="/tendonHand", open_servo_deg=open_pose,
+        palm_centre=(PALM_LENGTH / 2, 0.0, PALM_HALF_THICKNESS),
     )  # fmt: skip
     _size_damping(model)
     return model
