@@ -156,14 +156,37 @@ class PortsConfig:
     float_style: str = "repr"
 
     def __post_init__(self) -> None:
-        if self.stamp not in ("tx", "rx", "tx+rx"):
-            raise ConfigError(f"ports.stamp must be 'tx', 'rx' or 'tx+rx', got {self.stamp!r}")
-        if self.float_style not in ("repr", "g15", "yarp2", "yarp3"):
-            raise ConfigError(
-                f"ports.float_style must be repr, g15, yarp2 or yarp3, got {self.float_style!r}"
-            )
+        _check_dump_stamps(self.stamp, self.float_style)
         if not self.prefix.startswith("/"):
             raise ConfigError(f"ports.prefix must start with '/', got {self.prefix!r}")
+
+
+def _check_dump_stamps(stamp: str, float_style: str) -> None:
+    """The data.log stamp mode and float style of a ports config (ConfigError otherwise)."""
+    if stamp not in ("tx", "rx", "tx+rx"):
+        raise ConfigError(f"ports.stamp must be 'tx', 'rx' or 'tx+rx', got {stamp!r}")
+    if float_style not in ("repr", "g15", "yarp2", "yarp3"):
+        raise ConfigError(
+            f"ports.float_style must be repr, g15, yarp2 or yarp3, got {float_style!r}"
+        )
+
+
+@dataclass(frozen=True)
+class HandPortsConfig:
+    """The three ports of a hand in the grasp scene (names from its `HandModel.ports()`) and
+    how their dumps are stamped. Seed 004 gives no sensor rates for its hand: every stream
+    defaults to the self-touch joints' 10-30 ms (several samples per 0.08 s learning cycle).
+    `epoch_offset`, `stamp`, `float_style` as in `PortsConfig`."""
+
+    bend: StreamTiming = StreamTiming(0.010, 0.030)
+    pressure: StreamTiming = StreamTiming(0.010, 0.030)
+    motors: StreamTiming = StreamTiming(0.010, 0.030)
+    epoch_offset: float = 1_700_000_000.0
+    stamp: str = "tx"
+    float_style: str = "repr"
+
+    def __post_init__(self) -> None:
+        _check_dump_stamps(self.stamp, self.float_style)
 
 
 # --- babbling -----------------------------------------------------------------------------------
@@ -281,14 +304,60 @@ class SessionConfig:
             raise ConfigError(f"mode must be random, sinusoidal or kinematic, got {self.mode!r}")
         if self.duration <= 0 or self.samples <= 0:
             raise ConfigError("duration and samples must be > 0")
-        ratio = self.control_dt / self.physics.physics_dt
-        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6:
-            raise ConfigError(
-                f"control_dt ({self.control_dt} s) must be a whole multiple of physics_dt "
-                f"({self.physics.physics_dt} s); got {ratio:.6f} steps"
-            )
+        _check_control_dt(self.control_dt, self.physics.physics_dt)
         if self.flush_interval <= 0 or self.snapshot_interval <= 0:
             raise ConfigError("flush_interval and snapshot_interval must be > 0")
+
+
+def _check_control_dt(control_dt: float, physics_dt: float) -> None:
+    """A control step is a whole number (>= 1) of physics steps (SPEC 2.3), else ConfigError."""
+    ratio = control_dt / physics_dt
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6:
+        raise ConfigError(
+            f"control_dt ({control_dt} s) must be a whole multiple of physics_dt "
+            f"({physics_dt} s); got {ratio:.6f} steps"
+        )
+
+
+GRASP_PHYSICS = PhysicsConfig(physics_dt=1.0 / 300.0, solver_iterations=30)
+"""Physics of the grasp scene: 300 Hz (a 0.08 s learning cycle is 24 steps), 30 solver
+iterations for the light finger links."""
+
+
+@dataclass(frozen=True)
+class GraspSessionConfig:
+    """A recording on the grasp scene (`devrobot.grasp_session.GraspSession`): the hand, its
+    covering, the physics and ports, the seed, the control step and the bookkeeping intervals.
+    What is grasped when is the driver's business (the controller that runs the session).
+
+    `control_dt`: one control step / learning cycle, s (seed 004: about 0.08 s), a whole
+    multiple of `physics.physics_dt`; `max_duration`: simulated seconds after which the session
+    stops even if the driver is not done; `flush_interval`: simulated seconds between flushes +
+    checkpoints; `snapshot_interval`: s between in-memory good states (blow-up recovery);
+    `friction`: lateral friction of the hand's links; `disabled_pads`: pads that read nothing
+    (a broken sensor)."""
+
+    hand: str = "tendon13"
+    seed: int = 0
+    control_dt: float = 0.08
+    max_duration: float = 600.0
+    flush_interval: float = 5.0
+    snapshot_interval: float = 1.0
+    friction: float = 0.8
+    disabled_pads: tuple[str, ...] = ()
+    physics: PhysicsConfig = GRASP_PHYSICS
+    ports: HandPortsConfig = HandPortsConfig()
+
+    def __post_init__(self) -> None:
+        if not self.hand:
+            raise ConfigError("hand must name a hand (e.g. 'tendon13')")
+        if self.max_duration <= 0:
+            raise ConfigError(f"max_duration must be > 0 s, got {self.max_duration}")
+        _check_control_dt(self.control_dt, self.physics.physics_dt)
+        if self.flush_interval <= 0 or self.snapshot_interval <= 0:
+            raise ConfigError("flush_interval and snapshot_interval must be > 0")
+        if self.friction < 0:
+            raise ConfigError(f"friction must be >= 0, got {self.friction}")
 
 
 # --- self-touch learning (issue 4; seed 001 chapters 4-6) --------------------------------------
@@ -744,6 +813,9 @@ __all__ = [
     "BALSettings",
     "ConfigError",
     "FilterSettings",
+    "GRASP_PHYSICS",
+    "GraspSessionConfig",
+    "HandPortsConfig",
     "KinematicConfig",
     "MRFSOMSettings",
     "PhysicsConfig",

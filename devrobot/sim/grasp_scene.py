@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from devrobot.config import PhysicsConfig
+from devrobot.config import GRASP_PHYSICS, PhysicsConfig
 from devrobot.sim._bullet import pybullet
 from devrobot.sim.backend import Backend, steps_per_period
 from devrobot.sim.hands.builder import hand_model
@@ -25,7 +25,6 @@ from devrobot.sim.hands.model import HandModel
 from devrobot.sim.objects import ObjectSpec, object_spec, spawn
 
 MOUNT_XYZ = (0.0, 0.0, 0.10)
-GRASP_PHYSICS = PhysicsConfig(physics_dt=1.0 / 300.0, solver_iterations=30)
 MAX_LINK_SPEED = 20.0  # m/s: anything faster is a physics blow-up
 
 

@@ -1,21 +1,32 @@
 """Sensor streams with their own period, jitter and transport latency (SPEC 2.3).
 
+A scene declares what it publishes as `StreamSource`s: a port name, a `StreamTiming`, and a
+function of the scene that reads the values (`read`, optionally narrowed by `pick`: ports that
+share one reading, such as the four skin parts or the three motor groups, name the same `read`
+and each picks its part, so the reading is taken once per physics step however many ports are
+due). `selftouch_sources` are the seven ports of the self-touch scene, `hand_sources` the three
+ports of a hand in the grasp scene.
+
 Each stream samples at the first physics step at or after its scheduled time; the next time is
 drawn as `t + U(period_min, period_max)`. A sample is stamped with the sim time at which it was
 sensed plus the epoch offset (tx); the receive time rx = tx + U(latency_mean +- latency_jitter),
-never earlier than the stream's previous rx (a port never reorders its messages). Values: arm
-and torso states in degrees (16 / 3 motors, iCub order), skin ports as 192 / 384 values 0..255.
+never earlier than the stream's previous rx (a port never reorders its messages). Values:
+self-touch arm and torso states in degrees (16 / 3 motors, iCub order), skin ports as 192 / 384
+values 0..255; hand bend sensors in degrees, pressure pads in ADC counts, servo angles in
+degrees (`devrobot.sim.grasp_scene`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import NamedTuple
+import operator
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from devrobot.config import PortsConfig, StreamTiming
+from devrobot.config import HandPortsConfig, PortsConfig, StreamTiming
 from devrobot.icub import SIDES, SKIN_PARTS, arm_port_name, skin_port_name, torso_port_name
 
 
@@ -29,9 +40,24 @@ class Sample(NamedTuple):
     values: np.ndarray
 
 
+@dataclass(frozen=True)
+class StreamSource:
+    """What one port publishes. `read(scene)` takes a reading of the scene now; `pick(reading)`
+    gives this port's 1-D values from it (None: the reading is the values). Sources with the
+    same `read` share one reading per physics step. `name` says what it reads ('torso',
+    'left_arm', 'skin:left_hand', 'bend', ...)."""
+
+    port: str
+    name: str
+    timing: StreamTiming
+    read: Callable[[Any], Any]
+    pick: Callable[[Any], np.ndarray] | None = None
+
+
 @dataclass
 class Stream:
-    """One port's schedule. `source` says what it reads: 'torso', 'left_arm', 'skin:left_hand'."""
+    """One port's schedule: next sampling time (s of sim time) and step, envelope count, last
+    rx. `source` is the name of what it reads (`StreamSource.name`)."""
 
     port: str
     source: str
@@ -40,29 +66,39 @@ class Stream:
     next_step: int
     seq: int = 0
     last_rx: float = -math.inf
-    # What `source` reads, resolved once: the skin part ('' for joints) and the motor slice.
-    skin_part: str = field(init=False, repr=False, compare=False)
-    motors: slice | None = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        self.skin_part = self.source[5:] if self.source.startswith("skin:") else ""
-        self.motors = None if self.skin_part else _MOTOR_SLICES[self.source]
+    read: Callable[[Any], Any] | None = None
+    pick: Callable[[Any], np.ndarray] | None = None
 
 
 class SensorStreams:
-    """The seven ports of the self-touch scene: torso, two arms, four skin parts."""
+    """The streams of a scene's ports, scheduled on the one sim clock.
 
-    def __init__(self, ports: PortsConfig, physics_dt: float, rng: np.random.Generator) -> None:
+    `ports`: the ports config whose `epoch_offset` (s) stamps the samples; `sources`: the scene's ports
+    (default: the seven ports of the self-touch scene, `selftouch_sources(ports)`). Each
+    stream's first sampling time is drawn from `rng` in source order."""
+
+    def __init__(
+        self,
+        ports: PortsConfig | HandPortsConfig,
+        physics_dt: float,
+        rng: np.random.Generator,
+        sources: Sequence[StreamSource] | None = None,
+    ) -> None:
         self.config = ports
         self.physics_dt = physics_dt
         self.rng = rng
-        sources = [(torso_port_name(ports.prefix), "torso", ports.joints)]
-        sources += [(arm_port_name(s, ports.prefix), f"{s}_arm", ports.joints) for s in SIDES]
-        sources += [(skin_port_name(p, ports.prefix), f"skin:{p}", ports.skin) for p in SKIN_PARTS]
+        if sources is None:
+            sources = selftouch_sources(ports)
+        names = [s.port for s in sources]
+        if len(set(names)) != len(names):
+            raise ValueError(f"sensor sources name a port twice: {names}")
         self.streams: list[Stream] = []
-        for port, source, timing in sources:
-            first = float(rng.uniform(0.0, timing.period_max))  # random phase per stream
-            self.streams.append(Stream(port, source, timing, first, self._step_at(first)))
+        for src in sources:
+            first = float(rng.uniform(0.0, src.timing.period_max))  # random phase per stream
+            self.streams.append(
+                Stream(src.port, src.name, src.timing, first, self._step_at(first),
+                       read=src.read, pick=src.pick)
+            )  # fmt: skip
 
     @property
     def ports(self) -> list[str]:
@@ -83,18 +119,13 @@ class SensorStreams:
         t = scene.time
         tx = t + self.config.epoch_offset
         draw = self.rng.random  # U(a, b) = a + (b - a) U(0, 1): Generator.uniform's own formula
-        motors = None
-        skin = None
+        readings: dict[Callable, Any] = {}  # one reading per read function at this step
         out = []
         for s in due:
-            if s.skin_part:
-                if skin is None:
-                    skin = scene.read_skin().ports
-                values = skin[s.skin_part]
-            else:
-                if motors is None:
-                    motors = scene.motor_state()[0]
-                values = motors[s.motors].copy()
+            reading = readings.get(s.read)
+            if reading is None:
+                reading = readings[s.read] = s.read(scene)
+            values = reading if s.pick is None else s.pick(reading)
             timing = s.timing
             latency = timing.latency_mean + (-1.0 + 2.0 * draw()) * timing.latency_jitter
             rx = max(tx + latency, s.last_rx)
@@ -125,4 +156,68 @@ class SensorStreams:
             s.last_rx = -math.inf if entry["last_rx"] is None else float(entry["last_rx"])
 
 
-_MOTOR_SLICES = {"torso": slice(0, 3), "left_arm": slice(3, 19), "right_arm": slice(19, 35)}
+# -- the self-touch scene's ports ----------------------------------------------------------------
+MOTOR_SLICES = {"torso": slice(0, 3), "left_arm": slice(3, 19), "right_arm": slice(19, 35)}
+"""Where each joint port's motors sit in `SelfTouchScene.motor_state()` (35 motors, degrees)."""
+
+
+def _motor_degrees(scene) -> np.ndarray:
+    return scene.motor_state()[0]
+
+
+def _skin_ports(scene) -> dict[str, np.ndarray]:
+    return scene.read_skin().ports
+
+
+class _MotorSlice:
+    """A copy of one port's motors out of the 35 motor angles."""
+
+    def __init__(self, motors: slice) -> None:
+        self.motors = motors
+
+    def __call__(self, degrees: np.ndarray) -> np.ndarray:
+        return degrees[self.motors].copy()
+
+
+def selftouch_sources(ports: PortsConfig) -> list[StreamSource]:
+    """Torso, left arm, right arm (joint timing), then the four skin parts (skin timing)."""
+    joints = [("torso", torso_port_name(ports.prefix))]
+    joints += [(f"{s}_arm", arm_port_name(s, ports.prefix)) for s in SIDES]
+    sources = [
+        StreamSource(port, name, ports.joints, _motor_degrees, _MotorSlice(MOTOR_SLICES[name]))
+        for name, port in joints
+    ]
+    sources += [
+        StreamSource(skin_port_name(p, ports.prefix), f"skin:{p}", ports.skin, _skin_ports,
+                     operator.itemgetter(p))
+        for p in SKIN_PARTS
+    ]  # fmt: skip
+    return sources
+
+
+# -- a hand's ports (the grasp scene) ------------------------------------------------------------
+def _hand_reading(scene):
+    return scene.read_sensors()
+
+
+def _bend_values(reading) -> np.ndarray:
+    return reading.bend.copy()
+
+
+def _pressure_values(reading) -> np.ndarray:
+    return reading.pressure.copy()
+
+
+def _servo_degrees(scene) -> np.ndarray:
+    return scene.hand.servo_angles_deg()
+
+
+def hand_sources(port_names: dict[str, str], ports: HandPortsConfig) -> list[StreamSource]:
+    """The three ports of a hand (`HandModel.ports()`): bend sensors (deg), pressure pads
+    (counts), servo angles (deg), with the timings of `ports` (a `HandPortsConfig`)."""
+    return [
+        StreamSource(port_names["bend"], "bend", ports.bend, _hand_reading, _bend_values),
+        StreamSource(port_names["pressure"], "pressure", ports.pressure, _hand_reading,
+                     _pressure_values),
+        StreamSource(port_names["motors"], "motors", ports.motors, _servo_degrees),
+    ]  # fmt: skip
