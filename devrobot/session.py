@@ -1,13 +1,14 @@
 """A babbling session: scene + controller + sensor streams -> yarpdatadumper dumps + sidecar.
 
-Output folder:
+Output folder (`devrobot.recording`):
     <out>/config.json                 the SessionConfig (seed included) and software version
     <out>/icubSim_<port>/{data,info}.log  one yarpdatadumper folder per port (7 ports)
     <out>/groundtruth/                exact state per control step (devrobot.io.groundtruth)
     <out>/checkpoint.json (+ .bullet) what `resume` needs: flushed sizes, RNG, controller state
     <out>/summary.json                counts and timings of the finished run
 
-Nothing is recorded from a broken physics state: samples wait in a pending list and are
+The dynamic modes run the shared recording loop of `devrobot.recording.RecordingSession`:
+nothing is recorded from a broken physics state: samples wait in a pending list and are
 committed only at the next healthy snapshot; a blow-up (NaN, exploding velocity, joint far out
 of its limits) restores the last snapshot, is counted, and the controller babbles a new move.
 Every `flush_interval` simulated seconds the dumps are fsync'ed and a checkpoint is written; the
@@ -17,34 +18,37 @@ run writes the same bytes as one that never stopped.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from devrobot import __version__
 from devrobot.config import ConfigError, SessionConfig, from_dict, to_dict
 from devrobot.config import replace as config_replace
 from devrobot.control.babbling import RandomStepBabbler, SinusoidalBabbler
 from devrobot.control.kinematic import KinematicSampler
 from devrobot.icub import SKIN_PARTS, skin_port_name
 from devrobot.io.atomic import atomic_write_json
-from devrobot.io.dump_writer import DumpSet
 from devrobot.io.groundtruth import GroundTruthWriter, pair_vector
-from devrobot.rng import generator_state, make_rngs, set_generator_state
+from devrobot.recording import (
+    CONFIG_FILE,
+    MAX_CONSECUTIVE_BLOWUPS,
+    RecordingSession,
+    progress_bar,
+    read_run_folder,
+)
+from devrobot.rng import make_rngs
 from devrobot.sim.scene import SelfTouchScene
-from devrobot.sim.sensors import Sample, SensorStreams
+from devrobot.sim.sensors import MOTOR_SLICES, Sample, SensorStreams
 
 KINEMATIC_QUERY_THRESHOLD = 0.08  # contact breaking threshold: near pairs reported a bit early
 KINEMATIC_SAMPLE_PERIOD = 0.05  # s of virtual time between kinematic samples on the ports
 KINEMATIC_FLUSH_EVERY = 5000  # samples between checkpoints in kinematic mode
 _RNG_NAMES = ("controller", "skin_noise", "ports")
 RESET_AFTER_BLOWUPS = 5  # consecutive blow-ups after which the arms restart from the rest pose
-MAX_CONSECUTIVE_BLOWUPS = 50  # blow-ups from the same snapshot that mean a broken config
+__all__ = ["MAX_CONSECUTIVE_BLOWUPS", "RESET_AFTER_BLOWUPS", "BabbleSession", "SessionSummary"]
 
 
 @dataclass
@@ -91,8 +95,11 @@ def _short_port(port: str) -> str:
     return name
 
 
-class BabbleSession:
+class BabbleSession(RecordingSession):
     """Run (or resume) one recording in `out_dir`."""
+
+    resume_hint = "`devrobot babble --resume {out}`"
+    rng_names = _RNG_NAMES
 
     def __init__(
         self,
@@ -103,22 +110,9 @@ class BabbleSession:
         progress: bool = True,
         _resume: bool = False,
     ) -> None:
-        self.config = config
-        self.out_dir = Path(out_dir)
+        super().__init__(config, out_dir, progress=progress, resume=_resume)
         self.gui = gui
-        self.progress = progress
-        self.resumed = _resume
-        if not _resume:
-            if (self.out_dir / "checkpoint.json").exists():
-                raise FileExistsError(
-                    f"{self.out_dir} already holds a session; use `devrobot babble --resume "
-                    f"{self.out_dir}` to continue it or choose another --out"
-                )
-            self.out_dir.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(
-                self.out_dir / "config.json",
-                {"config": to_dict(config), "seed": config.seed, "devrobot_version": __version__},
-            )
+        self.ports = config.ports
         self.rngs = make_rngs(config.seed)
         physics = config.physics
         if config.mode == "kinematic":
@@ -139,11 +133,11 @@ class BabbleSession:
             )
         self.samples_per_port = {port: 0 for port in self.streams.ports}
         self.touch_samples = {part: 0 for part in SKIN_PARTS}
-        self.blowups = 0
         self.settled_touch_moves = 0
         self.configurations = 0
         self._last_counted_move = -1
         self._skin_port_part = {skin_port_name(p, config.ports.prefix): p for p in SKIN_PARTS}
+        self._wall_pace = 0.0
 
     # -- construction for resume ----------------------------------------------------------------
     @classmethod
@@ -160,14 +154,8 @@ class BabbleSession:
 
         `duration` / `samples` extend a finished session."""
         out_dir = Path(out_dir)
-        try:
-            saved = json.loads((out_dir / "config.json").read_text())
-            checkpoint = json.loads((out_dir / "checkpoint.json").read_text())
-        except FileNotFoundError as exc:
-            raise FileNotFoundError(
-                f"{out_dir}: not a resumable session ({exc.filename})"
-            ) from None
-        config = from_dict(SessionConfig, saved["config"], str(out_dir / "config.json"))
+        saved, checkpoint = read_run_folder(out_dir)
+        config = from_dict(SessionConfig, saved["config"], str(out_dir / CONFIG_FILE))
         _check_resume_target(out_dir, config, checkpoint, duration, samples)
         changes = {}
         if duration is not None:
@@ -176,7 +164,7 @@ class BabbleSession:
             changes["samples"] = samples
         if changes:
             config = config_replace(config, **changes)
-            atomic_write_json(out_dir / "config.json", {**saved, "config": to_dict(config)})
+            atomic_write_json(out_dir / CONFIG_FILE, {**saved, "config": to_dict(config)})
         session = cls(config, out_dir, gui=gui, progress=progress, _resume=True)
         session._load_checkpoint(checkpoint)
         return session
@@ -193,114 +181,64 @@ class BabbleSession:
             self.scene.close()
         return self._write_summary(started)
 
-    def _open_dumps(self) -> None:
-        cfg = self.config.ports
-        self.dumps = DumpSet(self.out_dir, stamp=cfg.stamp, float_style=cfg.float_style)
-        for port in self.streams.ports:
-            self.dumps.add(port)
-        self.dumps.connect_all(cfg.epoch_offset)
-        self.groundtruth = GroundTruthWriter(self.out_dir)
-
-    def _commit(self, samples: list[Sample], rows: list[tuple]) -> None:
-        """Move healthy pending samples and ground-truth rows to the writers."""
-        tx_rx = self.config.ports.stamp == "tx+rx"
-        stamp_rx = self.config.ports.stamp == "rx"
-        for s in samples:
-            if tx_rx:
-                self.dumps.write(s.port, s.seq, s.tx, s.values, rx=s.rx)
-            else:
-                self.dumps.write(s.port, s.seq, s.rx if stamp_rx else s.tx, s.values)
-            self.samples_per_port[s.port] += 1
-            part = self._skin_port_part.get(s.port)
-            if part is not None and s.values.any():
-                self.touch_samples[part] += 1
-        for row in rows:
-            self.groundtruth.add(*row)
-            _, _, _, chip_vector, _, settled, move = row
-            if settled and move != self._last_counted_move and chip_vector.any():
-                self.settled_touch_moves += 1  # a move that ended in touch
-                self._last_counted_move = move
-        samples.clear()
-        rows.clear()
-
-    def _ground_truth_row(self, motors: np.ndarray, settled: bool, move: int) -> tuple:
-        chips = self.scene.chips_touched()
-        pairs = self.scene.touched_part_pairs()
-        chip_vector = np.concatenate([chips[p] for p in SKIN_PARTS])
-        step = self.scene.backend.step_count
-        return (step, self.scene.time, motors, chip_vector, pair_vector(pairs), settled, move)
-
+    # -- the dynamic modes: hooks of the shared recording loop ----------------------------------
     def _run_dynamic(self) -> None:
+        self._wall_pace = time.perf_counter() - self.scene.time
+        self._record(self.config.duration)
+
+    def _finished(self) -> bool:
+        return self.scene.time >= self.config.duration - 1e-9
+
+    def _start(self) -> None:
+        self.controller.reset(self.scene)
+
+    def _control_step(self, collect) -> None:
+        self.controller.update(self.scene)
+        self.scene.advance(1, on_step=collect, next_due_step=self.streams.next_due_step)
+
+    def _health(self) -> str:
         cfg = self.config
+        return self.scene.check_health(cfg.max_joint_velocity, cfg.limit_tolerance).reason
+
+    def _recover(self, consecutive: int, snapshot: dict) -> dict:
         scene = self.scene
-        if not self.resumed:
-            self._open_dumps()
-            self.controller.reset(scene)
-            self._checkpoint()
-        pending: list[Sample] = []
-        rows: list[tuple] = []
+        if consecutive >= RESET_AFTER_BLOWUPS:
+            # every new move from this snapshot blows up again (e.g. a joint pressed to the
+            # edge of its tolerance): start over from the rest pose
+            scene.set_configuration(scene.torso.rest_motors_deg)
+            self._drop_snapshot(snapshot)
+            snapshot = self._snapshot()
+        self.controller.recover(scene)
+        return snapshot
 
-        def collect(sc) -> None:
-            pending.extend(self.streams.sample_due(sc))
+    def _ground_truth_row(self) -> tuple:
+        scene, controller = self.scene, self.controller
+        motors = scene.motor_state()[0]
+        chips = scene.chips_touched()
+        pairs = scene.touched_part_pairs()
+        chip_vector = np.concatenate([chips[p] for p in SKIN_PARTS])
+        return (scene.backend.step_count, scene.time, motors, chip_vector, pair_vector(pairs),
+                controller.settled, controller.moves)  # fmt: skip
 
-        snapshot = self._snapshot()
-        consecutive = 0
-        next_snapshot = scene.time + cfg.snapshot_interval
-        next_flush = scene.time + cfg.flush_interval
-        bar = _progress(self.progress, cfg.duration, scene.time, "s sim")
-        wall_pace = time.perf_counter() - scene.time
-        try:
-            while scene.time < cfg.duration - 1e-9:
-                self.controller.update(scene)
-                scene.advance(1, on_step=collect, next_due_step=self.streams.next_due_step)
-                health = scene.check_health(cfg.max_joint_velocity, cfg.limit_tolerance)
-                if not health:
-                    self.blowups += 1
-                    consecutive += 1
-                    if consecutive > MAX_CONSECUTIVE_BLOWUPS:
-                        raise RuntimeError(
-                            f"physics blew up {consecutive} times in a row at t = "
-                            f"{scene.time:.3f} s ({health.reason}); check the config "
-                            f"(physics_dt, solver_iterations, targets) in {self.out_dir}"
-                        )
-                    pending.clear()
-                    rows.clear()
-                    self._restore_snapshot(snapshot)
-                    if consecutive >= RESET_AFTER_BLOWUPS:
-                        # every new move from this snapshot blows up again (e.g. a joint pressed
-                        # to the edge of its tolerance): start over from the rest pose
-                        scene.set_configuration(scene.torso.rest_motors_deg)
-                        scene.backend.remove_state(snapshot["state"][0])
-                        snapshot = self._snapshot()
-                    self.controller.recover(scene)
-                    continue
-                motors = scene.motor_state()[0]
-                rows.append(self._ground_truth_row(motors, self.controller.settled,
-                                                   self.controller.moves))  # fmt: skip
-                snapshot_due = scene.time >= next_snapshot - 1e-9
-                flush_due = scene.time >= next_flush - 1e-9
-                if snapshot_due or flush_due:
-                    self._commit(pending, rows)
-                    if flush_due:  # the snapshot is then taken of the state reloaded from file
-                        self._checkpoint()
-                    scene.backend.remove_state(snapshot["state"][0])
-                    snapshot = self._snapshot()
-                    consecutive = 0  # blow-ups count per snapshot: restores of the same state
-                    if snapshot_due:
-                        next_snapshot += cfg.snapshot_interval
-                    if flush_due:
-                        next_flush += cfg.flush_interval
-                        bar.update_to(scene.time)
-                if self.gui:  # pace the window at real time
-                    ahead = scene.time - (time.perf_counter() - wall_pace)
-                    if ahead > 0:
-                        time.sleep(ahead)
-            self._commit(pending, rows)
-            self._checkpoint()
-            bar.update_to(scene.time)
-        finally:
-            bar.close()
-        self.dumps.close_all(cfg.ports.epoch_offset + scene.time)
+    def _count_sample(self, sample: Sample) -> None:
+        part = self._skin_port_part.get(sample.port)
+        if part is not None and sample.values.any():
+            self.touch_samples[part] += 1
+
+    def _count_row(self, row: tuple) -> None:
+        _, _, _, chip_vector, _, settled, move = row
+        if settled and move != self._last_counted_move and chip_vector.any():
+            self.settled_touch_moves += 1  # a move that ended in touch
+            self._last_counted_move = move
+
+    def _pace(self) -> None:
+        if self.gui:  # pace the window at real time
+            ahead = self.scene.time - (time.perf_counter() - self._wall_pace)
+            if ahead > 0:
+                time.sleep(ahead)
+
+    def _groundtruth_writer(self, n_chunks: int) -> GroundTruthWriter:
+        return GroundTruthWriter(self.out_dir, n_chunks=n_chunks)
 
     def _run_kinematic(self) -> None:
         """One labelled configuration per sample, written straight to the writers: the seven
@@ -314,15 +252,14 @@ class BabbleSession:
             self._open_dumps()
             sampler.reset()
             self._checkpoint()
-        bar = _progress(self.progress, cfg.samples, self.configurations, "configs")
+        bar = progress_bar(self.progress, cfg.samples, self.configurations, "configs")
         epoch = cfg.ports.epoch_offset
         stamp = cfg.ports.stamp
         streams = self.streams.streams
         writers = [self.dumps[stream.port] for stream in streams]
-        motor_slices = {"torso": slice(0, 3), "left_arm": slice(3, 19), "right_arm": slice(19, 35)}
         sources = [
             (stream.source[5:], None) if stream.source.startswith("skin:")
-            else (None, motor_slices[stream.source])
+            else (None, MOTOR_SLICES[stream.source])
             for stream in streams
         ]  # fmt: skip
         quiet_ports = {
@@ -377,77 +314,44 @@ class BabbleSession:
             stream.seq = self.configurations
             self.samples_per_port[stream.port] = self.configurations
 
-    # -- snapshots (blow-up recovery) and checkpoints (resume) ----------------------------------
-    def _snapshot(self) -> dict:
+    # -- checkpoints (resume) -------------------------------------------------------------------
+    def _controller_state(self) -> dict:
+        return self.controller.state()
+
+    def _load_controller(self, state: dict) -> None:
+        self.controller.load_state(state, self.scene)
+
+    def _save_physics(self) -> dict:
+        """The physics state for dynamic modes (a .bullet file), reloaded at once."""
+        if self.config.mode == "kinematic":
+            return {"bullet": None}
+        name = self._write_bullet()
+        # Continue from the file exactly as a resumed run would.
+        self.scene.restore_state_file(self.out_dir / name, self.scene.backend.step_count)
+        self.controller.reissue(self.scene)
+        return {"bullet": name}
+
+    def _load_physics(self, ck: dict) -> None:
+        if ck["bullet"]:
+            self.scene.restore_state_file(self.out_dir / ck["bullet"], int(ck["step_count"]))
+
+    def _counters(self) -> dict:
         return {
-            "state": self.scene.save_state(to_file=True),  # cheap to take, rarely restored
-            "controller": self.controller.state(),
-            "rngs": {n: generator_state(self.rngs[n]) for n in _RNG_NAMES},
-            "streams": self.streams.state(),
+            "samples_per_port": self.samples_per_port,
+            "touch_samples": self.touch_samples,
+            "blowups": self.blowups,
+            "settled_touch_moves": self.settled_touch_moves,
+            "last_counted_move": self._last_counted_move,
+            "configurations": self.configurations,
         }
 
-    def _restore_snapshot(self, snapshot: dict) -> None:
-        self.scene.restore_state(snapshot["state"])
-        for name, state in snapshot["rngs"].items():
-            set_generator_state(self.rngs[name], state)
-        self.streams.load_state(snapshot["streams"])
-        self.controller.load_state(snapshot["controller"], self.scene)
-
-    def _checkpoint(self) -> None:
-        """Flush everything and write checkpoint.json (+ the physics state for dynamic modes)."""
-        dumps_state = self.dumps.checkpoint()
-        n_chunks = self.groundtruth.flush()
-        backend = self.scene.backend
-        bullet_name = None
-        if self.config.mode != "kinematic":
-            bullet_name = f"checkpoint-{backend.step_count:012d}.bullet"
-            tmp = self.out_dir / f".{bullet_name}.tmp-{os.getpid()}"
-            backend.save_state_file(tmp)
-            os.replace(tmp, self.out_dir / bullet_name)
-            # Continue from the file exactly as a resumed run would.
-            self.scene.restore_state_file(self.out_dir / bullet_name, backend.step_count)
-            self.controller.reissue(self.scene)
-        state = {
-            "step_count": backend.step_count,
-            "bullet": bullet_name,
-            "dumps": dumps_state,
-            "groundtruth_chunks": n_chunks,
-            "controller": self.controller.state(),
-            "rngs": {n: generator_state(self.rngs[n]) for n in _RNG_NAMES},
-            "streams": self.streams.state(),
-            "counters": {
-                "samples_per_port": self.samples_per_port,
-                "touch_samples": self.touch_samples,
-                "blowups": self.blowups,
-                "settled_touch_moves": self.settled_touch_moves,
-                "last_counted_move": self._last_counted_move,
-                "configurations": self.configurations,
-            },
-        }
-        atomic_write_json(self.out_dir / "checkpoint.json", state)
-        for old in self.out_dir.glob("checkpoint-*.bullet"):
-            if old.name != bullet_name:
-                old.unlink()
-
-    def _load_checkpoint(self, ck: dict) -> None:
-        cfg = self.config.ports
-        self.dumps = DumpSet.resume(self.out_dir, ck["dumps"], float_style=cfg.float_style)
-        self.groundtruth = GroundTruthWriter(self.out_dir, n_chunks=int(ck["groundtruth_chunks"]))
-        for name, state in ck["rngs"].items():
-            set_generator_state(self.rngs[name], state)
-        self.streams.load_state(ck["streams"])
-        counters = ck["counters"]
+    def _load_counters(self, counters: dict) -> None:
         self.samples_per_port = dict(counters["samples_per_port"])
         self.touch_samples = dict(counters["touch_samples"])
         self.blowups = int(counters["blowups"])
         self.settled_touch_moves = int(counters["settled_touch_moves"])
         self._last_counted_move = int(counters["last_counted_move"])
         self.configurations = int(counters["configurations"])
-        backend = self.scene.backend
-        if ck["bullet"]:
-            self.scene.restore_state_file(self.out_dir / ck["bullet"], int(ck["step_count"]))
-        self.controller.load_state(ck["controller"], self.scene)
-        self.dumps.connect_all(cfg.epoch_offset + backend.time)
 
     def _write_summary(self, started: float) -> SessionSummary:
         mode = self.config.mode
@@ -469,8 +373,7 @@ class BabbleSession:
             resumed=self.resumed,
             extra={"configurations": self.configurations} if mode == "kinematic" else {},
         )
-        atomic_write_json(self.out_dir / "summary.json", summary.__dict__)
-        return summary
+        return self._write_summary_file(summary)
 
 
 def _check_resume_target(
@@ -495,30 +398,3 @@ def _check_resume_target(
             f"resume cannot shorten a session to {duration:g} s: give a duration above "
             f"{done:g} s, or none to finish the recorded target"
         )
-
-
-class _Progress:
-    """A tqdm bar over simulated seconds or samples (silent when disabled)."""
-
-    def __init__(self, enabled: bool, total: float, start: float, unit: str) -> None:
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=start, unit=unit, dynamic_ncols=True,
-                            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} "
-                            "[{elapsed}<{remaining}]")  # fmt: skip
-        self.value = start
-
-    def update_to(self, value: float) -> None:
-        if self.bar is not None:
-            self.bar.update(value - self.value)
-        self.value = value
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
-def _progress(enabled: bool, total: float, start: float, unit: str) -> _Progress:
-    return _Progress(enabled, total, start, unit)
