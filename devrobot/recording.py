@@ -24,12 +24,13 @@ A subclass sets in its constructor `scene`, `streams` (`devrobot.sim.sensors.Sen
 epoch offset of the dumps), `samples_per_port`, and defines the hooks named `_control_step`,
 `_health`, `_ground_truth_row`, `_recover`, `_finished`, `_start`, `_groundtruth_writer`,
 `_controller_state` / `_load_controller`, `_save_physics` / `_load_physics`, `_counters` /
-`_load_counters`, and optionally `_count_sample`, `_count_row`, `_pace`.
+`_load_counters`, and optionally `_count_sample`, `_count_row`, `_pace`, `_after_checkpoint`.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -71,6 +72,12 @@ def read_run_folder(out_dir: Path) -> tuple[dict, dict]:
     except FileNotFoundError as exc:
         raise FileNotFoundError(f"{out_dir}: not a resumable session ({exc.filename})") from None
     return saved, checkpoint
+
+
+def next_multiple(now: float, interval: float) -> float:
+    """The first whole multiple of `interval` (s) after `now` (s), with 1e-9 s of slack: the
+    time the next snapshot or checkpoint is due."""
+    return (math.floor(now / interval + 1e-9) + 1) * interval
 
 
 class RecordingSession:
@@ -141,8 +148,10 @@ class RecordingSession:
 
         snapshot = self._snapshot()
         consecutive = 0
-        next_snapshot = self.scene.time + self.snapshot_interval
-        next_flush = self.scene.time + self.flush_interval
+        # On the grid of whole intervals of sim time, so that a resumed run takes its snapshots
+        # and checkpoints when the uninterrupted one does.
+        next_snapshot = next_multiple(self.scene.time, self.snapshot_interval)
+        next_flush = next_multiple(self.scene.time, self.flush_interval)
         bar = progress_bar(self.progress, progress_total, self.scene.time, "s sim")
         try:
             while not self._finished():
@@ -174,9 +183,9 @@ class RecordingSession:
                     snapshot = self._snapshot()
                     consecutive = 0  # blow-ups count per snapshot: restores of the same state
                     if snapshot_due:
-                        next_snapshot += self.snapshot_interval
+                        next_snapshot = next_multiple(now, self.snapshot_interval)
                     if flush_due:
-                        next_flush += self.flush_interval
+                        next_flush = next_multiple(now, self.flush_interval)
                         bar.update_to(now)
                 self._pace()
             self._commit(pending, rows)
@@ -234,6 +243,11 @@ class RecordingSession:
         for old in self.out_dir.glob("checkpoint-*.bullet"):
             if old.name != physics["bullet"]:
                 old.unlink()
+        self._after_checkpoint(self.out_dir / CHECKPOINT_FILE)
+
+    def _after_checkpoint(self, checkpoint_file: Path) -> None:
+        """Called once a checkpoint is on disk (a subclass may continue from the file, as
+        `resume` would)."""
 
     def _load_checkpoint(self, ck: dict) -> None:
         cfg = self.ports

@@ -12,7 +12,8 @@ object is placed `drop_gap` (m) above the palm centre and settles under gravity.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,6 +37,15 @@ class HandReading:
     bend: np.ndarray
     pressure: np.ndarray
     pad_force: np.ndarray
+
+
+class SceneSnapshot(NamedTuple):
+    """An in-process snapshot of a grasp scene (`GraspScene.save_state`)."""
+
+    state_id: int
+    step: int
+    hand: dict
+    object: dict | None
 
 
 @dataclass
@@ -222,14 +232,86 @@ class GraspScene:
         return ""
 
     # -- state ----------------------------------------------------------------------------------
-    def save_state(self) -> tuple[int, int, dict]:
-        return (self.backend.save_state(), self.backend.step_count, self.hand.drive.state())
+    def object_pose_in_palm(self) -> np.ndarray | None:
+        """The object's centre (m) and orientation quaternion (x, y, z, w) in the palm frame, 7
+        values, or None without an object (the grasp sidecar's `object_pose`)."""
+        if self.object is None:
+            return None
+        c = self.backend.client
+        pos, orn = c.getBasePositionAndOrientation(self.object.body)
+        palm = c.getLinkState(self.hand.body, self.hand.link_index[self.model.palm_link])
+        inv_pos, inv_orn = c.invertTransform(palm[4], palm[5])
+        xyz, quaternion = c.multiplyTransforms(inv_pos, inv_orn, pos, orn)
+        return np.concatenate([xyz, quaternion])
 
-    def restore_state(self, snapshot: tuple[int, int, dict]) -> None:
-        state_id, step, drive = snapshot
-        self.backend.restore_state(state_id, step)
-        self.hand.drive.load_state(drive)
+    def _object_state(self) -> dict | None:
+        if self.object is None:
+            return None
+        spec = self.object.spec
+        return {"spec": asdict(spec), "placed_at": self.object.placed_at, "body": self.object.body}
+
+    def _match_object(self, state: dict | None) -> None:
+        """Make the world hold the object `state` names (a PyBullet state restores into the
+        same bodies only): put it back or take it away; its pose comes with the state."""
+        if state is None:
+            self.remove_object()
+            return
+        spec = ObjectSpec(**{**state["spec"], "size": tuple(state["spec"]["size"])})
+        if self.object is None or self.object.spec != spec or self.object.body != state["body"]:
+            placed = self.place_object(spec)
+            if placed.body != state["body"]:
+                raise RuntimeError(
+                    f"object {spec.name!r} came back as body {placed.body}, the saved state has "
+                    f"it as body {state['body']}; the world cannot be restored"
+                )
+        self.object.placed_at = float(state["placed_at"])
+
+    def save_state(self, *, to_file: bool = False) -> SceneSnapshot:
+        """A snapshot for `restore_state` (`to_file`: see `Backend.save_state`)."""
+        return SceneSnapshot(
+            self.backend.save_state(to_file=to_file), self.backend.step_count, self.hand.state(),
+            self._object_state(),
+        )  # fmt: skip
+
+    def restore_state(self, snapshot: SceneSnapshot) -> None:
+        """Back to `snapshot`, the object it had included (put back or taken away)."""
+        self._match_object(snapshot.object)
+        self.backend.restore_state(snapshot.state_id, snapshot.step)
+        self.hand.load_state(snapshot.hand)
         self._reading = None
+
+    def checkpoint_state(self) -> dict:
+        """JSON-ready state beside a `.bullet` file (`Backend.save_state_file`): step count,
+        hand, object, and the reading of this step if one was taken (its noise is drawn)."""
+        reading = None
+        if self._reading is not None and self._reading[0] == self.backend.step_count:
+            r = self._reading[1]
+            reading = {"bend": r.bend.tolist(), "pressure": r.pressure.tolist(),
+                       "pad_force": r.pad_force.tolist()}  # fmt: skip
+        return {
+            "step_count": self.backend.step_count,
+            "hand": self.hand.state(),
+            "object": self._object_state(),
+            "reading": reading,
+        }
+
+    def restore_checkpoint(self, bullet_file, state: dict) -> None:
+        """Load a checkpoint (`.bullet` file + `checkpoint_state()`) into this scene: a new
+        scene built like the one that saved it continues exactly as that one would have after
+        doing the same (PyBullet's contact caches are not saved, so the writer of a checkpoint
+        continues in a new scene too)."""
+        self._match_object(state["object"])
+        step = int(state["step_count"])
+        self.backend.restore_state_file(bullet_file, step)
+        self.hand.load_state(state["hand"])
+        reading = state["reading"]
+        self._reading = None
+        if reading is not None:
+            self._reading = (step, HandReading(
+                bend=np.asarray(reading["bend"], dtype=np.float64),
+                pressure=np.asarray(reading["pressure"], dtype=np.int64),
+                pad_force=np.asarray(reading["pad_force"], dtype=np.float64),
+            ))  # fmt: skip
 
     def close(self) -> None:
         self.backend.close()

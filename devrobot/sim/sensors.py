@@ -73,9 +73,9 @@ class Stream:
 class SensorStreams:
     """The streams of a scene's ports, scheduled on the one sim clock.
 
-    `ports`: the ports config whose `epoch_offset` (s) stamps the samples; `sources`: the scene's ports
-    (default: the seven ports of the self-touch scene, `selftouch_sources(ports)`). Each
-    stream's first sampling time is drawn from `rng` in source order."""
+    `ports`: the ports config whose `epoch_offset` (s) stamps the samples; `sources`: the
+    scene's ports (default: the seven ports of the self-touch scene, `selftouch_sources(ports)`).
+    Each stream's first sampling time is drawn from `rng` in source order."""
 
     def __init__(
         self,

@@ -199,6 +199,23 @@ class Hand:
             physicsClientId=cid,
         )  # fmt: skip
 
+    # -- state (what PyBullet's saved worlds do not hold) ----------------------------------------
+    def state(self) -> dict:
+        """JSON-ready: the tendon drive, position-servo targets (deg) and rig tilt (deg). A
+        restored world needs them: motor commands are not part of a PyBullet state."""
+        return {
+            "drive": self.drive.state(),
+            "position_targets": dict(self._position_targets),
+            "tilt_deg": self.tilt_deg,
+        }
+
+    def load_state(self, state: dict) -> None:
+        """Restore `state()` output and re-issue the position motors' commands."""
+        self.drive.load_state(state["drive"])
+        self._position_targets.update({k: float(v) for k, v in state["position_targets"].items()})
+        self._command_position_servos()
+        self.set_tilt(float(state["tilt_deg"]))
+
     @property
     def tendon_tensions(self) -> np.ndarray:
         """(n_tendons,) N, in the model's tendon order."""
