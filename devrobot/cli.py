@@ -309,6 +309,8 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
     if not source.is_dir():
         what = "is not a folder" if source.exists() else "does not exist"
         raise ConfigError(f"dataset build: {source} {what}; expected {_RUN_FOLDER}")
+    if args.kind == "grasp":
+        return _dataset_build_grasp(args, source)
     config = PreprocessConfig(
         normalization=args.normalization, mirror=not args.no_mirror,
         drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
@@ -329,6 +331,27 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
         ) from None
     except PortMappingError as exc:
         raise ConfigError(f"--map: {exc}") from None
+    print(result.line())
+    return 0
+
+
+def _dataset_build_grasp(args: argparse.Namespace, source: Path) -> int:
+    """`dataset build --kind grasp`: one row per control step of grasp recordings."""
+    from devrobot.data.grasp_dataset import GraspDatasetConfig
+    from devrobot.io.dataset_files import DatasetExistsError
+    from devrobot.pipeline.datasets import build_grasp_from_dumps
+
+    config = GraspDatasetConfig(
+        seed=args.seed, test_fraction=args.test_fraction, val_fraction=args.val_fraction
+    )
+    try:
+        result = build_grasp_from_dumps(
+            source, args.out, config=config, strict=args.strict, overwrite=args.overwrite
+        )
+    except DatasetExistsError as exc:
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except FileNotFoundError as exc:
+        raise ConfigError(f"dataset build --kind grasp: {exc}") from None
     print(result.line())
     return 0
 
@@ -561,6 +584,14 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     b.add_argument("path", help="run folder with one yarpdatadumper folder per port")
     b.add_argument("--out", required=True, help="dataset folder to write")
+    b.add_argument(
+        "--kind",
+        choices=["selftouch", "grasp"],
+        default="selftouch",
+        help="selftouch: babbling dumps (default); grasp: grasp-session recordings (a run or a "
+        "folder of runs), one row per control step, split by session (--seed, --test-fraction, "
+        "--val-fraction, --strict, --overwrite apply; the other options are self-touch's)",
+    )
     b.add_argument(
         "--sync",
         choices=["interpolate", "thesis"],

@@ -254,7 +254,8 @@ class GraspSession(RecordingSession):
         model = self.scene.model
         return GraspGroundTruthWriter(
             self.out_dir, hand=model.name, pads=model.pad_names,
-            tendons=[t.name for t in model.tendons], servos=model.servo_names, n_chunks=n_chunks,
+            tendons=[t.name for t in model.tendons], servos=model.servo_names,
+            bends=[b.name for b in model.bends], ports=model.ports(), n_chunks=n_chunks,
         )  # fmt: skip
 
     # -- checkpoints ----------------------------------------------------------------------------

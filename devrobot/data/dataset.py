@@ -93,6 +93,7 @@ __all__ = [
     "format_card",
     "make_card",
     "preprocess_samples",
+    "software_versions",
 ]
 
 SYNC_REPORT_KEYS: tuple[str, ...] = ("method", "mislabel_rate", "mislabel_rate_thesis")
@@ -501,6 +502,17 @@ def _jsonable(value: Any) -> Any:
     return json.loads(json.dumps(value, default=default))
 
 
+def software_versions() -> dict[str, str]:
+    """The versions a dataset's build.json records."""
+    return {
+        "devrobot": devrobot.__version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pandas": pd.__version__,
+        "pyarrow": pyarrow.__version__,
+    }
+
+
 def build_dataset(
     samples: SyncedSamples,
     *,
@@ -540,13 +552,7 @@ def build_dataset(
         "sources": hashes,
         "sync": {"method": samples.method, "info": _jsonable(samples.info)},
         "moves": {"source": table.moves["source"]},
-        "software": {
-            "devrobot": devrobot.__version__,
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "pandas": pd.__version__,
-            "pyarrow": pyarrow.__version__,
-        },
+        "software": software_versions(),
     }
     return write_dataset(
         out,
@@ -562,4 +568,8 @@ def build_dataset(
 def dataset_info(path: str | Path) -> str:
     """The card of the dataset at `path` as text (checks the dataset like `read_dataset`)."""
     dataset = read_dataset(path)
+    if dataset.kind == "grasp":
+        from devrobot.data.grasp_dataset import format_grasp_card
+
+        return f"{Path(path) / CARD_FILE}\n\n" + format_grasp_card(dataset.card)
     return f"{Path(path) / CARD_FILE}\n\n" + format_card(dataset.card)

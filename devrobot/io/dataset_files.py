@@ -32,6 +32,13 @@ Columns of `data.parquet` (`frame_columns`):
 | `unique` | bool | first row of its configuration |
 | `duplicate_of` | int64 | row of the first identical configuration, -1 for unique rows |
 
+A grasp dataset (`kind: "grasp"` in card.json and build.json, `GRASP_SCHEMA_VERSION` in
+`schema_version`; built by `devrobot.data.grasp_dataset`) has one row per control step instead
+(`grasp_frame_columns`): `time`, `step`, `cycle`, `session`, `session_id`, `seed`, `object`,
+`object_present`, `contacts`, `group` (the split unit), `split`, the port values `bend:<sensor>`
+(deg), `pressure:<pad>` (counts), `servo:<servo>` (deg), `age:<stream>` (s since the port's
+sample) and the driver's per-cycle fields `record:<key>`; the rows of a `group` share a split.
+
 The directory is written into a hidden temp directory beside the target (each file atomically),
 fsynced, then renamed into place, so a build that fails or is killed never leaves a partial
 dataset under the target name (a killed one may leave the hidden `.<name>.building-<pid>`
@@ -61,8 +68,10 @@ __all__ = [
     "CARD_FILE",
     "CARD_MARKDOWN_FILE",
     "CHIP_COLUMNS",
+    "DATASET_KINDS",
     "DATA_FILE",
     "FIGURE_FILE",
+    "GRASP_SCHEMA_VERSION",
     "JOINT_COLUMNS",
     "NORMALIZED_COLUMNS",
     "SCHEMA_FILE",
@@ -74,17 +83,25 @@ __all__ = [
     "DatasetExistsError",
     "chip_columns",
     "frame_columns",
+    "grasp_frame_columns",
     "raw_chip_columns",
     "read_dataset",
     "sha256_file",
     "source_hashes",
     "validate_frame",
+    "validate_grasp_frame",
     "write_dataset",
 ]
 
 SCHEMA_VERSION = 2
 """2: `session`, `move`, `settled` columns, a "val" split kept whole by move (1: every skin
 sample a row, train/test by row)."""
+GRASP_SCHEMA_VERSION = 1
+"""The grasp datasets' schema (one row per control step)."""
+DATASET_KINDS: dict[str, int] = {"selftouch": SCHEMA_VERSION, "grasp": GRASP_SCHEMA_VERSION}
+"""Kind of dataset -> the schema version this devrobot reads and writes."""
+GRASP_VALUE_PREFIXES: tuple[str, ...] = ("bend:", "pressure:", "servo:", "age:")
+RECORD_COLUMN_PREFIX = "record:"
 DATA_FILE = "data.parquet"
 SCHEMA_FILE = "schema_version"
 BUILD_FILE = "build.json"
@@ -128,6 +145,28 @@ def frame_columns(raw_chips: bool) -> dict[str, str]:
     return columns
 
 
+GRASP_FIXED_COLUMNS: dict[str, str] = {
+    "time": "float64", "step": "int64", "cycle": "int64", "session": "int64",
+    "session_id": "str", "seed": "int64", "object": "str", "object_present": "bool",
+    "contacts": "int64", "group": "int64",
+}  # fmt: skip
+_RECORD_KINDS = ("float64", "int64", "bool", "str")
+
+
+def grasp_frame_columns(frame: pd.DataFrame) -> dict[str, str]:
+    """Column -> dtype kind of a grasp dataset's `data.parquet` with `frame`'s value and
+    record columns (those of the fixed set, `split` and the prefixed groups)."""
+    columns = dict(GRASP_FIXED_COLUMNS)
+    for c in frame.columns:
+        if c.startswith(GRASP_VALUE_PREFIXES):
+            columns[c] = "float64"
+        elif c.startswith(RECORD_COLUMN_PREFIX):
+            kind = _dtype_kind(frame[c])
+            columns[c] = kind if kind in _RECORD_KINDS else "float64|int64|bool|str"
+    columns["split"] = "str"
+    return columns
+
+
 class DatasetError(ValueError):
     """A dataset directory or one of its files is missing, corrupt or of another schema; the
     message names the file."""
@@ -146,7 +185,8 @@ class Dataset:
     """A dataset read back: the sample table, its card and its build record.
 
     `frame`: the rows of `data.parquet`; `card`: `card.json`; `build`: `build.json`;
-    `path`: the directory.
+    `path`: the directory; `kind`: "selftouch" or "grasp" (the joint and chip accessors are the
+    self-touch kind's).
     """
 
     path: Path
@@ -154,6 +194,7 @@ class Dataset:
     card: dict
     build: dict
     schema_version: int = SCHEMA_VERSION
+    kind: str = "selftouch"
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -242,7 +283,43 @@ def _dtype_kind(series: pd.Series) -> str:
 def validate_frame(frame: pd.DataFrame, where: str) -> None:
     """Check a sample table against the schema; raise DatasetError naming `where`."""
     raw = any(c in frame.columns for c in _RAW_CHIP_COLUMNS)
-    expected = frame_columns(raw)
+    _check_columns(frame, frame_columns(raw), where)
+    if len(frame) and int(frame[list(CHIP_COLUMNS)].to_numpy().max()) > 1:
+        raise DatasetError(f"{where}: chip columns must be 0/1")
+    sides = frame.groupby(["session", "move"], sort=True)["split"].nunique()
+    straddling = sides[sides > 1]
+    if len(straddling):
+        (session, move), *_ = straddling.index
+        splits = sorted(frame.loc[(frame["session"] == session) & (frame["move"] == move), "split"]
+                        .unique())  # fmt: skip
+        raise DatasetError(
+            f"{where}: move {move} of session {session} straddles splits {splits} "
+            f"({len(straddling)} move(s) do); the rows of a move must share one split"
+        )
+
+
+def validate_grasp_frame(frame: pd.DataFrame, where: str) -> None:
+    """Check a grasp sample table (`grasp_frame_columns`): columns, dtypes, splits, at least
+    one column of each port, and the rows of a `group` in one split; DatasetError naming
+    `where`."""
+    _check_columns(frame, grasp_frame_columns(frame), where)
+    for prefix in GRASP_VALUE_PREFIXES:
+        if not any(c.startswith(prefix) for c in frame.columns):
+            raise DatasetError(f"{where}: no {prefix}* column; a grasp dataset has each port's")
+    sides = frame.groupby("group", sort=True)["split"].nunique()
+    straddling = sides[sides > 1]
+    if len(straddling):
+        group = straddling.index[0]
+        splits = sorted(frame.loc[frame["group"] == group, "split"].unique())
+        raise DatasetError(
+            f"{where}: group {group} straddles splits {splits} ({len(straddling)} group(s) "
+            "do); the rows of a split unit must share one split"
+        )
+
+
+def _check_columns(frame: pd.DataFrame, expected: dict[str, str], where: str) -> None:
+    """The columns of `frame` are exactly `expected`'s with those dtype kinds, and `split`
+    holds only SPLITS; DatasetError naming `where` otherwise."""
     missing = [c for c in expected if c not in frame.columns]
     if missing:
         shown = ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else "")
@@ -259,18 +336,15 @@ def validate_frame(frame: pd.DataFrame, where: str) -> None:
     bad_split = sorted(set(frame["split"].unique()) - set(SPLITS))
     if bad_split:
         raise DatasetError(f"{where}: column 'split' holds {bad_split}; expected {SPLITS}")
-    if len(frame) and int(frame[list(CHIP_COLUMNS)].to_numpy().max()) > 1:
-        raise DatasetError(f"{where}: chip columns must be 0/1")
-    sides = frame.groupby(["session", "move"], sort=True)["split"].nunique()
-    straddling = sides[sides > 1]
-    if len(straddling):
-        (session, move), *_ = straddling.index
-        splits = sorted(frame.loc[(frame["session"] == session) & (frame["move"] == move), "split"]
-                        .unique())  # fmt: skip
-        raise DatasetError(
-            f"{where}: move {move} of session {session} straddles splits {splits} "
-            f"({len(straddling)} move(s) do); the rows of a move must share one split"
-        )
+
+
+_VALIDATORS = {"selftouch": validate_frame, "grasp": validate_grasp_frame}
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in DATASET_KINDS:
+        raise ValueError(f"dataset kind must be one of {tuple(DATASET_KINDS)}, got {kind!r}")
+    return kind
 
 
 # --- writing ------------------------------------------------------------------------------------
@@ -289,8 +363,12 @@ def write_dataset(
     card_markdown: str,
     figure_png: bytes | None = None,
     overwrite: bool = False,
+    kind: str = "selftouch",
 ) -> Path:
     """Write a dataset directory at `out` crash-safely; returns `out`.
+
+    `kind`: "selftouch" (`validate_frame`, `SCHEMA_VERSION`) or "grasp"
+    (`validate_grasp_frame`, `GRASP_SCHEMA_VERSION`; the card must say `kind: "grasp"`).
 
     The files go into a hidden temp directory next to `out`, which is renamed to `out` only
     once every file is written and fsynced; on any error the temp directory is removed and
@@ -299,7 +377,9 @@ def write_dataset(
     bytes) that `card.md` shows, or None to leave it out.
     """
     out = Path(out)
-    validate_frame(frame, f"{out / DATA_FILE} (about to be written)")
+    _VALIDATORS[_check_kind(kind)](frame, f"{out / DATA_FILE} (about to be written)")
+    if card.get("kind", "selftouch") != kind:
+        raise ValueError(f"a {kind} dataset's card says kind {card.get('kind')!r}")
     if out.exists() and not overwrite:
         raise DatasetExistsError(out)
     if out.exists() and not (out / SCHEMA_FILE).is_file():
@@ -316,7 +396,7 @@ def write_dataset(
         if figure_png is not None:
             atomic_write_bytes(building / FIGURE_FILE, figure_png)
         atomic_write_text(building / CARD_MARKDOWN_FILE, card_markdown)
-        atomic_write_text(building / SCHEMA_FILE, f"{SCHEMA_VERSION}\n")
+        atomic_write_text(building / SCHEMA_FILE, f"{DATASET_KINDS[kind]}\n")
         fsync_dir(building)
         if out.exists():
             os.replace(out, old)
@@ -360,7 +440,17 @@ def _rebuild_hint(root: Path) -> str:
     return f"python -m devrobot.cli dataset build {run} --out {root} --overwrite"
 
 
-def _read_schema_version(path: Path) -> int:
+def _dataset_kind(root: Path) -> str:
+    """The kind a dataset's card.json names ("selftouch" when it names none or cannot be
+    read: the reader's own checks then report what is wrong)."""
+    try:
+        kind = json.loads((root / CARD_FILE).read_text(encoding="utf-8")).get("kind")
+    except (OSError, ValueError, AttributeError):
+        return "selftouch"
+    return kind if kind in DATASET_KINDS else "selftouch"
+
+
+def _read_schema_version(path: Path, expected: int = SCHEMA_VERSION) -> int:
     if not path.is_file():
         raise DatasetError(f"{path}: missing (is this a dataset directory?)")
     text = path.read_text(encoding="utf-8", errors="replace").strip()
@@ -368,10 +458,10 @@ def _read_schema_version(path: Path) -> int:
         version = int(text)
     except ValueError:
         raise DatasetError(f"{path}: expected an integer schema version, got {text!r}") from None
-    if version != SCHEMA_VERSION:
+    if version != expected:
         raise DatasetError(
             f"{path}: dataset schema version {version}, this devrobot reads version "
-            f"{SCHEMA_VERSION}; rebuild the dataset from its dumps: {_rebuild_hint(path.parent)}"
+            f"{expected}; rebuild the dataset from its dumps: {_rebuild_hint(path.parent)}"
         )
     return version
 
@@ -379,15 +469,17 @@ def _read_schema_version(path: Path) -> int:
 def read_dataset(path: str | os.PathLike[str]) -> Dataset:
     """Read a dataset directory; every check names the file that failed it.
 
-    Checks: the directory exists, `schema_version` matches `SCHEMA_VERSION`, `data.parquet`
-    is readable with the expected columns and dtypes and no move straddles splits,
+    Checks: the directory exists, `schema_version` matches the version of the dataset's kind
+    (card.json's `kind`, self-touch when it names none), `data.parquet` is readable with the
+    expected columns and dtypes and no move (grasp: split unit) straddles splits,
     `card.json` and `build.json` are JSON objects, and the card's sample count matches the
     table.
     """
     root = Path(path)
     if not root.is_dir():
         raise DatasetError(f"{root}: no dataset directory here")
-    version = _read_schema_version(root / SCHEMA_FILE)
+    kind = _dataset_kind(root)
+    version = _read_schema_version(root / SCHEMA_FILE, DATASET_KINDS[kind])
     data_path = root / DATA_FILE
     if not data_path.is_file():
         raise DatasetError(f"{data_path}: missing")
@@ -397,7 +489,7 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
         raise DatasetError(
             f"{data_path}: cannot read Parquet ({type(exc).__name__}: {exc})"
         ) from None
-    validate_frame(frame, str(data_path))
+    _VALIDATORS[kind](frame, str(data_path))
     card = _read_json(root / CARD_FILE)
     build = _read_json(root / BUILD_FILE)
     if card.get("samples") != len(frame):
@@ -405,4 +497,4 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
             f"{root / CARD_FILE}: card says {card.get('samples')!r} samples, "
             f"{data_path} has {len(frame)} rows"
         )
-    return Dataset(root, frame, card, build, version)
+    return Dataset(root, frame, card, build, version, kind)

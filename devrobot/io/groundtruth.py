@@ -14,8 +14,8 @@ steps):
 - `part_pairs` (n, n_pairs) bool: which body parts touch each other (pairs in meta.json);
 - `settled` (n,) bool: the controller counts this instant as a sample; `move` (n,) int64.
 
-Grasp (`GraspGroundTruthWriter`; meta.json `kind: "grasp"` with the hand's pad, tendon and servo
-names):
+Grasp (`GraspGroundTruthWriter`; meta.json `kind: "grasp"` with the hand's port, bend sensor,
+pad, tendon and servo names):
 
 - `step` (int64), `time` (float64) as above; `object` (str) the object on the hand ('' none);
 - `object_pose` (n, 7): its centre (m) and orientation quaternion (x, y, z, w) in the palm frame,
@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -157,7 +157,9 @@ _NO_POSE = np.full(len(OBJECT_POSE_COLUMNS), np.nan)
 class GraspGroundTruthWriter:
     """The grasp sidecar: one row per control step (see the module docstring); `flush()`
     writes the pending rows as the next chunk. `pads`, `tendons`, `servos`: the hand's names,
-    in the order of the `pad_force`, `tendon_tension` and `servo_deg` columns."""
+    in the order of the `pad_force`, `tendon_tension` and `servo_deg` columns; `bends` (the
+    bend sensors) and `ports` (stream -> port name: bend, pressure, motors) describe the dumps
+    beside it, so the offline pipeline reads them without the hand model."""
 
     def __init__(
         self,
@@ -167,12 +169,16 @@ class GraspGroundTruthWriter:
         pads: list[str],
         tendons: list[str],
         servos: list[str],
+        bends: Sequence[str] = (),
+        ports: dict[str, str] | None = None,
         n_chunks: int = 0,
     ) -> None:
         self.run_dir = Path(run_dir)
         meta = {
             "kind": GRASP_KIND,
             "hand": hand,
+            "ports": dict(ports or {}),
+            "bends": list(bends),
             "pads": list(pads),
             "tendons": list(tendons),
             "servos": list(servos),

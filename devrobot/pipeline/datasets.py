@@ -5,6 +5,9 @@ a ground-truth sidecar: the mislabel rates of both synchronization methods are m
 into the card, and each row's babbling move and settled flag come from it) and on dumps from
 iCub_SIM or a real iCub (no sidecar: the rates are None and the moves are detected from the
 joint trajectories, `devrobot.data.moves.detect_moves`).
+`build_grasp_from_dumps` is `devrobot dataset build --kind grasp`: the recordings of grasp
+sessions (`devrobot.grasp_session`), one row per control step of their sidecars
+(`devrobot.data.grasp_dataset`).
 `export_thesis_json` writes a dataset in the layout of the thesis' JSON dump. No pybullet here.
 """
 
@@ -17,18 +20,34 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from devrobot.data.dataset import build_dataset
+from devrobot.config import to_dict
+from devrobot.data.dataset import build_dataset, software_versions
+from devrobot.data.grasp_dataset import (
+    GRASP_STREAMS,
+    GraspDatasetConfig,
+    PortStream,
+    assign_splits,
+    format_grasp_card,
+    make_grasp_card,
+    session_rows,
+)
 from devrobot.data.mislabel import measure_against_groundtruth
 from devrobot.data.moves import MoveLabels, moves_from_groundtruth
 from devrobot.data.preprocess import PreprocessConfig
 from devrobot.data.sync import Streams, streams_from_dumps, sync_interpolate, sync_thesis
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
 from devrobot.io.atomic import atomic_write_text
-from devrobot.io.dataset_files import read_dataset
-from devrobot.io.dump_problems import DumpFormatError
-from devrobot.io.dump_reader import find_port_dumps
-from devrobot.io.groundtruth import GROUNDTRUTH_DIR, read_groundtruth
+from devrobot.io.dataset_files import (
+    GRASP_SCHEMA_VERSION,
+    read_dataset,
+    source_hashes,
+    write_dataset,
+)
+from devrobot.io.dump_problems import DumpFormatError, ProblemReport
+from devrobot.io.dump_reader import find_port_dumps, read_port_dump
+from devrobot.io.groundtruth import GRASP_KIND, GROUNDTRUTH_DIR, read_groundtruth
 
 SYNC_METHODS = ("interpolate", "thesis")
 
@@ -140,6 +159,139 @@ def build_from_dumps(
     )
     card = read_dataset(path).card
     return BuildResult(path, card, reports)
+
+
+# --- grasp recordings ---------------------------------------------------------------------------
+@dataclass
+class GraspBuildResult:
+    """What a grasp build wrote."""
+
+    path: Path
+    card: dict
+
+    def line(self) -> str:
+        c = self.card
+        splits, sync = c["splits"], c["sync"]
+        rejected = sum(sum(k.values()) for k in c["rejected"].values())
+        return (
+            f"grasp dataset: {c['samples']:,} control steps from {c['sessions']} session(s) "
+            f"({c['object_present_samples']:,} with an object, {c['contact_samples']:,} "
+            f"touching), train/val/test {splits['train']:,}/{splits['val']:,}/"
+            f"{splits['test']:,} by {c['split']['by']}, "
+            f"{sync['dropped_no_sample'] + sync['dropped_stale']} control steps dropped, "
+            f"{rejected} rejected dump lines -> {self.path}"
+        )
+
+
+def _is_grasp_run(folder: Path) -> bool:
+    try:
+        meta = json.loads((folder / GROUNDTRUTH_DIR / "meta.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(meta, dict) and meta.get("kind") == GRASP_KIND
+
+
+def find_grasp_runs(path: str | Path) -> list[Path]:
+    """`path` itself if it is a grasp recording (a grasp sidecar in groundtruth/), else its
+    sub-folders that are (sorted by name); FileNotFoundError naming `path` if there is none."""
+    path = Path(path)
+    if _is_grasp_run(path):
+        return [path]
+    runs = (
+        sorted(p for p in path.iterdir() if p.is_dir() and _is_grasp_run(p))
+        if path.is_dir()
+        else []
+    )
+    if not runs:
+        raise FileNotFoundError(
+            f"{path}: no grasp recording here (a folder with a grasp ground-truth sidecar in "
+            f"{GROUNDTRUTH_DIR}/, as a grasp session writes, or a folder of such folders)"
+        )
+    return runs
+
+
+def _port_stream(folder: Path, port: str, strict: bool) -> tuple[PortStream, ProblemReport]:
+    data = read_port_dump(folder, strict=strict).data
+    if data.tx is not None:
+        kind, stamps = "tx", data.tx
+    elif data.rx is not None:
+        kind, stamps = "rx", data.rx
+    else:
+        kind, stamps = "unknown", data.stamp
+    values = np.ascontiguousarray(data.values) if len(data) else np.zeros((0, data.width))
+    return PortStream(port, np.asarray(stamps, dtype=np.float64), values, kind), data.problems
+
+
+def build_grasp_from_dumps(
+    path: str | Path,
+    out: str | Path,
+    *,
+    config: GraspDatasetConfig | None = None,
+    strict: bool = False,
+    overwrite: bool = False,
+) -> GraspBuildResult:
+    """Build a grasp dataset at `out` from one grasp recording or a folder of them (each a
+    session: its rows share a `session` number, in folder-name order, and its folder name
+    as `session_id`). `strict`: any bad dump line is a DumpFormatError naming file and line;
+    otherwise each is counted in the card (with the first line of each kind)."""
+    config = config or GraspDatasetConfig()
+    frames, syncs, sources = [], [], {}
+    rejected: dict[str, dict[str, int]] = {}
+    rejected_first: dict[str, dict[str, tuple[int, str]]] = {}
+    hand = None
+    for session, run in enumerate(find_grasp_runs(path)):
+        try:
+            saved = json.loads((run / "config.json").read_text())
+            epoch, seed = float(saved["config"]["ports"]["epoch_offset"]), int(saved["seed"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise FileNotFoundError(f"{run / 'config.json'}: the session's config is needed "
+                                    f"(epoch offset, seed): {exc}") from None  # fmt: skip
+        groundtruth = read_groundtruth(run)
+        meta = groundtruth["meta"]
+        hand = hand or meta["hand"]
+        folders = find_port_dumps(run)
+        streams = {}
+        for name in GRASP_STREAMS:
+            port = meta["ports"][name]
+            if port not in folders:
+                raise FileNotFoundError(f"{run}: no dump of port {port} ({name}); found "
+                                        f"{sorted(folders)}")  # fmt: skip
+            streams[name], report = _port_stream(folders[port], port, strict)
+            counts = {kind: int(n) for kind, n in report.counts.items() if n}
+            rejected[str(report.source)] = counts
+            rejected_first[str(report.source)] = {
+                kind: (report.first_line[kind], report.first_message[kind]) for kind in counts
+            }
+            sources[f"{run.name}:{port}"] = folders[port]
+        rows = session_rows(groundtruth, streams, epoch_offset=epoch, session=session,
+                            session_id=run.name, seed=seed, config=config)  # fmt: skip
+        if frames and list(rows.frame.columns) != list(frames[0].columns):
+            extra = sorted(set(rows.frame.columns) ^ set(frames[0].columns))
+            raise ValueError(
+                f"{run}: its rows have other columns than the first session's ({extra}); "
+                "build sessions of one driver and hand together"
+            )
+        frames.append(rows.frame)
+        syncs.append(rows.sync)
+    frame = pd.concat(frames, ignore_index=True)
+    if len(frame) == 0:
+        raise ValueError(f"{path}: no control step has a message from every port")
+    frame, split_info = assign_splits(frame, config)
+    card = make_grasp_card(frame, config=config, split_info=split_info, sync=syncs,
+                           rejected=rejected, rejected_first=rejected_first, hand=hand)  # fmt: skip
+    build = {
+        "kind": GRASP_KIND,
+        "schema_version": GRASP_SCHEMA_VERSION,
+        "config": to_dict(config),
+        "seed": config.seed,
+        "sources": source_hashes(sources),
+        "sync": {"method": card["sync"]["method"], "sessions": syncs},
+        "software": software_versions(),
+    }
+    written = write_dataset(out, frame, card=card, build=build,
+                            card_markdown=format_grasp_card(card), overwrite=overwrite,
+                            kind="grasp")  # fmt: skip
+    return GraspBuildResult(written, read_dataset(written).card)
 
 
 def export_thesis_json(dataset_dir: str | Path, out_file: str | Path) -> Path:
