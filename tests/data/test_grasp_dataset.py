@@ -151,3 +151,21 @@ def test_card_counts_and_names_rejected_lines():
     assert "run/p/data.log:7: expected a number" in text and "| non_numeric | 2 |" in text
     with pytest.raises(ConfigError, match="split_by"):
         GraspDatasetConfig(split_by="row")
+
+
+def test_grasp_dataset_files_check_the_split_unit(tmp_path):
+    from devrobot.io.dataset_files import DatasetError, read_dataset, write_dataset
+
+    frame, info = assign_splits(sessions(6), GraspDatasetConfig(seed=2))
+    card = {"kind": "grasp", "samples": len(frame)}
+    write_dataset(tmp_path / "ok", frame, card=card, build={}, card_markdown="", kind="grasp")
+    back = read_dataset(tmp_path / "ok")
+    assert back.kind == "grasp" and back.schema_version == 1 and len(back) == len(frame)
+    broken = frame.copy()
+    first = broken.index[broken["session"] == 0][0]
+    broken.loc[first, "split"] = "test" if broken.loc[first, "split"] != "test" else "train"
+    with pytest.raises(DatasetError, match="group 0 straddles splits"):
+        write_dataset(tmp_path / "bad", broken, card=card, build={}, card_markdown="",
+                      kind="grasp")  # fmt: skip
+    with pytest.raises(DatasetError, match="missing"):  # a grasp table is no self-touch table
+        write_dataset(tmp_path / "st", frame, card={}, build={}, card_markdown="")
