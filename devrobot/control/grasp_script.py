@@ -17,7 +17,10 @@ Phases, in control cycles (0.08 s each by default):
     release  (release_cycles) the object is taken away at the first cycle and the servos go
                               back to the open pose;
 
-then `done`. Each cycle's record: `cycle`, `phase`, `object_present`, `flexor_deg` (the five
+then `done`. The fingers move by the hand's one actuation rule (`Hand.finger_targets`: a
+contract command winds the flexors one step and pays the extensors out by the ratio), one
+command per finger and cycle while it closes, up to the last whole step at or below
+`max_flex_deg`. Each cycle's record: `cycle`, `phase`, `object_present`, `flexor_deg` (the
 fingers' flexor windings beyond the open pose, deg, in the hand's finger order) and `closing`
 (fingers still closing). Angles in degrees at the servo boundary, as `Hand.set_servo_targets`.
 """
@@ -100,10 +103,13 @@ class ScriptedGrasp:
         elif phase == "release" and k == start:
             scene.remove_object()
         if phase == "close":
-            self._close_step(scene)
-        elif phase == "release":
+            commands = self._close_commands(scene)
+            if any(commands):
+                targets = scene.hand.finger_targets(commands, self.step_deg, self.extensor_ratio)
+                scene.hand.set_servo_targets(targets)
+        elif phase == "release" and k == start:
             self.flex_deg = [0.0] * len(self.flex_deg)
-        scene.hand.set_servo_targets(self._targets(scene.model))
+            scene.hand.set_servo_targets(dict(scene.model.open_servo_deg))
         scene.advance(1, on_step, next_due_step)
         self.cycle_index += 1
         return {
@@ -114,33 +120,28 @@ class ScriptedGrasp:
             "closing": int(sum(self.closing)) if phase == "close" else 0,
         }
 
-    def _close_step(self, scene) -> None:
+    def _close_commands(self, scene) -> list[int]:
+        """+1 (contract) for every finger still closing, 0 for the others; a finger stops at
+        `max_flex_deg` or, with `stop_counts`, once its pads read that many counts together."""
         model = scene.model
         pressure = None
         if self.stop_counts is not None:
             pressure = scene.read_sensors().pressure
             pad_index = {name: i for i, name in enumerate(model.pad_names)}
+        commands = [0] * len(model.fingers)
         for f, finger in enumerate(model.fingers):
-            if not self.closing[f]:
-                continue
-            if pressure is not None:
+            if pressure is not None and self.closing[f]:
                 felt = float(sum(pressure[pad_index[p]] for p in finger.pads))
                 if felt >= self.stop_counts:
                     self.closing[f] = False  # the threshold is reached: this finger stops
-                    continue
-            self.flex_deg[f] = min(self.flex_deg[f] + self.step_deg, self.max_flex_deg)
-
-    def _targets(self, model) -> dict[str, float]:
-        """Servo targets (deg): the open pose, each finger's flexors wound by its `flex_deg`
-        and its extensors paid out by `extensor_ratio` times that, clipped to servo ranges."""
-        targets = dict(model.open_servo_deg)
-        ranges = {s.name: s.range_deg for s in model.servos}
-        for finger, flex in zip(model.fingers, self.flex_deg):
-            for name in finger.flexors:
-                targets[name] = targets.get(name, 0.0) + flex
-            for name in finger.extensors:
-                targets[name] = targets.get(name, 0.0) - self.extensor_ratio * flex
-        return {name: float(np.clip(deg, *ranges[name])) for name, deg in targets.items()}
+            if not self.closing[f]:
+                continue
+            if self.flex_deg[f] + self.step_deg <= self.max_flex_deg + 1e-9:
+                commands[f] = 1
+                self.flex_deg[f] += self.step_deg
+            else:
+                self.closing[f] = False  # fully wound
+        return commands
 
     def recover(self, scene) -> None:
         """After a physics blow-up (the session restored the last good state): go straight to

@@ -9,22 +9,51 @@ import pytest
 
 from devrobot.control.grasp_script import PHASES, ScriptedGrasp
 from devrobot.sim.hands.builder import hand_model
+from devrobot.sim.hands.hand import Hand
 
 MODEL = hand_model("tendon13")
 
 
+class FakeHand:
+    """Servo targets only; the hand's own actuation rule (`Hand.finger_targets`)."""
+
+    finger_targets = Hand.finger_targets
+
+    def __init__(self) -> None:
+        self.model = MODEL
+        self.servo_names = MODEL.servo_names
+        self.targets: dict[str, float] = {}
+        self.open()
+
+    def open(self) -> None:
+        self.targets = {name: MODEL.open_servo_deg.get(name, 0.0) for name in self.servo_names}
+
+    def set_tilt(self, deg: float) -> None:
+        assert deg == 0.0
+
+    def set_servo_targets(self, targets: dict[str, float]) -> None:
+        self.targets.update(targets)
+
+    def servo_targets_deg(self) -> dict[str, float]:
+        return dict(self.targets)
+
+    def servo_angles_deg(self) -> np.ndarray:
+        return np.array([self.targets[n] for n in self.servo_names])
+
+
 class FakeScene:
-    """What the script touches: objects, servo targets, sensors, one control step."""
+    """What the script touches: objects, the hand's servo targets, sensors, a control step."""
 
     def __init__(self, pressure: np.ndarray | None = None) -> None:
         self.model = MODEL
         self.object = None
-        self.targets: dict[str, float] = {}
+        self.hand = FakeHand()
         self.steps = 0
         self.pressure = np.zeros(15) if pressure is None else pressure
-        self.hand = SimpleNamespace(
-            set_tilt=lambda deg: None, open=lambda: None, set_servo_targets=self.targets.update
-        )
+
+    @property
+    def targets(self) -> dict[str, float]:
+        return self.hand.targets
 
     def place_object(self, name):
         self.object = SimpleNamespace(name=name)
