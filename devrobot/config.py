@@ -325,6 +325,22 @@ iterations for the light finger links."""
 
 
 @dataclass(frozen=True)
+class Morphology:
+    """Changes to the hand's body (defaults: the intact hand): `disabled_pads` read nothing
+    (broken sensors), `weak_servo` keeps `weak_factor` of its stall torque, `friction` is the
+    lateral friction of every link (a covering material)."""
+
+    disabled_pads: tuple[str, ...] = ()
+    weak_servo: str = ""
+    weak_factor: float = 0.5
+    friction: float = 0.8
+
+    def __post_init__(self) -> None:
+        if self.friction < 0 or not 0 < self.weak_factor <= 1:
+            raise ConfigError("morphology needs friction >= 0 and 0 < weak_factor <= 1")
+
+
+@dataclass(frozen=True)
 class GraspSessionConfig:
     """A recording on the grasp scene (`devrobot.grasp_session.GraspSession`): the hand, its
     covering, the physics and ports, the seed, the control step and the bookkeeping intervals.
@@ -334,8 +350,7 @@ class GraspSessionConfig:
     multiple of `physics.physics_dt`; `max_duration`: simulated seconds after which the session
     stops even if the driver is not done; `flush_interval`: simulated seconds between flushes +
     checkpoints; `snapshot_interval`: s between in-memory good states (blow-up recovery);
-    `friction`: lateral friction of the hand's links; `disabled_pads`: pads that read nothing
-    (a broken sensor)."""
+    `morphology`: changes to the hand (dead pads, a weak motor, the covering's friction)."""
 
     hand: str = "tendon13"
     seed: int = 0
@@ -343,8 +358,7 @@ class GraspSessionConfig:
     max_duration: float = 600.0
     flush_interval: float = 5.0
     snapshot_interval: float = 1.0
-    friction: float = 0.8
-    disabled_pads: tuple[str, ...] = ()
+    morphology: Morphology = Morphology()
     physics: PhysicsConfig = GRASP_PHYSICS
     ports: HandPortsConfig = HandPortsConfig()
 
@@ -356,8 +370,6 @@ class GraspSessionConfig:
         _check_control_dt(self.control_dt, self.physics.physics_dt)
         if self.flush_interval <= 0 or self.snapshot_interval <= 0:
             raise ConfigError("flush_interval and snapshot_interval must be > 0")
-        if self.friction < 0:
-            raise ConfigError(f"friction must be >= 0, got {self.friction}")
 
 
 # --- self-touch learning (issue 4; seed 001 chapters 4-6) --------------------------------------
@@ -596,16 +608,6 @@ class EvolutionSettings:
             raise ConfigError(f"sigma0 must be in (0, 1], got {self.sigma0}")
         if self.genes not in GENE_SETS:
             raise ConfigError(f"genes must be one of {GENE_SETS}, got {self.genes!r}")
-
-
-@dataclass(frozen=True)
-class Morphology:
-    """Changes to the hand's body (defaults: the intact hand)."""
-
-    disabled_pads: tuple[str, ...] = ()
-    weak_servo: str = ""
-    weak_factor: float = 0.5
-    friction: float = 0.8
 
 
 @dataclass(frozen=True)

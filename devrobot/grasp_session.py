@@ -37,11 +37,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-from devrobot.config import ConfigError, GraspSessionConfig, from_dict
+from devrobot.config import GraspSessionConfig, from_dict
 from devrobot.io.groundtruth import GraspGroundTruthWriter
 from devrobot.recording import CONFIG_FILE, RecordingSession, read_run_folder
 from devrobot.rng import make_rngs
-from devrobot.sim.grasp_scene import GraspScene
+from devrobot.sim.grasp_scene import GraspScene, build_scene
 from devrobot.sim.sensors import SensorStreams, hand_sources
 
 RESET_AFTER_BLOWUPS = 5  # blow-ups in a row after which the fallback recovery opens the hand
@@ -130,6 +130,7 @@ class GraspSession(RecordingSession):
         driver: GraspDriver,
         *,
         progress: bool = True,
+        gui: bool = False,
         _resume: bool = False,
     ) -> None:
         if not isinstance(driver, GraspDriver):
@@ -138,6 +139,8 @@ class GraspSession(RecordingSession):
                 "cycle(scene, on_step, next_due_step), state() and load_state(state)"
             )
         super().__init__(config, out_dir, progress=progress, resume=_resume)
+        self.gui = gui  # the PyBullet window, paced to real time
+        self._wall_start: float | None = None
         self.ports = config.ports
         self.driver = driver
         self.rngs = make_rngs(config.seed)
@@ -156,18 +159,10 @@ class GraspSession(RecordingSession):
 
     def _new_scene(self) -> GraspScene:
         cfg = self.config
-        scene = GraspScene(
-            cfg.hand, cfg.physics, cfg.control_dt, sensor_rng=self.rngs["hand_noise"],
-            friction=cfg.friction,
+        return build_scene(
+            cfg.hand, cfg.morphology, physics=cfg.physics, control_dt=cfg.control_dt,
+            sensor_rng=self.rngs["hand_noise"], gui=self.gui,
         )  # fmt: skip
-        pads = scene.model.pad_names
-        unknown = sorted(set(cfg.disabled_pads) - set(pads))
-        if unknown:
-            scene.close()
-            raise ConfigError(f"disabled_pads: hand {cfg.hand!r} has no pads {unknown}; "
-                              f"its pads are {pads}")  # fmt: skip
-        scene.disabled_pads = [pads.index(p) for p in cfg.disabled_pads]
-        return scene
 
     # -- construction for resume ----------------------------------------------------------------
     @classmethod
@@ -177,6 +172,7 @@ class GraspSession(RecordingSession):
         driver_factory: Callable[[], GraspDriver],
         *,
         progress: bool = True,
+        gui: bool = False,
     ) -> GraspSession:
         """Continue a killed (or finished) session from its last checkpoint; `driver_factory()`
         builds the driver as the session was started with (its state comes from the
@@ -184,7 +180,7 @@ class GraspSession(RecordingSession):
         out_dir = Path(out_dir)
         saved, checkpoint = read_run_folder(out_dir)
         config = from_dict(GraspSessionConfig, saved["config"], str(out_dir / CONFIG_FILE))
-        session = cls(config, out_dir, driver_factory(), progress=progress, _resume=True)
+        session = cls(config, out_dir, driver_factory(), progress=progress, gui=gui, _resume=True)
         session._load_checkpoint(checkpoint)
         return session
 
@@ -220,6 +216,13 @@ class GraspSession(RecordingSession):
     def _control_step(self, collect) -> None:
         record = self.driver.cycle(self.scene, collect, self.streams.next_due_step)
         self._cycle_record = dict(record or {})
+        if self.gui:  # no faster than real time, so that one can watch
+            now = time.perf_counter()
+            if self._wall_start is None:
+                self._wall_start = now - self.scene.time
+            ahead = self.scene.time - (now - self._wall_start)
+            if ahead > 0:
+                time.sleep(ahead)
 
     def _health(self) -> str:
         return self.scene.is_healthy()

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from devrobot.config import ConfigError, GraspSessionConfig, from_dict, to_dict
+from devrobot.config import ConfigError, GraspSessionConfig, Morphology, from_dict, to_dict
 from devrobot.control.grasp_script import PHASES, ScriptedGrasp
 from devrobot.grasp_session import GraspSession
 from devrobot.io.dump_reader import find_port_dumps, read_port_dump
@@ -154,7 +154,8 @@ def test_a_driver_must_follow_the_protocol(tmp_path):
         GraspSession(SHORT, tmp_path / "x", object(), progress=False)
     with pytest.raises(ConfigError, match="no pads"):
         GraspSession(
-            GraspSessionConfig(disabled_pads=("elbow",)), tmp_path / "y", scripted(),
+            GraspSessionConfig(morphology=Morphology(disabled_pads=("elbow",))), tmp_path / "y",
+            scripted(),
             progress=False,
         )  # fmt: skip
     with pytest.raises(ConfigError, match="whole multiple"):

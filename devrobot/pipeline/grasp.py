@@ -54,33 +54,13 @@ def trial_spec(trial: Trial, rng: np.random.Generator) -> NetworkSpec:
     return spec if trial.learning else replace(spec, learning_rate=0.0)
 
 
-def build_scene(trial: Trial, sensor_rng: np.random.Generator):
-    """The grasp scene of a trial, with its morphology changes applied."""
-    from devrobot.sim.grasp_scene import GraspScene  # the pipeline imports pybullet only here
-    from devrobot.sim.hands.builder import hand_model
-
-    model = hand_model(trial.hand)
-    m = trial.morphology
-    if m.weak_servo:
-        model.servos = [
-            replace(s, stall_torque=s.stall_torque * m.weak_factor) if s.name == m.weak_servo else s
-            for s in model.servos
-        ]
-        if m.weak_servo not in model.servo_names:
-            raise ValueError(f"no servo {m.weak_servo!r} to weaken; servos: {model.servo_names}")
-    unknown = set(m.disabled_pads) - set(model.pad_names)
-    if unknown:
-        raise ValueError(f"no pads {sorted(unknown)} to disable; pads: {model.pad_names}")
-    scene = GraspScene(model, sensor_rng=sensor_rng, friction=m.friction)
-    scene.disabled_pads = [model.pad_names.index(p) for p in m.disabled_pads]
-    return scene
-
-
 def run_trial(trial: Trial) -> dict:
     """Run one trial; returns flat metrics (and the per-cycle records if `keep_records`)."""
     rngs = make_rngs(trial.seed)
     network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
-    scene = build_scene(trial, rngs["hand_noise"])
+    from devrobot.sim.grasp_scene import build_scene  # the pipeline imports pybullet only here
+
+    scene = build_scene(trial.hand, trial.morphology, sensor_rng=rngs["hand_noise"])
     try:
         run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
         run.reset(scene)

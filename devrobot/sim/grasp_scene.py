@@ -11,13 +11,14 @@ object is placed `drop_gap` (m) above the palm centre and settles under gravity.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from devrobot.config import GRASP_PHYSICS, PhysicsConfig
+from devrobot.config import GRASP_PHYSICS, ConfigError, Morphology, PhysicsConfig
 from devrobot.sim._bullet import pybullet
 from devrobot.sim.backend import Backend, steps_per_period
 from devrobot.sim.hands.builder import hand_model
@@ -63,6 +64,39 @@ class ContactTruth:
     other_bodies: np.ndarray
     forces: np.ndarray
     extra: dict = field(default_factory=dict)
+
+
+def build_scene(
+    hand: str,
+    morphology: Morphology | None = None,
+    *,
+    physics: PhysicsConfig | None = None,
+    control_dt: float = 0.08,
+    sensor_rng: np.random.Generator | None = None,
+    gui: bool = False,
+) -> GraspScene:
+    """The grasp scene of hand `hand` with `morphology`'s changes applied; unknown pad or
+    servo names are a ConfigError naming what the hand has."""
+    model = hand_model(hand)
+    m = morphology or Morphology()
+    if m.weak_servo:
+        if m.weak_servo not in model.servo_names:
+            raise ConfigError(
+                f"no servo {m.weak_servo!r} to weaken; hand {hand!r} has {model.servo_names}"
+            )
+        model.servos = [
+            dataclasses.replace(s, stall_torque=s.stall_torque * m.weak_factor)
+            if s.name == m.weak_servo else s
+            for s in model.servos
+        ]  # fmt: skip
+    unknown = sorted(set(m.disabled_pads) - set(model.pad_names))
+    if unknown:
+        raise ConfigError(f"disabled_pads: hand {hand!r} has no pads {unknown}; "
+                          f"its pads are {model.pad_names}")  # fmt: skip
+    scene = GraspScene(model, physics, control_dt, sensor_rng=sensor_rng, gui=gui,
+                       friction=m.friction)  # fmt: skip
+    scene.disabled_pads = [model.pad_names.index(p) for p in m.disabled_pads]
+    return scene
 
 
 class GraspScene:
