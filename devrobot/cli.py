@@ -263,6 +263,25 @@ def _grasp_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_grasp_learn(args: argparse.Namespace) -> int:
+    """One learning run of the ligand-receptor network on the tendon hand, recorded."""
+    from devrobot.pipeline.grasp_stages import (
+        experiment_config,
+        learn_stage,
+        read_genome,
+        with_cycles,
+    )  # fmt: skip
+
+    config = with_cycles(experiment_config(args.config), args.cycles)
+    if args.hand:
+        config = replace(config, hand=args.hand)
+    spec = read_genome(args.genome) if args.genome else None
+    print(learn_stage(config, args.object, args.seed, args.out, spec=spec,
+                      learning=not args.no_learning, gui=args.gui,
+                      progress=not args.no_progress))  # fmt: skip
+    return 0
+
+
 def cmd_grasp_evolve(args: argparse.Namespace) -> int:
     """Evolve the ligand-receptor network specification (CMA-ES), resumable."""
     from devrobot.pipeline.experiment import print_progress
@@ -813,6 +832,32 @@ def build_parser() -> argparse.ArgumentParser:
 
     gr = _command(sub, "grasp", None, "the tendon hand learns to grasp (seed 004)")
     action = _actions(gr, "action")
+    le = _command(action, "learn", cmd_grasp_learn, "one learning run, recorded",
+                  "One learning run (seed 004, Fig. 4 / Fig. 8): fingers extended, the object "
+                  "put on the palm, exploration, grasp, the holding test (palm tilted 30 deg "
+                  "for 2 s), the object taken away, the hand re-opening. Recorded like every "
+                  "session (yarpdatadumper dumps of /tendonHand/bend:o, pressure:o, "
+                  "motors/state:o, ground truth, checkpoints: a killed run resumes when the "
+                  "command is run again); learning.json holds the numbers, per-cycle records "
+                  "and weight snapshots. `devrobot dataset build OUT --kind grasp` reads it.",
+                  parents=(_NO_PROGRESS,))  # fmt: skip
+    le.add_argument("--out", required=True, help="output folder")
+    le.add_argument(
+        "--object",
+        default="sphere-60",
+        help="object name (devrobot.sim.objects: sphere-60, cylinder-50, ...)",
+    )
+    le.add_argument("--seed", type=int, default=1, help="run seed (network, sensor noise)")
+    le.add_argument("--cycles", type=int, help="learning cycles of 0.08 s (default: 300)")
+    le.add_argument("--hand", choices=["tendon13"], help="the hand (default: the config's)")
+    le.add_argument("--genome", help="an evolved specification (best.json of grasp evolve)")
+    le.add_argument(
+        "--no-learning",
+        action="store_true",
+        help="weights frozen: exploration alone (the before-learning baseline)",
+    )
+    le.add_argument("--gui", action="store_true", help="watch it in the PyBullet window")
+    le.add_argument("--config", help="GraspExperimentConfig TOML (default: built-in)")
     ev = _command(action, "evolve", cmd_grasp_evolve,
                   "evolve the network specification (CMA-ES)",
                   "Artificial evolution of the ligand-receptor network specification: each "
@@ -866,6 +911,8 @@ def _interrupted(args: argparse.Namespace) -> str | None:
         return f"`devrobot babble --resume {path}` continues the session"
     if command == "demo":
         return f"`devrobot demo --out {shlex.quote(str(args.out))}` again resumes it"
+    if command == "grasp" and args.action == "learn":
+        return f"the same `devrobot grasp learn ... --out {shlex.quote(str(args.out))}` resumes it"
     if command == "grasp" and args.action == "evolve":
         return f"the same `devrobot grasp evolve ... --out {shlex.quote(str(args.out))}` resumes it"
     if command == "experiment":

@@ -14,7 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from devrobot.config import ConfigError, GraspExperimentConfig, load_config
-from devrobot.control.genome import NetworkSpec, spec_from_dict
+from devrobot.control.genome import NetworkSpec, spec_from_dict, spec_to_dict
 from devrobot.pipeline.experiment import Progress, print_progress
 
 
@@ -66,3 +66,68 @@ def with_cycles(config: GraspExperimentConfig, cycles: int | None) -> GraspExper
     if s.tilt_cycle and s.tilt_end > min(changes.get("remove_cycle", s.remove_cycle), cycles):
         changes["tilt_cycle"] = 0
     return replace(config, schedule=replace(s, **changes))
+
+
+def learning_driver(config: GraspExperimentConfig, object_name: str, seed: int,
+                    spec: NetworkSpec | None, learning: bool = True):  # fmt: skip
+    """The driver of one learning run, built exactly as the experiment's trial of that object
+    and seed builds it (same specification, same network seed)."""
+    from devrobot.control.grasp_learning import GraspLearningRun
+    from devrobot.control.ligand import LigandReceptorNetwork
+    from devrobot.pipeline.grasp import Trial, trial_spec
+    from devrobot.rng import make_rngs
+
+    trial = Trial(object_name, seed, None if spec is None else spec_to_dict(spec),
+                  config.schedule, config.actuation, learning, hand=config.hand)  # fmt: skip
+
+    def build() -> GraspLearningRun:
+        rngs = make_rngs(seed)
+        network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
+        return GraspLearningRun(network, object_name, config.schedule, config.actuation)
+
+    return trial, build
+
+
+def learn_stage(
+    config: GraspExperimentConfig,
+    object_name: str,
+    seed: int,
+    out: str | Path,
+    *,
+    spec: NetworkSpec | None = None,
+    learning: bool = True,
+    gui: bool = False,
+    progress: bool = True,
+) -> str:
+    """One learning run recorded as a grasp session in `out` (dumps, ground truth, checkpoints;
+    a killed run resumes when the command is run again), then `learning.json` (the trial's
+    numbers, per-cycle records, weight snapshots) and its figures; returns the summary line."""
+    from devrobot.config import GraspSessionConfig
+    from devrobot.grasp_session import GraspSession
+    from devrobot.io.atomic import atomic_write_json
+    from devrobot.pipeline.grasp import trial_metrics
+
+    out = Path(out)
+    trial, build = learning_driver(config, object_name, seed, spec, learning)
+    trial = replace(trial, keep_records=True, keep_weights=True)
+    if (out / "summary.json").exists():
+        raise FileExistsError(f"{out} holds a finished run; choose another --out")
+    if (out / "checkpoint.json").exists():
+        session = GraspSession.resume(out, build, progress=progress, gui=gui)
+    else:
+        session_config = GraspSessionConfig(hand=config.hand, seed=seed)
+        # the driver ends the run; the session's own time limit must not come first
+        duration = config.schedule.cycles * session_config.control_dt + 1.0
+        session_config = replace(session_config, max_duration=duration)
+        session = GraspSession(session_config, out, build(), progress=progress, gui=gui)
+    summary = session.run()
+    metrics = trial_metrics(trial, session.driver)
+    metrics["spec"] = trial.spec
+    atomic_write_json(out / "learning.json", metrics)
+    return (
+        f"{summary.line()}; learning: held {bool(metrics['success'])} "
+        f"(hold force {metrics['hold_force']:.2f} N), random firing "
+        f"{metrics['firing.random_share_start']:.0%} -> "
+        f"{metrics['firing.random_share_before_removal']:.0%} -> "
+        f"{metrics['firing.random_share_after_removal']:.0%} -> {out / 'learning.json'}"
+    )
