@@ -38,6 +38,7 @@ __all__ = [
     "expected_metric_keys",
     "format_metrics_table",
     "limiting_factors",
+    "load_figure_trials",
     "load_stage",
     "trial_diagnostics",
     "write_grasp_figures",
@@ -52,6 +53,7 @@ STAGE_LABELS = {
     "evolved_heldout": "evolved, held-out",
 }
 """The stages of the per-object bars, in order (the robustness stages have their own figure)."""
+FIGURE_STAGES = ("before", "after", "evolved")  # the trials whose records the figures read
 CHANGE_LABELS = {
     "pads_disabled": "pads dead",
     "weak_motor": "weak motor",
@@ -75,18 +77,9 @@ def load_stage(out: Path, stage: str, objects: Sequence[str], seeds: Sequence[in
     return found
 
 
-def _stage_sets(config: GraspExperimentConfig, change_names: Sequence[str]) -> dict:
-    """stage -> (objects, seeds), as `run_grasp_experiment` runs them."""
-    scoring = (config.objects, config.seeds)
-    stages = {
-        "before": scoring,
-        "after": scoring,
-        "evolved": scoring,
-        "evolved_training": (config.fitness_objects, config.fitness_seeds),
-        "evolved_heldout": (config.heldout_objects, config.heldout_seeds),
-    }
-    stages.update({f"robustness_{name}": scoring for name in change_names})
-    return stages
+def load_figure_trials(config: GraspExperimentConfig, out: Path) -> dict[str, list[dict]]:
+    """The trials of `FIGURE_STAGES` (the scoring objects x seeds) found under `out`."""
+    return {stage: load_stage(out, stage, config.objects, config.seeds) for stage in FIGURE_STAGES}
 
 
 def _change_names(metrics: dict) -> list[str]:
@@ -359,7 +352,7 @@ def limiting_factors(
     """Sentences on what limits the results, each chosen by comparing the numbers.
 
     `diagnostics`: stage -> `trial_diagnostics` of its trials (None: no records)."""
-    from devrobot.pipeline.grasp_experiment import FULL_FORCE, TARGETS
+    from devrobot.pipeline.grasp_experiment import FITNESS_FORCE_WEIGHT, FULL_FORCE, TARGETS
 
     metrics = results["metrics"]
     s = config.schedule
@@ -444,12 +437,15 @@ def limiting_factors(
         )
         if late > limit:
             drop = 1.0 - late / start if start > 0 else 0.0
-            text += (
-                f"; random firing fell by only {drop:.0%} of its start, so the network "
-                "still explores when it should exploit"
-                if drop < 0.5
-                else f"; it fell by {drop:.0%} but not to the target"
-            )
+            if drop <= 0.0:
+                text += "; random firing did not fall at all, the network never exploits"
+            elif drop < 0.5:
+                text += (
+                    f"; random firing fell by only {drop:.0%} of its start, so the network "
+                    "still explores when it should exploit"
+                )
+            else:
+                text += f"; it fell by {drop:.0%} but not to the target"
         if self_late is not None:
             text += f"; {_share(self_late)} fire by themselves before removal"
         out.append(text + ".")
@@ -459,7 +455,8 @@ def limiting_factors(
     e = config.evolution
     if first is not None and last is not None:
         text = (
-            f"Evolution: best fitness {first:.3f} in generation 1, {last:.3f} at best, over "
+            f"Evolution: best fitness {first:.3f} in generation 1, {last:.3f} at best (a "
+            f"perfect score is {1.0 + FITNESS_FORCE_WEIGHT:g}), over "
             f"{e.generations * e.population} evaluations on {len(config.fitness_objects)} "
             f"object(s) x {len(config.fitness_seeds)} seed(s)"
         )
@@ -523,9 +520,11 @@ def write_grasp_figures(
     results: dict,
     *,
     renders: bool = True,
+    trials: dict[str, list[dict]] | None = None,
     progress: Progress = _noop,
 ) -> tuple[dict[str, Path], dict[str, str]]:
-    """Every figure into `out/figures/`; returns (figure name -> path, name -> caption)."""
+    """Every figure into `out/figures/`; returns (figure name -> path, name -> caption).
+    `trials`: stage -> its trial results for `FIGURE_STAGES` (default: read from `out`)."""
     from devrobot.pipeline.grasp_experiment import FULL_FORCE, TARGETS
     from devrobot.viz.grasp_plots import (
         firing_counts,
@@ -543,8 +542,7 @@ def write_grasp_figures(
     directory.mkdir(parents=True, exist_ok=True)
     metrics = results["metrics"]
     s = config.schedule
-    stages = _stage_sets(config, _change_names(metrics))
-    trials = {name: load_stage(out, name, *sets) for name, sets in stages.items()}
+    trials = trials if trials is not None else load_figure_trials(config, out)
     written: dict[str, Path] = {}
     captions: dict[str, str] = {}
 
@@ -755,12 +753,12 @@ def write_grasp_report(
     """`out/report.md` and `out/figures/` of a finished experiment in `out`."""
     out = Path(out)
     progress(f"report: figures -> {out / 'figures'}")
+    trials = load_figure_trials(config, out)
     figures, captions = write_grasp_figures(
-        config, out, results, renders=renders, progress=progress
+        config, out, results, renders=renders, trials=trials, progress=progress
     )
     metrics = results["metrics"]
-    sets = _stage_sets(config, _change_names(metrics))
-    diagnostics = {"after": trial_diagnostics(load_stage(out, "after", *sets["after"]), config)}
+    diagnostics = {"after": trial_diagnostics(trials["after"], config)}
     factors = limiting_factors(config, results, diagnostics)
     text = "\n".join(
         [
