@@ -7,9 +7,9 @@ tiny renderer, and checks the replayed records against the stored ones (a mismat
 never hidden). Needs pybullet (imported through `devrobot.pipeline.grasp.build_scene` and
 `devrobot.viz.render` only when called).
 
-Frames: world z up; the hand's palm faces up with the fingers along +x; the camera looks at a
-point 5 cm along the palm from its centre (where objects are placed), from the thumb's side and
-above.
+Frames: world z up; the hand's palm faces up with the fingers along +x; the camera looks at
+the hand's palm centre (where objects are placed, `HandModel.palm_centre`) from the
+fingertips' side, a little to the thumb's, and above.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ RENDER_SIZE = 200  # pixels, square: the tiny renderer draws one in about 0.02 s
 VIEW_DISTANCE_M = 0.30
 VIEW_YAW_DEG = 210.0  # from the fingertips' side, a little to the thumb's
 VIEW_PITCH_DEG = -32.0
-TARGET_IN_PALM_M = (0.05, 0.0, 0.02)  # camera target in the palm frame
+TARGET_ABOVE_PALM_M = 0.01  # camera target: this far above the hand's palm centre
 MATCH_FIELDS = ("fired_random", "fired_self", "fingers", "finger_force", "palm_force")
 
 
@@ -53,7 +53,7 @@ def hand_camera(scene, size: int = RENDER_SIZE) -> Camera:
     from devrobot.sim.backend import Camera
 
     palm_xyz, rot = scene.hand.palm_pose()
-    target = palm_xyz + rot @ np.asarray(TARGET_IN_PALM_M)
+    target = palm_xyz + rot @ (np.asarray(scene.model.palm_centre) + [0, 0, TARGET_ABOVE_PALM_M])
     return Camera(target=tuple(float(v) for v in target), distance=VIEW_DISTANCE_M,
                   yaw=VIEW_YAW_DEG, pitch=VIEW_PITCH_DEG, width=size, height=size)  # fmt: skip
 
