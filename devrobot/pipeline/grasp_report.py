@@ -24,22 +24,30 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from devrobot.config import GraspExperimentConfig
 from devrobot.io.atomic import atomic_write_text
 from devrobot.viz import save_figure
+from devrobot.viz.grasp_renders import RENDER_SIZE
+
+if TYPE_CHECKING:
+    from devrobot.pipeline.grasp import Trial
 
 __all__ = [
     "STAGE_LABELS",
+    "Replay",
     "expected_metric_keys",
     "format_metrics_table",
     "limiting_factors",
     "load_figure_trials",
     "load_stage",
+    "replay_frames",
     "trial_diagnostics",
     "write_grasp_figures",
     "write_grasp_report",
@@ -513,6 +521,75 @@ def limiting_factors(
     return out
 
 
+# --- physics replays -------------------------------------------------------------------------
+MATCH_FIELDS = ("fired_random", "fired_self", "fingers", "finger_force", "palm_force")
+
+
+@dataclass
+class Replay:
+    """Images of one replayed trial: frame label -> (cycle, (h, w, 3) uint8 RGB); `diverged`:
+    the first cycle whose replayed record differs from the stored one (None: identical, or
+    nothing stored to compare)."""
+
+    images: dict[str, tuple[int, np.ndarray]]
+    records: list[dict]
+    diverged: int | None
+
+
+def _first_difference(replayed: Sequence[dict], stored: Sequence[dict]) -> int | None:
+    for new, old in zip(replayed, stored):
+        if any(new[f] != old.get(f) for f in MATCH_FIELDS):
+            return int(new["cycle"])
+    return None
+
+
+def replay_frames(
+    trial: Trial,
+    frames: Mapping[str, int],
+    stored_records: Sequence[dict] | None = None,
+    size: int = RENDER_SIZE,
+) -> Replay:
+    """Replay `trial` from its start through the last of `frames` (label -> cycle) and render
+    the scene after each of those cycles (`size` px square); compare with `stored_records`.
+
+    A trial is a pure function of its `Trial` (seeded streams, one process), so the replay in
+    a fresh scene reproduces the stored run cycle for cycle; a mismatch is reported in
+    `Replay.diverged`, never hidden. Needs pybullet."""
+    from devrobot.control.grasp_learning import GraspLearningRun
+    from devrobot.control.ligand import LigandReceptorNetwork
+    from devrobot.pipeline.grasp import build_scene, trial_spec
+    from devrobot.rng import make_rngs
+    from devrobot.viz.grasp_renders import render_hand  # pybullet through the scene only
+
+    if not frames:
+        raise ValueError("no frames to render")
+    last = max(frames.values())
+    if not 0 <= last < trial.schedule.cycles:
+        raise ValueError(f"frame cycle {last} outside the run's {trial.schedule.cycles} cycles")
+    wanted: dict[int, list[str]] = {}
+    for label, cycle in frames.items():
+        wanted.setdefault(int(cycle), []).append(label)
+    rngs = make_rngs(trial.seed)  # the streams of `devrobot.pipeline.grasp.run_trial`
+    network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
+    scene = build_scene(trial, rngs["hand_noise"])
+    images: dict[str, tuple[int, np.ndarray]] = {}
+    try:
+        run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
+        run.reset(scene)
+        while run.cycle_index <= last:
+            cycle = run.cycle_index
+            run.cycle(scene)
+            if cycle in wanted:
+                image = render_hand(scene, size)
+                for label in wanted[cycle]:
+                    images[label] = (cycle, image)
+    finally:
+        scene.close()
+    records = [r.to_dict() for r in run.records]
+    diverged = _first_difference(records, stored_records) if stored_records else None
+    return Replay({label: images[label] for label in frames}, records, diverged)
+
+
 # --- figures -----------------------------------------------------------------------------------
 def write_grasp_figures(
     config: GraspExperimentConfig,
@@ -669,7 +746,7 @@ def _render_figures(config, after: list[dict], directory: Path, progress: Progre
     """Fig. 4 (one trial's moments) and Fig. 11 (each object at the end of its hold), replaying
     the first "after" trial of each object; a replay that diverges is said in the caption."""
     from devrobot.pipeline.grasp_experiment import _trials  # the experiment's own trials
-    from devrobot.viz.grasp_renders import hold_frames, plot_frames, replay_frames
+    from devrobot.viz.grasp_renders import hold_frames, plot_frames
 
     seed = config.seeds[0]
     stored = {t["object"]: t for t in after if int(t["seed"]) == seed}

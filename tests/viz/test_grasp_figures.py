@@ -133,7 +133,7 @@ def test_hold_frames_follow_the_schedule():
 def test_replay_reproduces_a_trial_and_renders_it():
     pytest.importorskip("pybullet")
     from devrobot.pipeline.grasp import Trial, run_trial
-    from devrobot.viz.grasp_renders import replay_frames
+    from devrobot.pipeline.grasp_report import replay_frames
 
     schedule = GraspSchedule(cycles=24, place_cycle=2, tilt_cycle=10, tilt_cycles=2,
                              hold_cycles=4, remove_cycle=24, snapshot_cycles=())  # fmt: skip
