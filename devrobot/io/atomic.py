@@ -90,12 +90,15 @@ def atomic_write_json(
     obj: Any,
     *,
     default: Callable[[Any], Any] | None = None,
+    indent: int | None = 2,
 ) -> Path:
-    """Atomically write ``obj`` as JSON (sorted keys, indent 2, trailing newline).
+    """Atomically write ``obj`` as JSON (sorted keys, `indent` (None: one line), trailing
+    newline).
 
     numpy scalars and arrays are converted to plain Python values; ``default`` overrides that.
     """
-    text = json.dumps(obj, sort_keys=True, indent=2, default=default or _json_default) + "\n"
+    text = json.dumps(obj, sort_keys=True, indent=indent, default=default or _json_default)
+    text += "\n"
     return atomic_write_text(path, text)
 
 

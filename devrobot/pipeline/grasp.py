@@ -54,16 +54,23 @@ def trial_spec(trial: Trial, rng: np.random.Generator) -> NetworkSpec:
     return spec if trial.learning else replace(spec, learning_rate=0.0)
 
 
-def run_trial(trial: Trial) -> dict:
-    """Run one trial; returns flat metrics (and the per-cycle records if `keep_records`)."""
-    rngs = make_rngs(trial.seed)
-    network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
+def start_trial(trial: Trial):
+    """The learning run and the scene of a trial, reset and ready for its first cycle (the
+    seeded streams make a trial a pure function of its `Trial`); the caller closes the scene."""
     from devrobot.sim.grasp_scene import build_scene  # the pipeline imports pybullet only here
 
+    rngs = make_rngs(trial.seed)
+    network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
     scene = build_scene(trial.hand, trial.morphology, sensor_rng=rngs["hand_noise"])
+    run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
+    run.reset(scene)
+    return run, scene
+
+
+def run_trial(trial: Trial) -> dict:
+    """Run one trial; returns flat metrics (and the per-cycle records if `keep_records`)."""
+    run, scene = start_trial(trial)
     try:
-        run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
-        run.reset(scene)
         while not run.done:
             run.cycle(scene)
     finally:

@@ -62,15 +62,23 @@ def _trial_file(out: Path, stage: str, trial: Trial) -> Path:
     return out / "trials" / stage / f"{trial.object_name}-{trial.seed}.json"
 
 
-def run_stage(out: Path, stage: str, trials: list[Trial], workers: int, progress) -> list[dict]:
-    """Run the trials of a stage that have no result file yet; return all their results."""
+SLIM_FIELDS = ("cycle", "object_present", "fingers")  # what cycles_to_grasp reads
+
+
+def run_stage(
+    out: Path, stage: str, trials: list[Trial], workers: int, progress, slim: bool = False
+) -> list[dict]:
+    """Run the trials of a stage that have no result file yet; return all their results.
+    `slim`: keep only `SLIM_FIELDS` of the per-cycle records (stages no figure plots)."""
     missing = [t for t in trials if not _trial_file(out, stage, t).exists()]
     if missing:
         progress(f"{stage}: {len(missing)} of {len(trials)} trials on {workers} worker(s)")
         started = time.perf_counter()
         (out / "trials" / stage).mkdir(parents=True, exist_ok=True)
         for trial, result in zip(missing, map_trials(missing, workers)):
-            atomic_write_json(_trial_file(out, stage, trial), result)
+            if slim and "records" in result:
+                result["records"] = [{k: r[k] for k in SLIM_FIELDS} for r in result["records"]]
+            atomic_write_json(_trial_file(out, stage, trial), result, indent=None)
         progress(f"{stage}: done in {time.perf_counter() - started:.0f} s")
     return [json.loads(_trial_file(out, stage, t).read_text()) for t in trials]
 
@@ -96,12 +104,13 @@ def _metric(results: list[dict], key: str) -> dict:
     return aggregate(per_seed).get(key, {})
 
 
-def _trials(config, spec, objects, seeds, schedule, learning=True, morphology=None, records=True):
-    """objects x seeds trials; the first seed's trials also keep their weight snapshots."""
+def _trials(config, spec, objects, seeds, schedule, learning=True, morphology=None, records=True,
+            weights=False):  # fmt: skip
+    """objects x seeds trials; with `weights` the first seed's trials keep weight snapshots."""
     return [
         Trial(obj, seed, spec, schedule, config.actuation, learning,
               morphology or Morphology(), keep_records=records,
-              keep_weights=records and seed == seeds[0], hand=config.hand)
+              keep_weights=weights and seed == seeds[0], hand=config.hand)
         for obj in objects for seed in seeds
     ]  # fmt: skip
 
@@ -168,19 +177,21 @@ def run_grasp_experiment(
              f"-> {out}")  # fmt: skip
     before = run_stage(out, "before", _trials(config, None, config.objects, config.seeds, s,
                                               learning=False), w, progress)  # fmt: skip
-    after = run_stage(out, "after", _trials(config, None, config.objects, config.seeds, s), w,
-                      progress)  # fmt: skip
+    after = run_stage(out, "after", _trials(config, None, config.objects, config.seeds, s,
+                                            weights=True), w, progress)  # fmt: skip
 
     evo_dir = out / "evolution"
     evolution = run_evolution(config, evo_dir, progress)
     evo_wall = sum(g.wall_s for g in evolution.generations)
     best = json.loads((evo_dir / "best.json").read_text())["spec"]
-    evolved = run_stage(out, "evolved", _trials(config, best, config.objects, config.seeds, s),
-                        w, progress)  # fmt: skip
+    evolved = run_stage(out, "evolved", _trials(config, best, config.objects, config.seeds, s,
+                                                weights=True), w, progress)  # fmt: skip
     training = run_stage(out, "evolved_training", _trials(
-        config, best, config.fitness_objects, config.fitness_seeds, s), w, progress)  # fmt: skip
+        config, best, config.fitness_objects, config.fitness_seeds, s), w, progress,
+        slim=True)  # fmt: skip
     heldout = run_stage(out, "evolved_heldout", _trials(
-        config, best, config.heldout_objects, config.heldout_seeds, s), w, progress)  # fmt: skip
+        config, best, config.heldout_objects, config.heldout_seeds, s), w, progress,
+        slim=True)  # fmt: skip
     rb = config.robustness
     changes = {
         "pads_disabled": Morphology(disabled_pads=rb.disabled_pads),
@@ -189,7 +200,7 @@ def run_grasp_experiment(
     }
     robust = {
         name: run_stage(out, f"robustness_{name}", _trials(
-            config, best, config.objects, config.seeds, s, morphology=m), w, progress)
+            config, best, config.objects, config.seeds, s, morphology=m), w, progress, slim=True)
         for name, m in changes.items()
     }  # fmt: skip
 

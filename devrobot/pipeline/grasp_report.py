@@ -555,10 +555,7 @@ def replay_frames(
     A trial is a pure function of its `Trial` (seeded streams, one process), so the replay in
     a fresh scene reproduces the stored run cycle for cycle; a mismatch is reported in
     `Replay.diverged`, never hidden. Needs pybullet."""
-    from devrobot.control.grasp_learning import GraspLearningRun
-    from devrobot.control.ligand import LigandReceptorNetwork
-    from devrobot.pipeline.grasp import build_scene, trial_spec
-    from devrobot.rng import make_rngs
+    from devrobot.pipeline.grasp import start_trial
     from devrobot.viz.grasp_renders import render_hand  # pybullet through the scene only
 
     if not frames:
@@ -569,13 +566,9 @@ def replay_frames(
     wanted: dict[int, list[str]] = {}
     for label, cycle in frames.items():
         wanted.setdefault(int(cycle), []).append(label)
-    rngs = make_rngs(trial.seed)  # the streams of `devrobot.pipeline.grasp.run_trial`
-    network = LigandReceptorNetwork(trial_spec(trial, rngs["world"]), rngs["controller"])
-    scene = build_scene(trial, rngs["hand_noise"])
+    run, scene = start_trial(trial)
     images: dict[str, tuple[int, np.ndarray]] = {}
     try:
-        run = GraspLearningRun(network, trial.object_name, trial.schedule, trial.actuation)
-        run.reset(scene)
         while run.cycle_index <= last:
             cycle = run.cycle_index
             run.cycle(scene)
