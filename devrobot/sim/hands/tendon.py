@@ -21,6 +21,8 @@ Servos move their angle towards the target at a limited speed and are back-drive
 tension would need more than their stall torque (a weak motor slips). Stability is checked at
 build time (`check_stability`): explicit damping needs b dt / I < 1 and the stiffest spring a
 joint can feel needs dt^2 (k_j + sum_t k_t r_max^2) / I < 1, or the integration limit-cycles.
+The part of a torque that would push a joint through its end stop is left to the stop
+(`stop_torque`): PyBullet's limits act only after a joint has passed them.
 """
 
 from __future__ import annotations
@@ -280,13 +282,45 @@ if HAVE_NUMBA:
             torque[j] = total - spring[j] * (q[j] - rest[j]) - damping[j] * dq[j]
 
 
+def stop_torque(
+    torque: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    inertia: np.ndarray,
+    dt: float,
+) -> np.ndarray:
+    """Joint torques (N m) less the part a rigid end stop takes: the torque that would carry a
+    joint (angles q rad, speeds dq rad/s, stops lower / upper rad, effective inertias kg m^2)
+    beyond its stop within the coming step of `dt` s is cut to the torque that brings it to the
+    stop, and a joint at or beyond its stop gets no torque pushing it further. Torques away from
+    the stops are untouched.
+
+    Why: PyBullet's multibody joint limit acts only once a joint is past its stop, so each step
+    a torque carries a joint tau dt^2 / I beyond it (1.6 deg for a fingertip's spring preload
+    at 300 Hz) and it chatters there. Semi-implicit Euler: q' = q + dq dt + tau dt^2 / I."""
+    free = q + dq * dt  # where the joint goes in one step without torque
+    low = np.minimum(0.0, inertia * (lower - free) / (dt * dt))
+    high = np.maximum(0.0, inertia * (upper - free) / (dt * dt))
+    return np.minimum(np.maximum(torque, low), high)
+
+
 class TendonDrive:
-    """The tendons of one hand in motion: servo angles, tensions and guide state over time."""
+    """The tendons of one hand in motion: servo angles, tensions and guide state over time.
+    `step` returns the joint torques after the end stops took their part (`stop_torque`)."""
 
     def __init__(self, model: HandModel, physics_dt: float) -> None:
         self.arrays = tendon_arrays(model)
         check_stability(model, self.arrays, physics_dt)
         self.physics_dt = physics_dt
+        limits = np.radians([model.joint(j).limits_deg for j in self.arrays.joints])
+        unlimited = limits[:, 0] >= limits[:, 1]
+        self.stop_lower = np.where(unlimited, -np.inf, limits[:, 0])
+        self.stop_upper = np.where(unlimited, np.inf, limits[:, 1])
+        # 1 / (M^-1)_jj at the zero pose: at most the inertia a joint really meets, so the cut
+        # lands it short of the stop rather than beyond
+        self.stop_inertia = effective_inertias(model, self.arrays.joints)
         servos = {s.name: s for s in model.servos}
         names = self.arrays.servos
         self.servo_range = np.radians([servos[n].range_deg for n in names]).reshape(-1, 2)
@@ -330,6 +364,10 @@ class TendonDrive:
         back = np.full(len(self.servo_angle), np.inf)
         np.minimum.at(back, a.servo_of, spool)
         self.servo_angle = np.minimum(self.servo_angle, back)
+        self.torque = stop_torque(
+            self.torque, q, dq, self.stop_lower, self.stop_upper, self.stop_inertia,
+            self.physics_dt,
+        )  # fmt: skip
         return self.torque
 
     # -- checkpoints ----------------------------------------------------------------------------
