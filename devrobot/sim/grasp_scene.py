@@ -161,8 +161,9 @@ class GraspScene:
         self, name: str | ObjectSpec, offset: tuple[float, float] = (0.0, 0.0),
         drop_gap: float = 0.002,
     ) -> PlacedObject:  # fmt: skip
-        """Put an object on the palm centre (`offset` (m) along the palm's x, y); a cylinder or
-        box lies with its long axis across the palm (along y). Replaces any object there."""
+        """Put an object `drop_gap` (m) above the palm centre (`offset` (m) along the palm's x,
+        y), its nearest point that far from the hand; a cylinder lies with its axis across the
+        palm (along y), a box as its sizes say (x, y, z). Replaces any object there."""
         self.remove_object()
         spec = object_spec(name) if isinstance(name, str) else name
         palm_xyz, rot = self.hand.palm_pose()
@@ -175,6 +176,15 @@ class GraspScene:
         if spec.shape == "cylinder":
             orientation = c.getQuaternionFromEuler([np.pi / 2, 0.0, 0.0])  # axis along y
         body = spawn(self.backend, spec, xyz, tuple(orientation))
+        # over the palm's ridges or heel that height is inside the hand (a cylinder across the
+        # palm 4 mm, a 110 mm block 13 mm): lift it out, drop_gap clear of what it was in
+        for _ in range(4):
+            near = c.getClosestPoints(self.hand.body, body, 0.0)
+            gap = min((p[8] for p in near), default=0.0)
+            if gap >= 0.0:
+                break
+            xyz = xyz + rot[:, 2] * (drop_gap - gap)  # along the palm normal
+            c.resetBasePositionAndOrientation(body, xyz.tolist(), orientation)
         self.object = PlacedObject(spec, body, self.time)
         self._reading = None
         return self.object
