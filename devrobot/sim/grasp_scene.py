@@ -26,7 +26,7 @@ from devrobot.sim.hands.hand import Hand
 from devrobot.sim.hands.model import HandModel
 from devrobot.sim.objects import ObjectSpec, object_spec, spawn
 
-MOUNT_XYZ = (0.0, 0.0, 0.10)
+MOUNT_XYZ = (0.0, 0.0, 0.30)  # m: at 0.10 the open fingertips reached the ground at 30 deg of tilt
 MAX_LINK_SPEED = 20.0  # m/s: anything faster is a physics blow-up
 
 

@@ -330,3 +330,18 @@ def test_joint_stops_hold(scene):
     assert worst_closed < 1.0, f"a joint went {worst_closed:.2f} deg beyond its closed stop"
     assert at_stop.sum() >= 8  # the fist really presses most proximal and middle joints home
     assert scene.is_healthy() == ""
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("tilt", [-45.0, 45.0])
+def test_rig_tilt_never_brings_the_hand_to_the_ground(scene, tilt):
+    """The rig's full tilt (its joint limits), open hand and fist: no hand link comes within
+    5 cm of the ground (which is there to catch dropped objects, not to touch the hand)."""
+    c = scene.backend.client
+    for targets in (None, finger_targets(240.0)):
+        if targets:
+            scene.hand.set_servo_targets(targets)
+        scene.hand.set_tilt(tilt)
+        scene.advance(8)
+        assert abs(np.degrees(scene.hand.joint_angles(["rig_tilt"]))[0] - tilt) < 1.0
+        assert c.getClosestPoints(scene.hand.body, scene.ground, 0.05) == ()
