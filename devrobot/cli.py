@@ -37,7 +37,7 @@ EXAMPLES = """\
   devrobot train som|mrfsom|bal|filter ...   # one self-touch model from a dataset
   devrobot evaluate selftouch DATASET --models DIR --out DIR
   devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
-  devrobot bench sim|parse|som [--json] [--quick]"""
+  devrobot bench sim|parse|som|hand [--json] [--quick]"""
 
 DESCRIPTION = (
     "Developmental robotics in PyBullet: an iCub-like torso with per-chip skin babbles and "
@@ -148,6 +148,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         result = run_sim_bench(quick=args.quick)
         text = format_bench(result)
+    elif args.what == "hand":
+        from devrobot.bench.hand import format_hand_bench, run_hand_bench
+
+        result = run_hand_bench(quick=args.quick)
+        text = format_hand_bench(result)
     elif args.what == "som":
         from devrobot.bench.som import format_som_bench, run_som_bench
 
@@ -881,6 +886,7 @@ def build_parser() -> argparse.ArgumentParser:
     _command(what, "sim", cmd_bench, "simulator speed (real-time factor)", parents=(flags,))
     _command(what, "parse", cmd_bench, "dump parsing speed (MB/s)", parents=(flags,))
     _command(what, "som", cmd_bench, "SOMs against minisom / somoclu", parents=(flags,))
+    _command(what, "hand", cmd_bench, "tendon hand real-time factor", parents=(flags,))
     return parser
 
 
