@@ -28,6 +28,28 @@ from devrobot.sim.objects import ObjectSpec, object_spec, spawn
 
 MOUNT_XYZ = (0.0, 0.0, 0.30)  # m: at 0.10 the open fingertips reached the ground at 30 deg of tilt
 MAX_LINK_SPEED = 20.0  # m/s: anything faster is a physics blow-up
+GROUND_CLEARANCE = 0.02  # m: the hand's reach must stay this far above the ground
+
+
+def hand_reach(model: HandModel) -> float:
+    """Radius (m) of a ball about the mount's origin that holds the whole hand in every pose:
+    along each chain, the lengths of the joint offsets plus the farthest point of the link's
+    shapes (box: its half diagonal; capsule: radius + half length; sphere: radius)."""
+    by_child = {j.child: j for j in model.body.joints}
+
+    def to_frame(link: str) -> float:
+        joint = by_child.get(link)
+        return 0.0 if joint is None else to_frame(joint.parent) + float(np.linalg.norm(joint.xyz))
+
+    reach = 0.0
+    for link in model.body.links:
+        for shape in link.shapes:
+            size = np.asarray(shape.size, dtype=float)
+            radius = {"box": np.linalg.norm(size), "capsule": size[0] + size[-1] / 2}.get(
+                shape.kind, size[0]
+            )
+            reach = max(reach, to_frame(link.name) + float(np.linalg.norm(shape.xyz)) + radius)
+    return reach
 
 
 @dataclass
@@ -116,6 +138,12 @@ class GraspScene:
         self.hand = Hand(self.backend, model, MOUNT_XYZ)
         c = self.backend.client
         self.ground = c.createMultiBody(0.0, c.createCollisionShape(pybullet.GEOM_PLANE))
+        # The ground catches dropped objects. Where no pose of the hand reaches it, its pairs
+        # with the hand's links are left out: they never touch, but the plane's unbounded box
+        # overlaps every link and their narrowphase cost ~30 % of a physics step.
+        if MOUNT_XYZ[2] - hand_reach(model) > GROUND_CLEARANCE:
+            for link in self.hand.link_index.values():
+                c.setCollisionFilterPair(self.hand.body, self.ground, link, -1, 0)
         self.control_dt = control_dt
         self.control_steps = steps_per_period(control_dt, self.backend.physics_dt, "control_dt")
         self.sensor_rng = sensor_rng

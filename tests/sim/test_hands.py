@@ -9,13 +9,14 @@ Sizes are kept small (a few simulated seconds in all) so that the file runs in s
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
 import pytest
 
 from devrobot.sim._bullet import pybullet
-from devrobot.sim.grasp_scene import GraspScene
+from devrobot.sim.grasp_scene import MOUNT_XYZ, GraspScene, hand_reach
 from devrobot.sim.hands.builder import hand_model, hand_urdf, urdf_file
 
 FINGERS = ("thumb", "index", "middle", "ring", "little")
@@ -345,3 +346,107 @@ def test_rig_tilt_never_brings_the_hand_to_the_ground(scene, tilt):
         scene.advance(8)
         assert abs(np.degrees(scene.hand.joint_angles(["rig_tilt"]))[0] - tilt) < 1.0
         assert c.getClosestPoints(scene.hand.body, scene.ground, 0.05) == ()
+
+
+# -- the fast paths give the same bytes -----------------------------------------------------------
+def reference_pad_forces(hand, points) -> np.ndarray:
+    """`Hand.pad_forces` as first written (one getLinkState per link, pads found per call)."""
+    forces = np.zeros(len(hand.model.pads))
+    if not points:
+        return forces
+    links = np.array([p[0] for p in points])
+    where = np.array([p[1] for p in points])
+    normal = np.array([p[2] for p in points])
+    c = hand.backend.client
+    for link in set(links.tolist()) & set(hand._pad_links):
+        if link < 0:
+            pos, orn = c.getBasePositionAndOrientation(hand.body)
+        else:
+            state = c.getLinkState(hand.body, link)
+            pos, orn = state[4], state[5]
+        rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        mine = links == link
+        local = (where[mine] - np.asarray(pos)) @ rot
+        for k in np.flatnonzero(hand._pad_link == link):
+            inside = (np.abs(local - hand._pad_centre[k]) <= hand._pad_half[k]).all(axis=1)
+            forces[k] += normal[mine][inside].sum()
+    return forces
+
+
+def reference_bend_deg(hand) -> np.ndarray:
+    """`Hand.bend_deg` (no noise) as first written."""
+    c = hand.backend.client
+    states = c.getJointStates(hand.body, hand._bend_joints)
+    angle = {k: s[0] for k, s in zip(hand._bend_joints, states)}
+    out = np.array([math.degrees(np.mean([angle[k] for k in cols])) for cols in hand._bend_cols])
+    lo = np.array([b.range_deg[0] for b in hand.model.bends])
+    hi = np.array([b.range_deg[1] for b in hand.model.bends])
+    return np.clip(out, lo, hi)
+
+
+@pytest.mark.physics
+def test_sensing_fast_paths_equal_the_reference(scene):
+    """Pad forces and bend readings of a closing grasp on a ball equal, byte for byte, those of
+    the code they replaced, at every control step (a few contact points to a dozen)."""
+    hand = scene.hand
+    scene.place_object("sphere-60")
+    scene.advance(4)
+    seen = 0
+    for k in range(18):
+        hand.set_servo_targets(finger_targets(10.0 * k))
+        scene.advance(1)
+        points = hand.contact_points()
+        seen = max(seen, len(points))
+        assert hand.pad_forces(points).tobytes() == reference_pad_forces(hand, points).tobytes()
+        assert hand.bend_deg(None).tobytes() == reference_bend_deg(hand).tobytes()
+    assert seen >= 6
+
+
+@pytest.mark.physics
+def test_ground_left_out_of_the_hands_collisions_changes_no_reading():
+    """The scene leaves out the hand-ground pairs (they can never touch); with them put back,
+    a grasp on a ball gives the same readings, byte for byte."""
+
+    def run(ground_pairs: bool) -> list[bytes]:
+        out = []
+        with GraspScene(sensor_rng=np.random.default_rng(2)) as s:
+            if ground_pairs:
+                for link in s.hand.link_index.values():
+                    s.backend.client.setCollisionFilterPair(s.hand.body, s.ground, link, -1, 1)
+            s.place_object("sphere-60")
+            for k in range(16):
+                s.hand.set_servo_targets(finger_targets(10.0 * k))
+                s.advance(1)
+                r = s.read_sensors()
+                out.append(r.bend.tobytes() + r.pressure.tobytes() + r.pad_force.tobytes())
+        return out
+
+    assert run(False) == run(True)
+
+
+@pytest.mark.physics
+def test_hand_reach_bounds_every_pose(scene, model):
+    """`hand_reach` (which decides that the ground may be left out) bounds the distance from
+    the mount of every corner of every link's boxes, in random poses of all joints."""
+    reach = hand_reach(model)
+    assert MOUNT_XYZ[2] - reach > 0.05
+    c, hand = scene.backend.client, scene.hand
+    rng = np.random.default_rng(0)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    farthest = 0.0
+    for _ in range(30):
+        for joint in model.body.joints:
+            lo, hi = np.radians(joint.limits_deg)
+            c.resetJointState(hand.body, hand.joint_index[joint.name], rng.uniform(lo, hi))
+        for link in model.body.links:
+            k = hand.link_index[link.name]
+            if k < 0:
+                pos, orn = c.getBasePositionAndOrientation(hand.body)
+            else:
+                pos, orn = c.getLinkState(hand.body, k, computeForwardKinematics=1)[4:6]
+            rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            for shape in link.shapes:
+                local = np.asarray(shape.xyz) + corners * np.asarray(shape.size)
+                world = np.asarray(pos) + local @ rot.T
+                farthest = max(farthest, np.linalg.norm(world - MOUNT_XYZ, axis=1).max())
+    assert 0.15 < farthest <= reach

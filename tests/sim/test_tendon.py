@@ -314,3 +314,40 @@ def test_end_stop_takes_only_the_load_that_would_push_through_it(model):
         np.testing.assert_array_equal(cut[inside], torque[inside])
         counts += (changed.sum(), inside.sum())
     assert counts.min() > 100  # both cases were met many times
+
+
+@pytest.mark.skipif(not tendon_mod.HAVE_NUMBA, reason="numba not installed")
+def test_fused_drive_step_gives_the_same_bits_as_its_parts(model):
+    """`TendonDrive.step` runs as one compiled call; the same step made of its parts (numpy
+    servo motion, `_tendon_step_kernel`, back-drive, `stop_torque`: the code it replaced)
+    gives bit-identical torques, tensions, guide angles and servo angles over 400 steps."""
+    fused, parts = TendonDrive(model, DT), TendonDrive(model, DT)
+    a = parts.arrays
+    rng = np.random.default_rng(11)
+    for k in range(400):
+        if k % 40 == 0:
+            target = rng.uniform(np.radians(-100.0), np.radians(240.0), len(parts.servo_angle))
+            fused.set_targets(target)
+            parts.set_targets(target)
+        q = rng.uniform(parts.stop_lower - 0.02, parts.stop_upper + 0.02)
+        dq = rng.normal(0.0, 2.0, len(q))
+        torque = fused.step(q, dq)
+        # the parts
+        limit = parts.servo_speed * DT
+        parts.servo_angle += np.clip(parts.servo_target - parts.servo_angle, -limit, limit)
+        spool = parts.servo_angle[a.servo_of]
+        tendon_mod._tendon_step_kernel(
+            a.arm, a.guide, a.lever, a.rest_offset, a.guide_spring, a.phi, a.stiffness,
+            a.spool, a.stall_tension, a.spring, a.rest, a.damping, q, dq, spool,
+            parts.tension, parts.theta1, parts.torque,
+        )  # fmt: skip
+        back = np.full(len(parts.servo_angle), np.inf)
+        np.minimum.at(back, a.servo_of, spool)
+        parts.servo_angle = np.minimum(parts.servo_angle, back)
+        expect = tendon_mod.stop_torque(
+            parts.torque, q, dq, parts.stop_lower, parts.stop_upper, parts.stop_inertia, DT
+        )
+        assert torque.tobytes() == expect.tobytes(), k
+        assert fused.tension.tobytes() == parts.tension.tobytes(), k
+        assert fused.theta1.tobytes() == parts.theta1.tobytes(), k
+        assert fused.servo_angle.tobytes() == parts.servo_angle.tobytes(), k

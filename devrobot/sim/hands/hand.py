@@ -74,6 +74,10 @@ class Hand:
                 )  # fmt: skip
         self._bend_cols = [[self.joint_index[j] for j in b.joints] for b in model.bends]
         self._bend_joints = sorted({k for cols in self._bend_cols for k in cols})
+        self._bend_rows = [np.array([self._bend_joints.index(k) for k in cols])
+                           for cols in self._bend_cols]  # fmt: skip
+        self._bend_lo = np.array([b.range_deg[0] for b in model.bends])
+        self._bend_hi = np.array([b.range_deg[1] for b in model.bends])
         self._pad_arrays()
         self.tilt_deg = 0.0
         self.set_tilt(0.0)
@@ -230,6 +234,7 @@ class Hand:
             [[p.margin] * 3 for p in pads]
         )
         self._pad_links = sorted(set(self._pad_link.tolist()))
+        self._pads_of_link = {k: np.flatnonzero(self._pad_link == k) for k in self._pad_links}
 
     def joint_angles(self, names: list[str]) -> np.ndarray:
         """Joint angles (rad) by name."""
@@ -254,21 +259,27 @@ class Hand:
         if not points:
             return forces
         links = np.array([p[0] for p in points])
+        present = set(links.tolist())
+        touched = [k for k in self._pad_links if k in present]
+        if not touched:
+            return forces
         where = np.array([p[1] for p in points])
         normal = np.array([p[2] for p in points])
         c = self.backend.client
-        for link in set(links.tolist()) & set(self._pad_links):
+        moving = [k for k in touched if k >= 0]  # link frames in one call
+        frames = dict(zip(moving, c.getLinkStates(self.body, moving))) if moving else {}
+        for link in touched:
             if link < 0:
                 pos, orn = c.getBasePositionAndOrientation(self.body)
             else:
-                state = c.getLinkState(self.body, link)
-                pos, orn = state[4], state[5]
+                pos, orn = frames[link][4], frames[link][5]
             rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
             mine = links == link
             local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
-            for k in np.flatnonzero(self._pad_link == link):
+            pressing = normal[mine]
+            for k in self._pads_of_link[link]:
                 inside = (np.abs(local - self._pad_centre[k]) <= self._pad_half[k]).all(axis=1)
-                forces[k] += normal[mine][inside].sum()
+                forces[k] += pressing[inside].sum()
         return forces
 
     def pressure_counts(self, forces: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
@@ -282,19 +293,12 @@ class Hand:
 
     def bend_deg(self, rng: np.random.Generator | None) -> np.ndarray:
         """Bend sensor readings (deg), one per `model.bends`."""
-        c = self.backend.client
-        angle = {
-            k: s[0]
-            for k, s in zip(self._bend_joints, c.getJointStates(self.body, self._bend_joints))
-        }
-        out = np.array(
-            [math.degrees(np.mean([angle[k] for k in cols])) for cols in self._bend_cols]
-        )
+        states = self.backend.client.getJointStates(self.body, self._bend_joints)
+        angle = np.array([s[0] for s in states])
+        out = np.array([math.degrees(np.mean(angle[cols])) for cols in self._bend_rows])
         if rng is not None:
             out = out + rng.normal(0.0, self.model.noise.bend_deg, out.shape)
-        lo = np.array([b.range_deg[0] for b in self.model.bends])
-        hi = np.array([b.range_deg[1] for b in self.model.bends])
-        return np.clip(out, lo, hi)
+        return np.clip(out, self._bend_lo, self._bend_hi)
 
     def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """World position (m) and 3x3 rotation of the palm frame."""

@@ -281,6 +281,39 @@ if HAVE_NUMBA:
                 total += arm[t, j] * tension[t]
             torque[j] = total - spring[j] * (q[j] - rest[j]) - damping[j] * dq[j]
 
+    @njit(cache=True, nogil=True)
+    def _drive_step_kernel(
+        tj, guide, tendon_par, servo_of, joint_par, speed_limit, q, dq, servo_angle,
+        servo_target, tension, theta1, torque, dt,
+    ):  # fmt: skip
+        """`TendonDrive.step` in one call, in place, the same operations in the same order:
+        servo motion, `_tendon_step_kernel`, back-drive, `stop_torque`. tj = (arm, lever,
+        rest_offset, guide_spring, phi) (5, t, j); tendon_par = (stiffness, spool, stall)
+        (3, t); joint_par = (spring, rest, damping, stop lower, upper, inertia) (6, j)."""
+        n_s = servo_angle.shape[0]
+        for s in range(n_s):  # np.clip(target - angle, -limit, limit)
+            step = min(max(servo_target[s] - servo_angle[s], -speed_limit[s]), speed_limit[s])
+            servo_angle[s] += step
+        n_t = servo_of.shape[0]
+        spool = np.empty(n_t)
+        for t in range(n_t):
+            spool[t] = servo_angle[servo_of[t]]
+        _tendon_step_kernel(
+            tj[0], guide, tj[1], tj[2], tj[3], tj[4], tendon_par[0], tendon_par[1],
+            tendon_par[2], joint_par[0], joint_par[1], joint_par[2], q, dq, spool, tension,
+            theta1, torque,
+        )  # fmt: skip
+        back = np.full(n_s, np.inf)
+        for t in range(n_t):  # np.minimum.at(back, servo_of, spool)
+            back[servo_of[t]] = min(back[servo_of[t]], spool[t])
+        for s in range(n_s):
+            servo_angle[s] = min(servo_angle[s], back[s])
+        for j in range(torque.shape[0]):  # stop_torque
+            free = q[j] + dq[j] * dt
+            low = min(0.0, joint_par[5, j] * (joint_par[3, j] - free) / (dt * dt))
+            high = max(0.0, joint_par[5, j] * (joint_par[4, j] - free) / (dt * dt))
+            torque[j] = min(max(torque[j], low), high)
+
 
 def stop_torque(
     torque: np.ndarray,
@@ -332,6 +365,13 @@ class TendonDrive:
         self.theta1 = np.zeros((n_t, n_j))
         self.torque = np.zeros(n_j)
         self._spool = np.zeros(n_t)
+        self._speed_limit = self.servo_speed * physics_dt  # rad per physics step
+        a = self.arrays  # packed for the compiled step (fewer arguments to dispatch)
+        self._tj = np.stack([a.arm, a.lever, a.rest_offset, a.guide_spring, a.phi])
+        self._tendon_par = np.stack([a.stiffness, a.spool, a.stall_tension])
+        self._joint_par = np.stack(
+            [a.spring, a.rest, a.damping, self.stop_lower, self.stop_upper, self.stop_inertia]
+        )
 
     def set_targets(self, target_rad: np.ndarray) -> None:
         """Servo target angles (rad, one per tendon servo), clipped to their ranges."""
@@ -345,21 +385,23 @@ class TendonDrive:
         self.theta1[:] = 0.0
 
     def step(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Advance the servos by one physics step and return the joint torques (N m)."""
-        a = self.arrays
-        limit = self.servo_speed * self.physics_dt
-        self.servo_angle += np.clip(self.servo_target - self.servo_angle, -limit, limit)
-        spool = self.servo_angle[a.servo_of]
-        if HAVE_NUMBA:
-            _tendon_step_kernel(
-                a.arm, a.guide, a.lever, a.rest_offset, a.guide_spring, a.phi, a.stiffness,
-                a.spool, a.stall_tension, a.spring, a.rest, a.damping, q, dq, spool,
-                self.tension, self.theta1, self.torque,
+        """Advance the servos by one physics step and return the joint torques (N m): joint
+        angles q (rad) and speeds dq (rad/s), float64 arrays in `arrays.joints` order."""
+        if HAVE_NUMBA:  # all of it in one compiled call (same numbers as the steps below)
+            _drive_step_kernel(
+                self._tj, self.arrays.guide, self._tendon_par, self.arrays.servo_of,
+                self._joint_par, self._speed_limit, q, dq, self.servo_angle, self.servo_target,
+                self.tension, self.theta1, self.torque, self.physics_dt,
             )  # fmt: skip
-        else:
-            self.torque, self.tension, self.theta1, spool = tendon_step_numpy(
-                a, q, dq, spool, self.tension, self.theta1
-            )
+            return self.torque
+        a = self.arrays
+        self.servo_angle += np.clip(
+            self.servo_target - self.servo_angle, -self._speed_limit, self._speed_limit
+        )
+        spool = self.servo_angle[a.servo_of]
+        self.torque, self.tension, self.theta1, spool = tendon_step_numpy(
+            a, q, dq, spool, self.tension, self.theta1
+        )
         # a back-driven servo ends where the tendon left it (several tendons per servo: lowest)
         back = np.full(len(self.servo_angle), np.inf)
         np.minimum.at(back, a.servo_of, spool)
