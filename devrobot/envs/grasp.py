@@ -60,7 +60,7 @@ from gymnasium import spaces
 
 from devrobot.config import PhysicsConfig
 from devrobot.sim.backend import Camera
-from devrobot.sim.grasp_scene import GraspScene, HandReading
+from devrobot.sim.grasp_scene import MOUNT_XYZ, GraspScene, HandReading
 from devrobot.sim.hands.model import HandModel
 from devrobot.sim.objects import object_spec
 
@@ -78,8 +78,8 @@ clipped servos are named in `info["servos_clipped"]`."""
 EXTEND, HOLD, CONTRACT = -1, 0, 1
 """The three values of one finger's command with `action="fingers"`."""
 
-RENDER_CAMERA = Camera(target=(0.09, 0.0, 0.12), distance=0.33, yaw=60.0, pitch=-35.0,
-                       width=320, height=240)  # fmt: skip
+RENDER_CAMERA = Camera(target=(0.09, 0.0, MOUNT_XYZ[2] + 0.02), distance=0.33, yaw=60.0,
+                       pitch=-35.0, width=320, height=240)  # fmt: skip
 """Offscreen camera above the hand, looking at the palm from the little finger's side."""
 
 ACTION_KINDS = ("servos", "fingers")
