@@ -77,8 +77,11 @@ def main(argv: list[str] | None = None) -> int:
         base = max(base_runs, key=lambda r: r["rtf"]) | {"profile": base_runs[-1]["profile"]}
         same = {r["tendon"]["readings_sha256"] for r in ours_runs + base_runs}
         result = dict(ours)
+        commit = subprocess.run(["git", "-C", str(args.base), "rev-parse", "HEAD"],
+                                capture_output=True, text=True).stdout.strip()  # fmt: skip
         result["before_after"] = {
             "base": str(args.base),
+            "base_commit": commit or None,
             "rounds": args.rounds,
             "base_rtf": base["rtf"],
             "base_rtf_cpu": base["rtf_cpu"],
