@@ -312,8 +312,18 @@ class GraspScene:
         c = self.backend.client
         pos, orn = c.getBasePositionAndOrientation(self.object.body)
         palm = c.getLinkState(self.hand.body, self.hand.link_index[self.model.palm_link])
-        inv_pos, inv_orn = c.invertTransform(palm[4], palm[5])
-        xyz, quaternion = c.multiplyTransforms(inv_pos, inv_orn, pos, orn)
+        # in double precision: PyBullet's invertTransform / multiplyTransforms work in float32
+        rot = np.asarray(c.getMatrixFromQuaternion(palm[5])).reshape(3, 3)
+        xyz = rot.T @ (np.asarray(pos) - np.asarray(palm[4]))
+        px, py, pz, pw = palm[5]
+        ax, ay, az, aw = -px, -py, -pz, pw  # the palm's inverse rotation (unit quaternion)
+        bx, by, bz, bw = orn
+        quaternion = (
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        )  # Hamilton product, (x, y, z, w) as PyBullet writes them
         return np.concatenate([xyz, quaternion])
 
     def _object_state(self) -> dict | None:
