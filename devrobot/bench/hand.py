@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from devrobot.bench.sim import _jsonable, _Timers, machine_info, pinned_to_cpu
+from devrobot.bench.sim import _jsonable, _Timers, machine_info, pinned_to_cpu, with_sizes
 
 TARGET_RTF = 20.0
 FINGERS = ("thumb", "index", "middle", "ring", "little")
@@ -159,12 +159,7 @@ def run_hand_bench(
 ) -> dict:
     """Measure the tendon hand's real-time factor and its peer's on one core (see the module
     doc); a JSON-ready dict. Sizes: FULL (20 s simulated, best of 3) or QUICK (4 s, 1 run)."""
-    sizes = dict(QUICK if quick else FULL)
-    for key, value in (("sim_seconds", sim_seconds), ("repeats", repeats)):
-        if value is not None:
-            if value <= 0:
-                raise ValueError(f"{key} must be > 0, got {value}")
-            sizes[key] = value
+    sizes = with_sizes(QUICK if quick else FULL, sim_seconds=sim_seconds, repeats=repeats)
     started = time.perf_counter()
     with pinned_to_cpu(cpu) as pin:
         load = os.getloadavg() if hasattr(os, "getloadavg") else None

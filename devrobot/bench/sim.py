@@ -110,6 +110,17 @@ def _thread_ids() -> list[int]:
         return [0]
 
 
+def with_sizes(sizes: dict, **overrides: float | None) -> dict:
+    """`sizes` with every override that is not None; each must be > 0 (ValueError naming it)."""
+    out = dict(sizes)
+    for key, value in overrides.items():
+        if value is not None:
+            if value <= 0:
+                raise ValueError(f"{key} must be > 0, got {value}")
+            out[key] = value
+    return out
+
+
 @contextmanager
 def pinned_to_cpu(cpu: int | None = 0) -> Iterator[dict]:
     """Pin every thread of this process to `cpu` (threads started later inherit it), restore
@@ -579,13 +590,8 @@ def run_sim_bench(
     runs (all runs are reported). `cpu`: the core to pin to (None: do
     not pin). The process's affinity is restored afterwards.
     """
-    sizes = dict(QUICK if quick else FULL)
-    for key, value in (("sim_seconds", sim_seconds), ("samples", samples),
-                       ("skin_reads", skin_reads), ("repeats", repeats)):  # fmt: skip
-        if value is not None:
-            if value <= 0:
-                raise ValueError(f"{key} must be > 0, got {value}")
-            sizes[key] = value
+    sizes = with_sizes(QUICK if quick else FULL, sim_seconds=sim_seconds, samples=samples,
+                       skin_reads=skin_reads, repeats=repeats)  # fmt: skip
     started = time.perf_counter()
     with pinned_to_cpu(cpu) as pin:
         n = int(sizes["repeats"])
