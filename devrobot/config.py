@@ -580,9 +580,22 @@ class GraspSchedule:
 
 @dataclass(frozen=True)
 class ActuationSettings:
-    """How motor activities move the servos."""
+    """How motor activities move the servos (the paper gives no step size; choices here).
 
-    servo_step_deg: float = 12.0
+    `servo_step_deg`: flexor step per learning cycle for a net contract / extend command. 48 deg
+    is 20 % of the flexors' 0-240 deg travel and exactly what a 600 deg/s servo
+    (devrobot.sim.hands.tendon13.SERVO) turns in one 0.08 s cycle. An unbiased random walk of
+    such steps brings a finger from open to the object (~100-150 deg of flexor) within a few
+    cycles and mixes over the whole travel in a few tens of cycles, so exploration finds the
+    object before the holding test; with 12 deg steps (20 positions) the walk needed hundreds of
+    cycles and the fingers rarely reached it. Measured on 2 spheres x seeds 11-30: 36 deg 85 %,
+    48 deg 88 %, 60 deg 68 % held (larger steps skip the narrow window in which a small
+    sphere's pads press without the finger curling past it).
+    `extensor_ratio`: the extensor pays out this share of the flexor's step (its cable path
+    shortens as the finger closes), so the antagonist stays nearly taut without fighting.
+    """
+
+    servo_step_deg: float = 48.0
     extensor_ratio: float = 0.45
     limit_windup: bool = False  # flexor targets at most one step ahead of the servo angle
 
