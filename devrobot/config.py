@@ -582,15 +582,18 @@ class GraspSchedule:
 class ActuationSettings:
     """How motor activities move the servos (the paper gives no step size; choices here).
 
-    `servo_step_deg`: flexor step per learning cycle for a net contract / extend command. 48 deg
-    is 20 % of the flexors' 0-240 deg travel and exactly what a 600 deg/s servo
-    (devrobot.sim.hands.tendon13.SERVO) turns in one 0.08 s cycle. An unbiased random walk of
-    such steps brings a finger from open to the object (~100-150 deg of flexor) within a few
-    cycles and mixes over the whole travel in a few tens of cycles, so exploration finds the
-    object before the holding test; with 12 deg steps (20 positions) the walk needed hundreds of
-    cycles and the fingers rarely reached it. Measured on 2 spheres x seeds 11-30: 36 deg 85 %,
-    48 deg 88 %, 60 deg 68 % held (larger steps skip the narrow window in which a small
-    sphere's pads press without the finger curling past it).
+    `servo_step_deg`: change of a finger's flexor target per learning cycle for a net contract /
+    extend command. 48 deg is 20 % of the flexors' 0-240 deg travel. The servo follows its
+    target at 300 deg/s (devrobot.sim.hands.tendon13.SERVO: 24 deg per 0.08 s cycle), so a step
+    completes over two cycles and consecutive steps pile up in the target. An unbiased random
+    walk of such steps takes a finger from open to the object (~100-150 deg of flexor) within a
+    few cycles and mixes over the whole travel in a few tens of cycles, so exploration finds
+    the object long before the holding test; with 12 deg steps (20 positions) it needed hundreds
+    of cycles and the fingers rarely reached it. Measured with learning on (tuning objects only):
+    sphere-60 + sphere-50 x seeds 1-30 held 82 % (36 deg), 92 % (48 deg), 87 % (60 deg);
+    larger steps skip the narrow window in which a small sphere's pads press without the finger
+    curling past it. A faster servo does not help: at 600 deg/s the fingers strike hard enough to
+    flick the light sphere-60 (34 g) off the palm in 5 of 30 seeds (300 deg/s: none), 80 % held.
     `extensor_ratio`: the extensor pays out this share of the flexor's step (its cable path
     shortens as the finger closes), so the antagonist stays nearly taut without fighting.
     """

@@ -69,9 +69,7 @@ EXTENSOR_ARMS = (-0.005, -0.004, -0.003)
 TENDON_STIFFNESS = 400.0  # N/m: the elastic (nylon in spring-steel guide) tendons
 DAMPING_SHARE = 0.2  # joint damping = this share of the b dt / I < 1 stability bound at 300 Hz
 DESIGN_DT = 1.0 / 300.0  # physics step the damping is sized for (s)
-# 600 deg/s: a hobby servo's 0.1 s per 60 deg; one 0.08 s learning cycle turns 48 deg (20 % of
-# the travel, devrobot.config.ActuationSettings.servo_step_deg)
-SERVO = dict(range_deg=(0.0, 240.0), speed_deg_s=600.0, stall_torque=0.15, spool_radius=0.015)
+SERVO = dict(range_deg=(0.0, 240.0), speed_deg_s=300.0, stall_torque=0.15, spool_radius=0.015)
 # an extensor pays out cable as the finger closes (its path shortens): its spool turns negative
 EXTENSOR_SERVO = dict(SERVO, range_deg=(-100.0, 40.0))
 EXTENSOR_OPEN_DEG = 5.0  # extensors just taut in the open pose
