@@ -1,4 +1,12 @@
-"""The learning run's schedule, its sensor field, and one short run on the real hand."""
+"""The learning run's schedule, its sensor field, and one short run on the real hand.
+
+The real-hand runs (seed 004, Fig. 4 / Fig. 8): the hand-designed network with the default
+actuation on one object and seed, learning on and off. With learning the random share starts at
+~theta2, the fingers find the object, the hold survives the tilted test, the random share falls
+below 10 % before removal and rises again once the object is gone, and the fingers re-open.
+Without learning the same exploration keeps ~theta2 of the motor neurons firing randomly and
+none fires by itself. (The table over objects x seeds: experiments/grasp_tuning.py.)
+"""
 
 from __future__ import annotations
 
@@ -6,8 +14,10 @@ import numpy as np
 import pytest
 
 from devrobot.config import ConfigError, GraspSchedule
+from devrobot.control.genome import default_spec
 from devrobot.control.grasp_learning import sensor_field
 from devrobot.control.ligand import SENSOR_NAMES
+from devrobot.pipeline.grasp import Trial, start_trial, trial_metrics
 from devrobot.sim.hands.builder import hand_model
 
 
@@ -50,3 +60,68 @@ def test_sensor_field_puts_each_reading_where_the_network_expects_it():
     backs = [pressure[k] / 1023 for k, n in enumerate(names) if n.startswith("back_")]
     assert at["back_mean"] == pytest.approx(np.mean(backs))
     assert field.shape == (16,) and field.min() >= 0 and field.max() <= 1
+
+
+# --- one short run on the real hand ----------------------------------------------------------
+OBJECT, SEED = "cylinder-50", 2
+SHORT = GraspSchedule(cycles=190, snapshot_cycles=())  # the test at 110, removal at 160
+
+
+def real_run(learning: bool) -> dict:
+    trial = Trial(OBJECT, SEED, schedule=SHORT, learning=learning)
+    run, scene = start_trial(trial)
+    try:
+        weights_start = run.network.weights_hidden_motor
+        while not run.done:
+            run.cycle(scene)
+        flexors = [f.flexors[0] for f in scene.model.fingers]
+        targets = scene.hand.servo_targets_deg()
+        return {
+            "run": run,
+            "metrics": trial_metrics(trial, run),
+            "weights_start": weights_start,
+            "flexor_end": [targets[name] for name in flexors],
+            "flexor_open": [scene.model.open_servo_deg.get(name, 0.0) for name in flexors],
+        }
+    finally:
+        scene.close()
+
+
+def firing(run, start: int, stop: int) -> tuple[float, float]:
+    """Mean shares of motor neurons firing randomly / by themselves over cycles [start, stop)."""
+    part = run.records[start:stop]
+    n = part[0].n_motor
+    return (float(np.mean([r.fired_random / n for r in part])),
+            float(np.mean([r.fired_self / n for r in part])))  # fmt: skip
+
+
+@pytest.mark.physics
+def test_real_hand_learns_to_hold_through_the_tilt_and_reopens():
+    out = real_run(learning=True)
+    run, s, theta2 = out["run"], SHORT, default_spec().theta2
+    random_start, self_start = firing(run, s.place_cycle, s.place_cycle + 10)
+    assert abs(random_start - theta2) < 0.12 and self_start < 0.05, (random_start, self_start)
+    # exploration finds the object: 3+ fingers on it before the test, still on it at its end
+    assert max(r.fingers for r in run.records[s.place_cycle : s.tilt_cycle]) >= 3
+    assert run.records[s.hold_end - 1].fingers >= s.min_fingers
+    assert run.hold_success and run.hold_force > 0.5, (run.hold_success, run.hold_force)
+    # Fig. 8: random firing below 10 % before removal, the learned neurons fire by themselves
+    random_before, self_before = firing(run, s.remove_cycle - 10, s.remove_cycle)
+    assert random_before < 0.10 and self_before > 0.8, (random_before, self_before)
+    assert out["metrics"]["firing.random_share_before_removal"] == pytest.approx(random_before)
+    # the object is taken away: exploration restarts, nothing fires by itself, the hand opens
+    random_after, self_after = firing(run, s.remove_cycle + 10, s.cycles)
+    assert abs(random_after - theta2) < 0.12 and self_after == 0.0, (random_after, self_after)
+    assert all(c <= 0 for r in run.records[s.remove_cycle :] for c in r.commands)
+    np.testing.assert_allclose(out["flexor_end"], out["flexor_open"])
+
+
+@pytest.mark.physics
+def test_real_hand_without_learning_keeps_exploring():
+    out = real_run(learning=False)
+    run, s, theta2 = out["run"], SHORT, default_spec().theta2
+    random_before, _ = firing(run, s.remove_cycle - 10, s.remove_cycle)
+    assert abs(random_before - theta2) < 0.12, random_before
+    assert all(r.fired_self == 0 for r in run.records)
+    np.testing.assert_array_equal(run.network.weights_hidden_motor, out["weights_start"])
+    assert not run.hold_success  # this seed's random walk alone lets the object go
