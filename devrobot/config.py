@@ -590,12 +590,16 @@ class ActuationSettings:
     few cycles and mixes over the whole travel in a few tens of cycles, so exploration finds
     the object long before the holding test; with 12 deg steps (20 positions) it needed hundreds
     of cycles and the fingers rarely reached it. Measured with learning on (tuning objects only):
-    sphere-60 + sphere-50 x seeds 1-30 held 82 % (36 deg), 92 % (48 deg), 87 % (60 deg);
-    larger steps skip the narrow window in which a small sphere's pads press without the finger
-    curling past it. A faster servo does not help: at 600 deg/s the fingers strike hard enough to
-    flick the light sphere-60 (34 g) off the palm in 5 of 30 seeds (300 deg/s: none), 80 % held.
+    sphere-60 + sphere-50 x seeds 1-30 held 85 % (36 deg), 92 % (48 deg), 90 % (60 deg), the
+    5 objects x seeds 1-10 94 % (12 deg, seeds 1-4: 25 %); larger steps skip the window in which
+    a small sphere's pads press without the finger curling past it. A faster servo does not
+    help: at 600 deg/s the fingers strike hard enough to flick the light sphere-60 (34 g) off
+    the palm in 6 of 30 seeds (300 deg/s: none), 70 % held.
     `extensor_ratio`: the extensor pays out this share of the flexor's step (its cable path
     shortens as the finger closes), so the antagonist stays nearly taut without fighting.
+    `limit_windup` (5 objects x seeds 1-10): held 92 % with learning, 14 % without (off, the
+    default: 94 % and 26 %); a stalled finger then opens at its first extend command, so the
+    random walk alone encloses the object less often.
     """
 
     servo_step_deg: float = 48.0

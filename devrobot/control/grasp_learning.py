@@ -12,7 +12,9 @@ The network sees 16 inputs (devrobot.control.genome.SENSOR_NAMES): the 15 FSR re
 hand folded as palm, 5 tips, 4 mid-finger, the mean of the 5 back-of-hand pads, each as a
 share of its full range (count / 1023), and 5 bend angles / 90 deg. Its 10 motor activities
 move each finger's flexor servo by +-`servo_step_deg` per cycle and the extensor by
--`extensor_ratio` times that (the antagonist pays out as the flexor winds).
+-`extensor_ratio` times that (the antagonist pays out as the flexor winds). The default step,
+48 deg (20 % of the flexor's travel; devrobot.config.ActuationSettings says why), lets the
+random walk of exploration reach the object within a few cycles.
 """
 
 from __future__ import annotations

@@ -60,6 +60,19 @@ Other readings of the paper are reachable by evolution: e.g. motor neurons that 
 explore ligand (no random firing without an object), hidden rows 5-7 (palm, bend, back)
 connected to motor neurons, activities silenced by the explore ligand.
 
+On the tendon hand (devrobot.control.grasp_learning with the default ActuationSettings: 48 deg
+flexor steps; experiments/grasp_tuning.py, 5 objects x seeds 1-10) the same spec holds 94 % of
+the objects through the tilted test with learning (26 % with learning off), random share 0.49
+at the start, 0.09 before removal and 0.49 after. Cylinders and boxes meet target 1 on their
+own (0.01-0.03: all five fingers press the object with their pads and learn); on the spheres
+it stays at 0.15-0.23: a ball pushed against the hypothenar ridge is out of reach of the thumb
+and index pads, so those fingers' 28 motor neurons are never rewarded and keep exploring
+(28/64 x theta2 = 0.22). The paper's "reward or punish the active motor neurons" is read per
+finger (a motor neuron binds one finger's ligand) because the literal reading fails on the
+hand: with one ligand for all fingers every finger's neurons are rewarded at the first touch of
+any finger, every finger freezes where it happens to be, and only 28 % of the objects are held
+(random share 0.03). Motor neurons that also read the palm row held 90 % (no gain).
+
 State for checkpoints: `state()` / `load_state()` (plain JSON; RNG via devrobot.rng).
 """
 
