@@ -15,7 +15,8 @@ Actions, chosen by `action=`:
               +`finger_step_deg` and its extensor targets by -`extensor_ratio` x that (the
               extensor pays out the cable the closing finger's dorsal path gives up); extend
               does the opposite; targets stay in the servo ranges. This is the actuation of
-              `devrobot.control.grasp_learning` (12 deg, 0.45). With `limit_windup=True` a
+              `devrobot.control.grasp_learning` (defaults: `devrobot.config.ActuationSettings`).
+              With `limit_windup=True` a
               flexor target also stays at most one step ahead of the servo's measured angle
               (contract: min(target + step, angle + step)) and the extensors move by
               -`extensor_ratio` x the flexor's actual travel, so a finger stalled on an object
@@ -58,7 +59,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from devrobot.config import PhysicsConfig
+from devrobot.config import ActuationSettings, PhysicsConfig
 from devrobot.sim.backend import Camera
 from devrobot.sim.grasp_scene import MOUNT_XYZ, GraspScene, HandReading
 from devrobot.sim.hands.model import HandModel
@@ -115,9 +116,9 @@ class GraspEnv(gymnasium.Env):
         objects: str | Sequence[str] = "sphere-60",
         offset_range_m: float = 0.005,
         action: str = "servos",
-        finger_step_deg: float = 12.0,
-        extensor_ratio: float = 0.45,
-        limit_windup: bool = False,
+        finger_step_deg: float = ActuationSettings().servo_step_deg,
+        extensor_ratio: float = ActuationSettings().extensor_ratio,
+        limit_windup: bool = ActuationSettings().limit_windup,
         control_dt: float = 0.08,
         settle_steps: int = 5,
         episode_steps: int = 300,

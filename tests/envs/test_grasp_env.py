@@ -259,7 +259,8 @@ def test_finger_commands_close_hold_and_reopen(finger_env):
 
 @pytest.mark.parametrize("limit_windup", [False, True])
 def test_limit_windup_keeps_a_stalled_finger_ready_to_open(limit_windup):
-    env = GraspEnv(action="fingers", limit_windup=limit_windup)
+    # small steps, so that an unlimited target winds up many steps beyond the stalled servo
+    env = GraspEnv(action="fingers", limit_windup=limit_windup, finger_step_deg=12.0)
     try:
         env.reset(seed=2)
         names, step = env.servo_names, env.finger_step_deg
