@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -85,7 +85,6 @@ class ContactTruth:
     hand_links: np.ndarray
     other_bodies: np.ndarray
     forces: np.ndarray
-    extra: dict = field(default_factory=dict)
 
 
 def build_scene(
