@@ -15,7 +15,7 @@ With `learning=False` the network never changes its weights (learning rate 0): t
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from multiprocessing import get_context
 
 import numpy as np
@@ -84,27 +84,24 @@ def trial_metrics(trial: Trial, run: GraspLearningRun) -> dict:
     random_share = np.array([r.fired_random / max(r.n_motor, 1) for r in run.records])
     self_share = np.array([r.fired_self / max(r.n_motor, 1) for r in run.records])
 
-    def window(start: int, stop: int) -> float:
-        part = random_share[max(start, 0) : max(stop, 0)]
+    def window(share: np.ndarray, start: int, stop: int) -> float:
+        part = share[max(start, 0) : max(stop, 0)]
         return float(part.mean()) if len(part) else float("nan")
 
-    removal = s.remove_cycle if s.remove_cycle < s.cycles else s.cycles
+    removal = min(s.remove_cycle, s.cycles)
+    before = (removal - SHARE_WINDOW, removal)
     out = {
         "object": trial.object_name,
         "seed": trial.seed,
         "success": float(bool(run.hold_success)),
         "hold_force": float(run.hold_force or 0.0),
-        "firing.random_share_start": window(s.place_cycle, s.place_cycle + SHARE_WINDOW),
-        "firing.random_share_before_removal": window(removal - SHARE_WINDOW, removal),
-        "firing.random_share_after_removal": window(
-            removal + SHARE_WINDOW, removal + 3 * SHARE_WINDOW
-        ),
-        "firing.self_share_before_removal": float(
-            self_share[max(removal - SHARE_WINDOW, 0) : removal].mean()
-        )
-        if removal > 0
-        else float("nan"),
-    }
+        "firing.random_share_start": window(random_share, s.place_cycle,
+                                            s.place_cycle + SHARE_WINDOW),
+        "firing.random_share_before_removal": window(random_share, *before),
+        "firing.random_share_after_removal": window(random_share, removal + SHARE_WINDOW,
+                                                    removal + 3 * SHARE_WINDOW),
+        "firing.self_share_before_removal": window(self_share, *before),
+    }  # fmt: skip
     if trial.keep_records:
         out["records"] = [r.to_dict() for r in run.records]
     if trial.keep_weights:
@@ -125,7 +122,3 @@ def map_trials(trials: list[Trial], workers: int = 1) -> list[dict]:
         return [run_trial(t) for t in trials]
     with ProcessPoolExecutor(min(workers, len(trials)), mp_context=get_context("spawn")) as pool:
         return list(pool.map(_run, trials, chunksize=1))
-
-
-def trial_to_dict(trial: Trial) -> dict:
-    return asdict(trial)
