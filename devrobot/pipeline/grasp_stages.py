@@ -106,7 +106,9 @@ def learn_stage(
     from devrobot.grasp_session import GraspSession
     from devrobot.io.atomic import atomic_write_json
     from devrobot.pipeline.grasp import trial_metrics
+    from devrobot.sim.objects import object_spec
 
+    object_spec(object_name)  # an unknown object is an error before anything is written
     out = Path(out)
     trial, build = learning_driver(config, object_name, seed, spec, learning)
     trial = replace(trial, keep_records=True, keep_weights=True)
@@ -124,10 +126,42 @@ def learn_stage(
     metrics = trial_metrics(trial, session.driver)
     metrics["spec"] = trial.spec
     atomic_write_json(out / "learning.json", metrics)
-    return (
-        f"{summary.line()}; learning: held {bool(metrics['success'])} "
-        f"(hold force {metrics['hold_force']:.2f} N), random firing "
-        f"{metrics['firing.random_share_start']:.0%} -> "
-        f"{metrics['firing.random_share_before_removal']:.0%} -> "
-        f"{metrics['firing.random_share_after_removal']:.0%} -> {out / 'learning.json'}"
+    figures = write_run_figures(metrics, config.schedule, out / "figures")
+
+    def share(key: str) -> str:
+        value = metrics[key]
+        return "n/a" if value != value else f"{value:.0%}"  # nan: no such window in the run
+
+    held = (
+        f"held {bool(metrics['success'])} (hold force {metrics['hold_force']:.2f} N)"
+        if config.schedule.tilt_cycle
+        else "no holding test in this run"
     )
+    return (
+        f"{summary.line()}; learning: {held}, random firing "
+        f"{share('firing.random_share_start')} -> {share('firing.random_share_before_removal')}"
+        f" -> {share('firing.random_share_after_removal')} -> {out / 'learning.json'}, "
+        f"{len(figures)} figures in {out / 'figures'}"
+    )
+
+
+def write_run_figures(result: dict, schedule, figures: Path) -> list[Path]:
+    """Fig. 8 (neurons firing randomly / by themselves per cycle) and Fig. 10 (weights at the
+    snapshot cycles) of one learning run's `learning.json` dict."""
+    import numpy as np
+
+    from devrobot.viz import save_figure
+    from devrobot.viz.grasp_plots import (
+        firing_counts,
+        plot_firing_per_cycle,
+        plot_weight_snapshots,
+    )  # fmt: skip
+
+    figures.mkdir(parents=True, exist_ok=True)
+    label = f"{result['object']}, seed {result['seed']}"
+    written = [save_figure(plot_firing_per_cycle([(label, *firing_counts([result]))], schedule),
+                           figures / "firing_per_cycle.png")]  # fmt: skip
+    snapshots = {int(k): np.asarray(v) for k, v in result.get("weights_hidden_motor", {}).items()}
+    if snapshots:
+        written.append(save_figure(plot_weight_snapshots(snapshots), figures / "weights.png"))
+    return written
