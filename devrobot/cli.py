@@ -1,5 +1,5 @@
-"""The `devrobot` command: babble, report, demo, dataset, train, evaluate, experiment, bench
-(`EXAMPLES` lists one line of each; `devrobot --help` prints them).
+"""The `devrobot` command: babble, report, demo, dataset, train, evaluate, experiment, grasp,
+bench (`EXAMPLES` lists one line of each; `devrobot --help` prints them).
 
 Every long command shows progress on stderr (`--no-progress` silences it) and ends with a
 one-line summary of what it wrote on stdout. Errors are one line on stderr, exit code 2; an
@@ -37,13 +37,17 @@ EXAMPLES = """\
   devrobot train som|mrfsom|bal|filter ...   # one self-touch model from a dataset
   devrobot evaluate selftouch DATASET --models DIR --out DIR
   devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
+  devrobot grasp learn --object sphere-60 --seed 1 --out runs/grasp1   # the tendon hand learns
+  devrobot grasp evolve --generations 30 --population 24 --out runs/evo1
+  devrobot experiment run experiments/grasp_ligand.toml  # grasp learning, evolution, report
   devrobot bench sim|parse|som|hand [--json] [--quick]"""
 
 DESCRIPTION = (
     "Developmental robotics in PyBullet: an iCub-like torso with per-chip skin babbles and "
     "touches itself, its ports are recorded as yarpdatadumper dumps, the dumps become a "
     "dataset, and the self-touch models of the offline pipeline (SOM, MRF-SOM, BAL, touch "
-    "filter) are trained and evaluated on it."
+    "filter) are trained and evaluated on it; a tendon-driven hand learns to grasp with a "
+    "ligand-receptor network whose specification is evolved."
 )
 
 _OVERRIDES = {  # command-line option -> SessionConfig field (dotted for nested configs)
