@@ -5,7 +5,8 @@ Stages, each a list of independent trials (`devrobot.pipeline.grasp.Trial`) cach
 trial, so a killed run resumes where it stopped:
 
     before      hand-designed specification, learning off (exploration alone), objects x seeds
-    after       the same with learning on (Fig. 4 / Fig. 8 runs)
+    after       the same with learning on (Fig. 4 / Fig. 8 runs); both also on heldout_objects
+                x heldout_seeds (`*_heldout`): the actuation was tuned on objects x seeds
     evolution   CMA-ES over specifications; fitness = grasp success and hold force on
                 fitness_objects x fitness_seeds only (devrobot.control.evolution)
     evolved     the best specification on objects x seeds (beside "after"), on the fitness's
@@ -48,7 +49,8 @@ FULL_FORCE = 2.0  # N of summed finger-pad force that counts as a firm hold
 
 RESULT_KEYS = (
     "success.before_learning", "success.after_learning", "success.evolved",
-    "success.evolved_training", "success.evolved_heldout", "hold_force.after_learning",
+    "success.evolved_training", "success.evolved_heldout", "success.before_learning_heldout",
+    "success.after_learning_heldout", "hold_force.after_learning",
     "hold_force.evolved", "firing.random_share_start", "firing.random_share_before_removal",
     "firing.random_share_after_removal", "evolution.best_fitness_first",
     "evolution.best_fitness_last", "evolution.wall_s",
@@ -180,6 +182,15 @@ def run_grasp_experiment(
     after = run_stage(out, "after", _trials(config, None, config.objects, config.seeds, s,
                                             weights=True), w, progress)  # fmt: skip
 
+    # the hand-designed specification on the held-out objects and seeds too: its actuation
+    # settings were chosen on `objects` x `seeds`, so this is its test
+    before_heldout = run_stage(out, "before_heldout", _trials(
+        config, None, config.heldout_objects, config.heldout_seeds, s, learning=False), w,
+        progress, slim=True)  # fmt: skip
+    after_heldout = run_stage(out, "after_heldout", _trials(
+        config, None, config.heldout_objects, config.heldout_seeds, s), w, progress,
+        slim=True)  # fmt: skip
+
     evo_dir = out / "evolution"
     evolution = run_evolution(config, evo_dir, progress)
     evo_wall = sum(g.wall_s for g in evolution.generations)
@@ -213,6 +224,8 @@ def run_grasp_experiment(
         "success.evolved": _metric(evolved, "success"),
         "success.evolved_training": _metric(training, "success"),
         "success.evolved_heldout": _metric(heldout, "success"),
+        "success.before_learning_heldout": _metric(before_heldout, "success"),
+        "success.after_learning_heldout": _metric(after_heldout, "success"),
         "hold_force.before_learning": _metric(before, "hold_force"),
         "hold_force.after_learning": _metric(after, "hold_force"),
         "hold_force.evolved": _metric(evolved, "hold_force"),
@@ -233,7 +246,8 @@ def run_grasp_experiment(
     per_object = {
         stage: _per_object(results)
         for stage, results in (("before", before), ("after", after), ("evolved", evolved),
-                               ("evolved_heldout", heldout), *robust.items())
+                               ("evolved_heldout", heldout), ("before_heldout", before_heldout),
+                               ("after_heldout", after_heldout), *robust.items())
     }  # fmt: skip
     results = {
         "name": config.name,
