@@ -857,3 +857,134 @@ __all__ = [
     "replace",
     "to_dict",
 ]
+
+
+# --- haptic exploration with the Lucs Haptic Hand II (issue 12, Hands part 3; seed 000) --------
+LUCS_OBJECTS: tuple[str, ...] = (
+    "boccia", "boule", "cylinder", "metal-cylinder", "block-1", "block-2",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class HapticGraspConfig:
+    """The Grasping Module (seed 000 §5.1; `devrobot.control.haptic_grasp.GraspingModule`).
+
+    A closing segment's servo target advances `close_speed_deg_s`, at most `lead_deg` ahead of
+    its measured angle; it stops when the summed reading of its sensors reaches
+    `threshold_counts`, when it reaches its maximal position (within `limit_tolerance_deg`),
+    or when it has made less than 0.5 deg of progress for `stall_s` (blocked where it has no
+    sensor); a stopped segment's target is its angle + `squeeze_deg` (it keeps pressing). A
+    finger's distal segment starts once its proximal one has stopped. All stopped: the hand
+    holds `hold_s`, then opens at `open_speed_deg_s` until every segment is within
+    `open_tolerance_deg` of open."""
+
+    threshold_counts: float = 350.0
+    close_speed_deg_s: float = 90.0
+    open_speed_deg_s: float = 240.0
+    lead_deg: float = 6.0
+    squeeze_deg: float = 3.0
+    stall_s: float = 0.12
+    limit_tolerance_deg: float = 1.5
+    hold_s: float = 0.15
+    open_tolerance_deg: float = 3.0
+
+    def __post_init__(self) -> None:
+        if self.threshold_counts <= 0:
+            raise ConfigError(f"threshold_counts must be > 0, got {self.threshold_counts}")
+        for name in ("close_speed_deg_s", "open_speed_deg_s", "lead_deg", "stall_s",
+                     "limit_tolerance_deg", "open_tolerance_deg"):  # fmt: skip
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.squeeze_deg < 0 or self.hold_s < 0:
+            raise ConfigError("squeeze_deg and hold_s must be >= 0")
+
+
+@dataclass(frozen=True)
+class HapticCommanderConfig:
+    """The Commander Module (seed 000 §5.1): one exploration = `grasps` grasps, the (height,
+    wrist angle) pairs taken height by height, angle by angle from `lifts_m` (the lifting
+    mechanism's travel below its top, m; 0.30 m - 0.05 m - lift is the plate's height above the
+    table) x `wrist_deg` (the paper: 9 grasps, 2 heights, 5 angles). Between grasps the lift
+    and wrist move at `lift_speed_m_s` / `wrist_speed_deg_s` and settle `settle_s`."""
+
+    grasps: int = 9
+    lifts_m: tuple[float, ...] = (0.095, 0.118)
+    wrist_deg: tuple[float, ...] = (-48.0, -24.0, 0.0, 24.0, 48.0)
+    lift_speed_m_s: float = 0.25
+    wrist_speed_deg_s: float = 240.0
+    settle_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not self.lifts_m or not self.wrist_deg:
+            raise ConfigError("lifts_m and wrist_deg need at least one value each")
+        if not 1 <= self.grasps <= len(self.lifts_m) * len(self.wrist_deg):
+            raise ConfigError(
+                f"grasps must be 1..{len(self.lifts_m) * len(self.wrist_deg)} (heights x wrist "
+                f"angles), got {self.grasps}"
+            )
+        if min(self.lifts_m) < 0 or max(self.lifts_m) > 0.17:
+            raise ConfigError(f"lifts_m must lie in the lift's travel [0, 0.17] m: {self.lifts_m}")
+        if max(abs(a) for a in self.wrist_deg) > 90:
+            raise ConfigError(f"wrist_deg must lie in [-90, 90]: {self.wrist_deg}")
+        if self.lift_speed_m_s <= 0 or self.wrist_speed_deg_s <= 0 or self.settle_s < 0:
+            raise ConfigError("lift / wrist speeds must be > 0 and settle_s >= 0")
+
+
+@dataclass(frozen=True)
+class HapticSessionConfig:
+    """One recorded haptic session (`devrobot.haptic_session.HapticSession`): the Lucs hand
+    explores `object` `explorations` times (the object put back at a new pose drawn from the
+    seed before each); `exploration0` numbers the first. `control_dt` s (the grasping module
+    reads the sensors and commands the servos every control step: the 50 Hz of RC servos), the rest as in `GraspSessionConfig`."""
+
+    hand: str = "lucs"
+    object: str = "boccia"
+    seed: int = 0
+    explorations: int = 1
+    exploration0: int = 0
+    control_dt: float = 0.02
+    max_duration: float = 600.0
+    flush_interval: float = 5.0
+    snapshot_interval: float = 1.0
+    physics: PhysicsConfig = GRASP_PHYSICS
+    ports: HandPortsConfig = HandPortsConfig()
+    grasp: HapticGraspConfig = HapticGraspConfig()
+    commander: HapticCommanderConfig = HapticCommanderConfig()
+
+    def __post_init__(self) -> None:
+        if self.hand != "lucs":
+            raise ConfigError(f"haptic sessions run the Lucs hand ('lucs'), not {self.hand!r}")
+        if self.explorations < 1 or self.exploration0 < 0:
+            raise ConfigError("explorations must be >= 1 and exploration0 >= 0")
+        if self.max_duration <= 0:
+            raise ConfigError(f"max_duration must be > 0 s, got {self.max_duration}")
+        _check_control_dt(self.control_dt, self.physics.physics_dt)
+        if self.flush_interval <= 0 or self.snapshot_interval <= 0:
+            raise ConfigError("flush_interval and snapshot_interval must be > 0")
+
+
+@dataclass(frozen=True)
+class HapticExploreConfig:
+    """`devrobot haptic explore` / `devrobot.pipeline.haptic.explore`: `explorations` of each
+    of `objects`, each a session of its own seeded from `SeedSequence(seed)` (the results do not
+    depend on `workers`), with the settings of `session` (its object, seed, explorations and
+    exploration0 are set per exploration)."""
+
+    objects: tuple[str, ...] = LUCS_OBJECTS
+    explorations: int = 5
+    seed: int = 1
+    workers: int = 1
+    session: HapticSessionConfig = HapticSessionConfig()
+
+    def __post_init__(self) -> None:
+        if self.explorations < 1 or self.workers < 1 or not self.objects:
+            raise ConfigError("explorations and workers must be >= 1, objects not empty")
+
+
+__all__ += [
+    "HapticCommanderConfig",
+    "HapticExploreConfig",
+    "HapticGraspConfig",
+    "HapticSessionConfig",
+    "LUCS_OBJECTS",
+]

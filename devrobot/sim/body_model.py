@@ -74,6 +74,9 @@ class Link:
 
 @dataclass(frozen=True)
 class Joint:
+    """A joint: `kind` "revolute" (limits in degrees, velocity deg/s) or "prismatic" (a slide
+    along `axis`: limits in metres, velocity m/s, written as they are). Limits (0, 0): fixed."""
+
     name: str
     parent: str
     child: str
@@ -82,7 +85,15 @@ class Joint:
     limits_deg: tuple[float, float]
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     effort: float = 5.0  # N m
-    velocity_deg: float = 100.0  # deg/s
+    velocity_deg: float = 100.0  # deg/s (prismatic: m/s)
+    kind: str = "revolute"
+
+    def __post_init__(self) -> None:
+        if self.kind not in JOINT_KINDS:
+            raise ValueError(f"joint {self.name!r}: kind must be one of {JOINT_KINDS}")
+
+
+JOINT_KINDS = ("revolute", "prismatic")
 
 
 @dataclass(frozen=True)
@@ -412,8 +423,14 @@ def axis_angle_matrix(axis, angle: float) -> np.ndarray:
 
 
 def joint_transform(joint: Joint, angle: float) -> np.ndarray:
-    """4x4 pose of the child link frame in the parent link frame at `angle` radians."""
+    """4x4 pose of the child link frame in the parent link frame at `angle` radians (a
+    prismatic joint: `angle` is its travel in metres along its axis)."""
     t = np.eye(4)
+    if joint.kind == "prismatic":
+        t[:3, :3] = rpy_to_matrix(joint.rpy)
+        axis = np.asarray(joint.axis, dtype=float) / np.linalg.norm(joint.axis)
+        t[:3, 3] = np.asarray(joint.xyz) + t[:3, :3] @ axis * angle
+        return t
     t[:3, :3] = rpy_to_matrix(joint.rpy) @ axis_angle_matrix(joint.axis, angle)
     t[:3, 3] = joint.xyz
     return t
@@ -518,15 +535,17 @@ def to_urdf(
         rpy = j.rpy
         if j.name in locked:
             rpy = matrix_to_rpy(joint_transform(j, locked[j.name])[:3, :3])
-        out.append(f'  <joint name="{j.name}" type="{"fixed" if fixed else "revolute"}">')
+        out.append(f'  <joint name="{j.name}" type="{"fixed" if fixed else j.kind}">')
         out.append(f'    <parent link="{j.parent}"/><child link="{j.child}"/>')
         out.append(f'    <origin xyz="{_fmt(j.xyz)}" rpy="{_fmt(rpy, 9)}"/>')
         if not fixed:
-            lo, hi = np.radians(j.limits_deg)
+            prismatic = j.kind == "prismatic"  # limits in m, velocity in m/s: as they are
+            lo, hi = j.limits_deg if prismatic else np.radians(j.limits_deg)
+            velocity = j.velocity_deg if prismatic else math.radians(j.velocity_deg)
             out.append(f'    <axis xyz="{_fmt(j.axis)}"/>')
             out.append(
                 f'    <limit lower="{lo:.8f}" upper="{hi:.8f}" effort="{j.effort:.6g}" '
-                f'velocity="{math.radians(j.velocity_deg):.6g}"/>'
+                f'velocity="{velocity:.6g}"/>'
             )
             out.append(f'    <dynamics damping="{damping(model, j):.6g}" friction="0.0"/>')
         out.append("  </joint>")

@@ -10,10 +10,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 from devrobot.sim.body_model import to_urdf
+from devrobot.sim.hands.lucs import build_lucs
 from devrobot.sim.hands.model import HandModel
 from devrobot.sim.hands.tendon13 import build_tendon13
 
 HANDS: dict[str, Callable[[], HandModel]] = {"tendon13": build_tendon13}
+HANDS["lucs"] = build_lucs  # the Lucs Haptic Hand II (seed 000; Hands, part 3)
 URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
 
 

@@ -67,7 +67,8 @@ class Hand:
         self._exclude_shapeless_parents()
         for joint in model.body.joints:  # PyBullet reads the limits but not their force
             if joint.name in self.joint_index and joint.limits_deg[0] < joint.limits_deg[1]:
-                lo, hi = np.radians(joint.limits_deg)
+                prismatic = joint.kind == "prismatic"  # its limits are in metres
+                lo, hi = joint.limits_deg if prismatic else np.radians(joint.limits_deg)
                 c.changeDynamics(
                     self.body, self.joint_index[joint.name], jointLowerLimit=float(lo),
                     jointUpperLimit=float(hi), jointLimitForce=JOINT_LIMIT_FORCE,
@@ -125,7 +126,8 @@ class Hand:
         angles = dict(zip(self.drive.arrays.servos, np.degrees(self.drive.servo_angle)))
         c = self.backend.client
         for s in self._position_servos:
-            angles[s.name] = math.degrees(c.getJointState(self.body, self.joint_index[s.joint])[0])
+            q = c.getJointState(self.body, self.joint_index[s.joint])[0]
+            angles[s.name] = math.degrees(q / s.pinion_radius if s.pinion_radius else q)
         return np.array([angles[name] for name in self.servo_names])
 
     def finger_targets(
@@ -162,15 +164,20 @@ class Hand:
     def _command_position_servos(self) -> None:
         c = self.backend.client
         for s in self._position_servos:
+            target = math.radians(self._position_targets[s.name])
             c.setJointMotorControl2(
                 self.body, self.joint_index[s.joint], pybullet.POSITION_CONTROL,
-                targetPosition=math.radians(self._position_targets[s.name]),
-                force=s.stall_torque, positionGain=s.position_gain,
+                targetPosition=target * s.pinion_radius if s.pinion_radius else target,
+                force=s.stall_torque / s.pinion_radius if s.pinion_radius else s.stall_torque,
+                positionGain=s.position_gain,
             )  # fmt: skip
 
     def set_tilt(self, deg: float) -> None:
-        """Rig tilt of the palm (deg about the palm's y axis), held by a stiff position motor."""
+        """Rig tilt of the palm (deg about the palm's y axis), held by a stiff position motor
+        (a hand without a tilt joint, `model.tilt_joint == ""`, stays at 0)."""
         self.tilt_deg = float(deg)
+        if not self.model.tilt_joint:
+            return
         self.backend.client.setJointMotorControl2(
             self.body, self.joint_index[self.model.tilt_joint], pybullet.POSITION_CONTROL,
             targetPosition=math.radians(deg), force=50.0, positionGain=0.05,
@@ -193,6 +200,8 @@ class Hand:
 
     def apply_torques(self) -> None:
         """Tendon torques for the coming physics step (call once before every step)."""
+        if not self.tendon_joint_ids:  # position servos only: PyBullet's motors do it all
+            return
         cid = self.backend.client_id
         states = pybullet.getJointStates(self.body, self.tendon_joint_ids, physicsClientId=cid)
         q = np.array([s[0] for s in states])
@@ -292,7 +301,9 @@ class Hand:
         return np.clip(np.rint(reading), 0, full).astype(np.int64)
 
     def bend_deg(self, rng: np.random.Generator | None) -> np.ndarray:
-        """Bend sensor readings (deg), one per `model.bends`."""
+        """Bend sensor readings (deg), one per `model.bends` (none: an empty array)."""
+        if not self._bend_joints:
+            return np.zeros(0)
         states = self.backend.client.getJointStates(self.body, self._bend_joints)
         angle = np.array([s[0] for s in states])
         out = np.array([math.degrees(np.mean(angle[cols])) for cols in self._bend_rows])

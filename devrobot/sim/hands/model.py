@@ -99,6 +99,10 @@ class Servo:
     angle (deg, within `range_deg`) moves at most `speed_deg_s` towards its target, and it is
     back-driven when the tension needs more than `stall_torque` (N m). `kind="position"`: it
     holds `joint` at its target angle with at most `stall_torque` (PyBullet's position motor).
+    A position servo on a prismatic joint drives it through a rack and pinion of
+    `pinion_radius` (m): joint travel (m) = pinion_radius x servo angle (rad); its angle, range
+    and speed stay in degrees and it pushes the rack with at most stall_torque / pinion_radius
+    (N).
     """
 
     name: str
@@ -109,6 +113,7 @@ class Servo:
     spool_radius: float = 0.012
     joint: str = ""
     position_gain: float = 0.3  # PyBullet positionGain of a position servo
+    pinion_radius: float = 0.0  # m: > 0 for a position servo on a prismatic joint
 
     def __post_init__(self) -> None:
         if self.kind not in SERVO_KINDS:
@@ -120,6 +125,8 @@ class Servo:
             raise ValueError(f"servo {self.name!r}: range_deg must be (low, high), got {lo, hi}")
         if self.speed_deg_s <= 0 or self.stall_torque <= 0 or self.spool_radius <= 0:
             raise ValueError(f"servo {self.name!r}: speed, stall torque, spool radius must be > 0")
+        if self.pinion_radius < 0:
+            raise ValueError(f"servo {self.name!r}: pinion_radius must be >= 0 m")
 
 
 @dataclass(frozen=True)
@@ -179,7 +186,7 @@ class HandModel:
     port_prefix: str = "/hand"
     palm_link: str = "palm"
     palm_centre: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the palm's surface, palm frame
-    tilt_joint: str = "rig_tilt"
+    tilt_joint: str = "rig_tilt"  # "" for a hand without the rig's tilt joint
     pressure_counts: int = 1023  # 10-bit ADC of the FSR readings
     noise: SensorNoise = field(default_factory=SensorNoise)
     open_servo_deg: dict[str, float] = field(default_factory=dict)  # the open (initial) pose
@@ -239,6 +246,11 @@ class HandModel:
         for s in self.servos:
             if s.kind == "position":
                 need("joint", s.joint, joints, f"servo {s.name!r}")
+                if (self.joint(s.joint).kind == "prismatic") != (s.pinion_radius > 0):
+                    raise ValueError(
+                        f"hand {self.name!r}: servo {s.name!r} needs pinion_radius > 0 exactly "
+                        f"when its joint {s.joint!r} is prismatic"
+                    )
         for t in self.tendons:
             need("servo", t.servo, servos, f"tendon {t.name!r}")
             for r in t.route:

@@ -181,7 +181,10 @@ def effective_inertias(model: HandModel, joints: list[str]) -> np.ndarray:
 def check_stability(model: HandModel, arrays: TendonArrays, physics_dt: float) -> None:
     """Raise `UnstableHandError` if explicit damping or the stiffest spring the tendons can
     make would make the integration unstable at `physics_dt` (s): dt * eig(M^-1 B) < 1 and
-    dt^2 * eig(M^-1 K) < 1 with K = diag(k_j) + sum_t k_t r_t r_t^T at the largest arms."""
+    dt^2 * eig(M^-1 K) < 1 with K = diag(k_j) + sum_t k_t r_t r_t^T at the largest arms. A
+    hand without tendons (only position servos) has nothing to check."""
+    if not arrays.joints:
+        return
     m_inv = np.linalg.inv(mass_matrix(model, arrays.joints))
     r = arrays.max_arm()
     stiffness = np.diag(arrays.spring) + (r.T * arrays.stiffness) @ r
@@ -347,13 +350,15 @@ class TendonDrive:
         self.arrays = tendon_arrays(model)
         check_stability(model, self.arrays, physics_dt)
         self.physics_dt = physics_dt
-        limits = np.radians([model.joint(j).limits_deg for j in self.arrays.joints])
+        limits = np.radians([model.joint(j).limits_deg for j in self.arrays.joints]).reshape(-1, 2)
         unlimited = limits[:, 0] >= limits[:, 1]
         self.stop_lower = np.where(unlimited, -np.inf, limits[:, 0])
         self.stop_upper = np.where(unlimited, np.inf, limits[:, 1])
         # 1 / (M^-1)_jj at the zero pose: at most the inertia a joint really meets, so the cut
         # lands it short of the stop rather than beyond
-        self.stop_inertia = effective_inertias(model, self.arrays.joints)
+        self.stop_inertia = (
+            effective_inertias(model, self.arrays.joints) if self.arrays.joints else np.zeros(0)
+        )  # a hand of position servos only has no tendon joints
         servos = {s.name: s for s in model.servos}
         names = self.arrays.servos
         self.servo_range = np.radians([servos[n].range_deg for n in names]).reshape(-1, 2)
