@@ -935,7 +935,8 @@ class HapticSessionConfig:
     """One recorded haptic session (`devrobot.haptic_session.HapticSession`): the Lucs hand
     explores `object` `explorations` times (the object put back at a new pose drawn from the
     seed before each); `exploration0` numbers the first. `control_dt` s (the grasping module
-    reads the sensors and commands the servos every control step: the 50 Hz of RC servos), the rest as in `GraspSessionConfig`."""
+    reads the sensors and commands the servos every control step: the 50 Hz of RC servos), the
+    rest as in `GraspSessionConfig`."""
 
     hand: str = "lucs"
     object: str = "boccia"

@@ -28,8 +28,8 @@ from collections.abc import Callable
 import numpy as np
 
 from devrobot.config import HapticCommanderConfig, HapticGraspConfig
-from devrobot.sim.haptic_scene import HapticScene, exploration_pose
 from devrobot.sim.hands.lucs import segment_names, segment_pads
+from devrobot.sim.haptic_scene import HapticScene, exploration_pose
 
 # segment states (the record's `segments`)
 IDLE, MOVING, STOP_THRESHOLD, STOP_LIMIT, STOP_STALLED = 0, 1, 2, 3, 4
