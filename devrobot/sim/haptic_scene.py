@@ -10,7 +10,8 @@ same depths below its top, and the proximal segments reach the spheres' equators
 `offset` (m) and `yaw` (deg) about the vertical, and clamps it there with a fixed constraint
 that gives way only beyond `clamp_force` (N), as a fixture or an experimenter's hand holds a
 test object still (the fixture's stem is thin and below the fingers' reach: not simulated).
-`exploration_pose` draws that offset and yaw from a Generator (one per exploration, so that explorations recorded with other seeds differ).
+`exploration_pose` draws that offset and yaw from a Generator (one per exploration, so that
+explorations recorded with other seeds differ).
 """
 
 from __future__ import annotations
