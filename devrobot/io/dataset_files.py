@@ -498,3 +498,49 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
             f"{data_path} has {len(frame)} rows"
         )
     return Dataset(root, frame, card, build, version, kind)
+
+
+# --- haptic datasets (issue 12, Hands part 3: the Lucs hand's explorations) ----------------------
+HAPTIC_SCHEMA_VERSION = 1
+"""The haptic datasets' schema: one row per completed grasp of a haptic exploration."""
+HAPTIC_FIXED_COLUMNS: dict[str, str] = {
+    "exploration": "int64", "session": "int64", "seed": "int64", "object": "str", "shape": "str",
+    "grasp": "int64", "height": "int64", "lift_m": "float64", "wrist_deg": "float64",
+}  # fmt: skip
+HAPTIC_SHAPES = ("sphere", "block", "cylinder")
+HAPTIC_VALUE_PREFIXES: tuple[str, ...] = ("joint:", "pressure:")
+
+
+def haptic_frame_columns(frame: pd.DataFrame) -> dict[str, str]:
+    """Column -> dtype kind of a haptic dataset's `data.parquet`: the fixed columns, the
+    `joint:<name>` (deg) and `pressure:<sensor>` (counts) columns `frame` has, `split`."""
+    columns = dict(HAPTIC_FIXED_COLUMNS)
+    columns.update({c: "float64" for c in frame.columns if c.startswith(HAPTIC_VALUE_PREFIXES)})
+    columns["split"] = "str"
+    return columns
+
+
+def validate_haptic_frame(frame: pd.DataFrame, where: str) -> None:
+    """Check a haptic table: columns and dtypes, shapes, the joint and pressure columns present,
+    (exploration, grasp) unique, and every exploration in one split; DatasetError naming
+    `where`."""
+    _check_columns(frame, haptic_frame_columns(frame), where)
+    for prefix in HAPTIC_VALUE_PREFIXES:
+        if not any(c.startswith(prefix) for c in frame.columns):
+            raise DatasetError(f"{where}: no {prefix}* column; a haptic dataset has them")
+    bad = sorted(set(frame["shape"].unique()) - set(HAPTIC_SHAPES))
+    if bad:
+        raise DatasetError(f"{where}: column 'shape' holds {bad}; expected {HAPTIC_SHAPES}")
+    if frame.duplicated(["exploration", "grasp"]).any():
+        raise DatasetError(f"{where}: an (exploration, grasp) pair occurs twice")
+    sides = frame.groupby("exploration", sort=True)["split"].nunique()
+    if (sides > 1).any():
+        raise DatasetError(
+            f"{where}: exploration {sides[sides > 1].index[0]} straddles splits; the grasps of "
+            "an exploration must share one split"
+        )
+
+
+DATASET_KINDS["haptic"] = HAPTIC_SCHEMA_VERSION
+_VALIDATORS["haptic"] = validate_haptic_frame
+__all__ += ["HAPTIC_SCHEMA_VERSION", "haptic_frame_columns", "validate_haptic_frame"]

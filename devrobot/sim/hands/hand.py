@@ -60,6 +60,7 @@ class Hand:
         self._position_servos = [s for s in model.servos if s.kind == "position"]
         self._tendon_servo_col = {name: k for k, name in enumerate(self.drive.arrays.servos)}
         self._position_targets = {s.name: 0.0 for s in self._position_servos}
+        self._position_joint_ids = [self.joint_index[s.joint] for s in self._position_servos]
         c.setJointMotorControlArray(
             self.body, self.tendon_joint_ids, pybullet.VELOCITY_CONTROL,
             forces=[0.0] * len(self.tendon_joint_ids),
@@ -124,10 +125,11 @@ class Hand:
     def servo_angles_deg(self) -> np.ndarray:
         """Servo angles (deg) in `servo_names` order (position servos: their joint angle)."""
         angles = dict(zip(self.drive.arrays.servos, np.degrees(self.drive.servo_angle)))
-        c = self.backend.client
-        for s in self._position_servos:
-            q = c.getJointState(self.body, self.joint_index[s.joint])[0]
-            angles[s.name] = math.degrees(q / s.pinion_radius if s.pinion_radius else q)
+        if self._position_servos:  # one call for all of them
+            states = self.backend.client.getJointStates(self.body, self._position_joint_ids)
+            for s, state in zip(self._position_servos, states):
+                q = state[0]
+                angles[s.name] = math.degrees(q / s.pinion_radius if s.pinion_radius else q)
         return np.array([angles[name] for name in self.servo_names])
 
     def finger_targets(
@@ -162,15 +164,19 @@ class Hand:
         return targets
 
     def _command_position_servos(self) -> None:
-        c = self.backend.client
+        """Every position servo's target to PyBullet's position motors, in one call."""
+        if not self._position_servos:
+            return
+        targets, forces, gains = [], [], []
         for s in self._position_servos:
             target = math.radians(self._position_targets[s.name])
-            c.setJointMotorControl2(
-                self.body, self.joint_index[s.joint], pybullet.POSITION_CONTROL,
-                targetPosition=target * s.pinion_radius if s.pinion_radius else target,
-                force=s.stall_torque / s.pinion_radius if s.pinion_radius else s.stall_torque,
-                positionGain=s.position_gain,
-            )  # fmt: skip
+            targets.append(target * s.pinion_radius if s.pinion_radius else target)
+            forces.append(s.stall_torque / s.pinion_radius if s.pinion_radius else s.stall_torque)
+            gains.append(s.position_gain)
+        self.backend.client.setJointMotorControlArray(
+            self.body, self._position_joint_ids, pybullet.POSITION_CONTROL,
+            targetPositions=targets, forces=forces, positionGains=gains,
+        )  # fmt: skip
 
     def set_tilt(self, deg: float) -> None:
         """Rig tilt of the palm (deg about the palm's y axis), held by a stiff position motor
