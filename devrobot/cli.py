@@ -157,6 +157,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         result = run_hand_bench(quick=args.quick)
         text = format_hand_bench(result)
+    elif args.what == "haptic":
+        from devrobot.bench.haptic import format_haptic_bench, run_haptic_bench
+
+        result = run_haptic_bench(quick=args.quick)
+        text = format_haptic_bench(result)
     elif args.what == "som":
         from devrobot.bench.som import format_som_bench, run_som_bench
 
@@ -339,6 +344,8 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
         raise ConfigError(f"dataset build: {source} {what}; expected {_RUN_FOLDER}")
     if args.kind == "grasp":
         return _dataset_build_grasp(args, source)
+    if args.kind == "haptic":
+        return _dataset_build_haptic(args, source)
     config = PreprocessConfig(
         normalization=args.normalization, mirror=not args.no_mirror,
         drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
@@ -382,6 +389,70 @@ def _dataset_build_grasp(args: argparse.Namespace, source: Path) -> int:
         raise ConfigError(f"dataset build --kind grasp: {exc}") from None
     print(result.line())
     return 0
+
+
+# --- haptic exploration (issue 12, Hands part 3: the Lucs Haptic Hand II) ----------------------
+def _dataset_build_haptic(args: argparse.Namespace, source: Path) -> int:
+    """`dataset build --kind haptic`: one row per completed grasp of haptic explorations."""
+    from devrobot.io.dataset_files import DatasetExistsError
+    from devrobot.pipeline.haptic import build_haptic
+
+    try:
+        result = build_haptic(source, Path(args.out), seed=args.seed,
+                              test_fraction=args.test_fraction, val_fraction=args.val_fraction,
+                              strict=args.strict, overwrite=args.overwrite)  # fmt: skip
+    except DatasetExistsError as exc:
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except FileNotFoundError as exc:
+        raise ConfigError(f"dataset build --kind haptic: {exc}") from None
+    print(result.line())
+    return 0
+
+
+def cmd_haptic_explore(args: argparse.Namespace) -> int:
+    """Record haptic explorations of the Lucs hand (seed 000), resumable."""
+    from devrobot.config import LUCS_OBJECTS, HapticCommanderConfig, HapticSessionConfig
+    from devrobot.pipeline.haptic import explore, explore_summary
+
+    if args.all_objects == bool(args.object):
+        raise ConfigError("haptic explore: give --object NAME (repeatable) or --all-objects")
+    objects = list(LUCS_OBJECTS) if args.all_objects else list(args.object)
+    config = HapticSessionConfig(commander=HapticCommanderConfig(grasps=args.grasps))
+    started = time.perf_counter()
+    runs = explore(objects, args.explorations, args.seed, Path(args.out), workers=args.workers,
+                   progress=not args.no_progress, config=config)  # fmt: skip
+    print(explore_summary(runs, time.perf_counter() - started))
+    return 0
+
+
+def _add_haptic(sub: argparse._SubParsersAction) -> None:
+    from devrobot.config import LUCS_OBJECTS
+
+    hp = _command(sub, "haptic", None, "the Lucs Haptic Hand II explores objects (seed 000)")
+    action = _actions(hp, "action")
+    ex = _command(
+        action, "explore", cmd_haptic_explore, "record haptic explorations of objects",
+        "Each exploration: the object clamped under the hand at a pose drawn from the seed, the "
+        "Commander's grasps at 2 heights x 5 wrist angles (9 by default), each grasp by the "
+        "Grasping Module (proximal segments close until their sensors' summed reading passes "
+        "the threshold or they reach their limit, then each finger's distal segment), recorded "
+        "as yarpdatadumper dumps of /lucsHand/pressure:o (45 sensors) and "
+        "/lucsHand/motors/state:o (8 servo angles) with ground truth, one folder per "
+        "exploration (OUT/<object>-<k>). Running it again on the same --out resumes it. "
+        "`devrobot dataset build OUT --kind haptic` reads it.",
+        parents=(_NO_PROGRESS,),
+        epilog="examples:\n  devrobot haptic explore --object boccia --explorations 5 --seed 1 "
+               "--out runs/haptic1\n  devrobot haptic explore --all-objects --explorations 5 "
+               "--out runs/haptic-all",
+    )  # fmt: skip
+    ex.add_argument("--object", action="append",
+                    help=f"object to explore (repeatable; Table 1: {', '.join(LUCS_OBJECTS)})")
+    ex.add_argument("--all-objects", action="store_true", help="the six objects of Table 1")
+    ex.add_argument("--explorations", type=int, default=5, help="explorations per object")
+    ex.add_argument("--seed", type=int, default=1, help="seed of the explorations")
+    ex.add_argument("--out", required=True, help="output folder")
+    ex.add_argument("--workers", type=int, default=1, help="processes recording explorations")
+    ex.add_argument("--grasps", type=int, default=9, help="grasps per exploration (<= 10)")
 
 
 # --- dataset regenerate (issue 9): datasets/<name>.toml recipes, checked against their lock ---
@@ -614,11 +685,13 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--out", required=True, help="dataset folder to write")
     b.add_argument(
         "--kind",
-        choices=["selftouch", "grasp"],
+        choices=["selftouch", "grasp", "haptic"],
         default="selftouch",
         help="selftouch: babbling dumps (default); grasp: grasp-session recordings (a run or a "
         "folder of runs), one row per control step, split by session (--seed, --test-fraction, "
-        "--val-fraction, --strict, --overwrite apply; the other options are self-touch's)",
+        "--val-fraction, --strict, --overwrite apply; the other options are self-touch's); "
+        "haptic: Lucs-hand explorations (`devrobot haptic explore`), one row per completed "
+        "grasp, split by exploration (the same options apply)",
     )
     b.add_argument(
         "--sync",
@@ -891,6 +964,9 @@ def build_parser() -> argparse.ArgumentParser:
     _command(what, "parse", cmd_bench, "dump parsing speed (MB/s)", parents=(flags,))
     _command(what, "som", cmd_bench, "SOMs against minisom / somoclu", parents=(flags,))
     _command(what, "hand", cmd_bench, "tendon hand real-time factor", parents=(flags,))
+    _command(what, "haptic", cmd_bench, "Lucs hand exploration real-time factor",
+             parents=(flags,))  # fmt: skip
+    _add_haptic(sub)
     return parser
 
 
@@ -925,6 +1001,9 @@ def _interrupted(args: argparse.Namespace) -> str | None:
         return f"the same `devrobot grasp learn ... --out {shlex.quote(str(args.out))}` resumes it"
     if command == "grasp" and args.action == "evolve":
         return f"the same `devrobot grasp evolve ... --out {shlex.quote(str(args.out))}` resumes it"
+    if command == "haptic":
+        out = shlex.quote(str(args.out))
+        return f"the same `devrobot haptic explore ... --out {out}` resumes it"
     if command == "experiment":
         out = f" --out {shlex.quote(str(args.out))}" if args.out else ""
         return f"`devrobot experiment run {shlex.quote(str(args.config))}{out}` again resumes it"
