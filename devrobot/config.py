@@ -945,7 +945,7 @@ class HapticSessionConfig:
     exploration0: int = 0
     control_dt: float = 0.02
     max_duration: float = 600.0
-    flush_interval: float = 10.0
+    flush_interval: float = 30.0  # an exploration is ~11 s: checkpoints at its start and end
     snapshot_interval: float = 1.0
     physics: PhysicsConfig = GRASP_PHYSICS
     ports: HandPortsConfig = HandPortsConfig()
