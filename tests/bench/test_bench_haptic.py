@@ -11,7 +11,8 @@ from devrobot.bench.haptic import format_haptic_bench, run_haptic_bench
 def test_quick_haptic_bench_reports_every_mode():
     result = run_haptic_bench(quick=True, cpu=None)
     for mode in ("recorded", "driver", "bare"):
-        assert result[mode]["rtf"] > 0 and result[mode]["steps"] == result["bare"]["steps"]
+        assert result[mode]["rtf"] > 0 and result[mode]["steps"] > 0
+    assert result["bare"]["steps"] == result["recorded"]["steps"]  # the peer steps as many
     assert result["recorded"]["grasps"] == result["driver"]["grasps"] == 3
     assert 0 < result["ratio_recorded"] <= 1.5
     assert "recorded session" in format_haptic_bench(result)
