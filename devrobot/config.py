@@ -989,3 +989,37 @@ __all__ += [
     "HapticSessionConfig",
     "LUCS_OBJECTS",
 ]
+# --- Hands, part 4: Cog's hand (issue 14) --------------------------------------------------------
+COG_TRIAL_KINDS = ("hardness", "slip", "grasp")
+
+
+@dataclass(frozen=True)
+class CogSessionConfig:
+    """A recording of Cog's trials (`devrobot.cog_session`): `kind` of every trial, the
+    `objects` (each `trials` times, in order), the run `seed` (trial k gets its own seed from
+    it), the curled `finger` of hardness trials, the grasp `action` of grasp trials, and how
+    the dumps are stamped (`epoch_offset` s, `float_style`). Samples every 0.14 s (the 6811's
+    rate, `devrobot.cog_trials.SAMPLE_PERIOD`); `gap_s` of sim time between trials."""
+
+    kind: str = "hardness"
+    objects: tuple[str, ...] = ("cog-1",)
+    trials: int = 1
+    seed: int = 1
+    finger: str = "middle"
+    action: int = 0
+    gap_s: float = 1.0
+    epoch_offset: float = 1_700_000_000.0
+    float_style: str = "repr"
+
+    def __post_init__(self) -> None:
+        if self.kind not in COG_TRIAL_KINDS:
+            raise ConfigError(f"kind must be one of {COG_TRIAL_KINDS}, got {self.kind!r}")
+        if not self.objects:
+            raise ConfigError("objects must name at least one object")
+        if self.trials < 1:
+            raise ConfigError(f"trials must be >= 1, got {self.trials}")
+        if self.seed < 0:
+            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        if self.gap_s < 0:
+            raise ConfigError(f"gap_s must be >= 0, got {self.gap_s}")
+        _check_dump_stamps("tx", self.float_style)

@@ -27,6 +27,7 @@ MATERIALS: dict[str, tuple[float, float, float]] = {
     "wood": (0.6, 0.0005, 650.0),
     "foam": (0.9, 0.002, 60.0),
     "rubber": (1.0, 0.002, 1100.0),
+    "paper": (0.5, 0.001, 700.0),
 }
 
 
@@ -41,6 +42,13 @@ class ObjectSpec:
     mass: float
     material: str = "plastic"
     hollow: bool = False  # thin-walled (inertia of a shell)
+    # compliant contact (Cog's objects, seed 002): PyBullet's contactStiffness (N/m) and
+    # contactDamping (N s/m); 0 = the default rigid contact
+    contact_stiffness: float = 0.0
+    contact_damping: float = 0.0
+    # a soft shell over a rigid core of this diameter (m; 0 = no core): squashed flat against
+    # the core, a sponge stops giving way
+    core_diameter: float = 0.0
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
@@ -107,6 +115,26 @@ LIBRARY: dict[str, ObjectSpec] = {
         ObjectSpec("egg", "sphere", (0.045,), 0.040, "plastic"),
     )
 }
+# Cog, seed 002 (Hands, part 4): eight objects of equal size and different compliance, held-out
+# test objects between them, a paper cup (`devrobot.sim.cog_scene.COG_OBJECTS` has their classes)
+COG_DIAMETER, COG_HEIGHT = 0.050, 0.110
+COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto its core (mm)
+    "cog-1": (20.0, 14.0), "cog-2": (45.0, 12.0), "cog-3": (55.0, 12.0), "cog-4": (110.0, 10.0),
+    "cog-5": (250.0, 8.0), "cog-6": (300.0, 8.0), "cog-7": (800.0, 5.0), "cog-8": (40000.0, 0.0),
+    "cog-test-a": (50.0, 12.0), "cog-test-b": (120.0, 10.0), "cog-test-c": (270.0, 8.0),
+    "cog-test-d": (20000.0, 0.0),
+}  # fmt: skip
+for _name, (_k, _squash) in COG_COMPLIANCE.items():
+    _material = "foam" if _k < 200 else "rubber" if _k < 5000 else "wood"
+    LIBRARY[_name] = ObjectSpec(
+        _name, "cylinder", (COG_DIAMETER, COG_HEIGHT), round(0.03 + 0.02 * math.log10(_k / 20), 3),
+        _material, contact_stiffness=_k, contact_damping=round(2.0 * math.sqrt(_k * 0.02), 3),
+        core_diameter=COG_DIAMETER - 2 * _squash / 1000 if _squash > 0 else 0.0,
+    )
+LIBRARY["paper-cup"] = ObjectSpec(
+    "paper-cup", "cylinder", (0.065, 0.095), 0.012, "paper", hollow=True,
+    contact_stiffness=1500.0, contact_damping=8.0,
+)
 
 _PATTERN = re.compile(r"^(sphere|cylinder|box)-(\d+(?:\.\d+)?(?:x\d+(?:\.\d+)?){0,2})$")
 
@@ -169,15 +197,33 @@ def spawn(
         visual = dict(kwargs)
     collision = c.createCollisionShape(**kwargs)
     shape = c.createVisualShape(**visual, rgbaColor=_COLOURS.get(spec.material, [0.6, 0.6, 0.6, 1]))
-    body = c.createMultiBody(
-        baseMass=spec.mass, baseCollisionShapeIndex=collision, baseVisualShapeIndex=shape,
-        basePosition=list(map(float, xyz)), baseOrientation=list(quaternion),
-    )  # fmt: skip
+    if spec.core_diameter > 0 and spec.shape == "cylinder":  # soft shell (link 0), rigid core
+        core = c.createCollisionShape(p.GEOM_CYLINDER, radius=spec.core_diameter / 2,
+                                      height=spec.size[1] - 0.002)  # fmt: skip
+        body = c.createMultiBody(
+            baseMass=spec.mass * 0.9, baseCollisionShapeIndex=core, baseVisualShapeIndex=-1,
+            basePosition=list(map(float, xyz)), baseOrientation=list(quaternion),
+            linkMasses=[spec.mass * 0.1], linkCollisionShapeIndices=[collision],
+            linkVisualShapeIndices=[shape], linkPositions=[[0, 0, 0]],
+            linkOrientations=[[0, 0, 0, 1]], linkInertialFramePositions=[[0, 0, 0]],
+            linkInertialFrameOrientations=[[0, 0, 0, 1]], linkParentIndices=[0],
+            linkJointTypes=[p.JOINT_FIXED], linkJointAxis=[[0, 0, 1]],
+        )  # fmt: skip
+        links = (-1, 0)
+    else:
+        body = c.createMultiBody(
+            baseMass=spec.mass, baseCollisionShapeIndex=collision, baseVisualShapeIndex=shape,
+            basePosition=list(map(float, xyz)), baseOrientation=list(quaternion),
+        )  # fmt: skip
+        links = (-1,)
     lateral, rolling, _ = MATERIALS[spec.material]
-    c.changeDynamics(
-        body, -1, lateralFriction=lateral, rollingFriction=rolling, spinningFriction=rolling,
-        localInertiaDiagonal=_inertia(spec),
-    )  # fmt: skip
+    for link in links:
+        c.changeDynamics(body, link, lateralFriction=lateral, rollingFriction=rolling,
+                         spinningFriction=rolling)  # fmt: skip
+    c.changeDynamics(body, -1, localInertiaDiagonal=_inertia(spec))
+    if spec.contact_stiffness > 0:  # a compliant object (Cog's): the shell when there is one
+        c.changeDynamics(body, links[-1], contactStiffness=spec.contact_stiffness,
+                         contactDamping=spec.contact_damping)  # fmt: skip
     return body
 
 
@@ -188,4 +234,5 @@ _COLOURS = {
     "wood": [0.65, 0.45, 0.25, 1.0],
     "foam": [0.9, 0.85, 0.4, 1.0],
     "rubber": [0.2, 0.5, 0.3, 1.0],
+    "paper": [0.95, 0.95, 0.9, 1.0],
 }
