@@ -39,6 +39,7 @@ EXAMPLES = """\
   devrobot experiment run experiments/selftouch.toml   # babble -> dataset -> models -> report
   devrobot grasp learn --object sphere-60 --seed 1 --out runs/grasp1   # the tendon hand learns
   devrobot grasp evolve --generations 30 --population 24 --out runs/evo1
+  devrobot cog hardness --objects 8 --trials 10 --seed 1 --out runs/cog-hard   # Cog's hand
   devrobot experiment run experiments/grasp_ligand.toml  # grasp learning, evolution, report
   devrobot bench sim|parse|som|hand [--json] [--quick]"""
 
@@ -162,6 +163,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         result = run_haptic_bench(quick=args.quick)
         text = format_haptic_bench(result)
+    elif args.what == "cog":
+        from devrobot.bench.cog import format_cog_bench, run_cog_bench
+
+        result = run_cog_bench(quick=args.quick)
+        text = format_cog_bench(result)
     elif args.what == "som":
         from devrobot.bench.som import format_som_bench, run_som_bench
 
@@ -313,6 +319,86 @@ def cmd_grasp_evolve(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- cog (Hands, part 4, issue 14): Cog's hand's recorded trials --------------------------------
+def _cog_objects(spec: str) -> list[str]:
+    """`--objects 8` -> the first 8 training objects (cog-1 ... cog-8); a comma list -> those
+    names (unknown ones refused before anything is written)."""
+    from devrobot.cog_session import check_objects
+    from devrobot.sim.cog_scene import TRAINING_OBJECTS
+
+    text = spec.strip()
+    if text.isdigit():
+        n = int(text)
+        if not 1 <= n <= len(TRAINING_OBJECTS):
+            raise ConfigError(f"--objects: a count must be 1..{len(TRAINING_OBJECTS)}, got {n}")
+        return list(TRAINING_OBJECTS[:n])
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise ConfigError("--objects: name a count (e.g. 8) or objects (cog-1,cog-test-a)")
+    try:
+        check_objects(names)
+    except ValueError as exc:
+        raise ConfigError(f"--objects: {exc}") from None
+    return names
+
+
+def _positive(value: int, flag: str) -> int:
+    if value < 1:
+        raise ConfigError(f"{flag} must be >= 1, got {value}")
+    return value
+
+
+def cmd_cog(args: argparse.Namespace) -> int:
+    """`cog hardness` / `cog slip`: record Cog's trials (resumed when run again)."""
+    from devrobot.cog_session import check_objects
+    from devrobot.config import CogSessionConfig
+    from devrobot.pipeline.cog import record_session
+
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    workers = _positive(args.workers, "--workers")
+    if args.action == "hardness":
+        config = CogSessionConfig(kind="hardness", objects=tuple(_cog_objects(args.objects)),
+                                  trials=_positive(args.trials, "--trials"), seed=args.seed,
+                                  finger=args.finger)  # fmt: skip
+    else:
+        try:
+            check_objects([args.object])
+        except ValueError as exc:
+            raise ConfigError(f"--object: {exc}") from None
+        config = CogSessionConfig(
+            kind="slip",
+            objects=(args.object,),
+            trials=_positive(args.slips, "--slips"),
+            seed=args.seed,
+        )
+    summary = record_session(config, args.out, workers=workers, progress=not args.no_progress)
+    print(summary.line())
+    return 0
+
+
+def _dataset_build_cog(args: argparse.Namespace, source: Path) -> int:
+    """`dataset build --kind cog`: one row per 0.14 s sample of Cog recordings."""
+    from devrobot.io.dataset_files import DatasetExistsError, read_dataset
+    from devrobot.pipeline.cog import build_cog_dataset
+
+    try:
+        path = build_cog_dataset(source, args.out, seed=args.seed, overwrite=args.overwrite,
+                                 test_fraction=args.test_fraction,
+                                 val_fraction=args.val_fraction)  # fmt: skip
+    except DatasetExistsError as exc:
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except FileNotFoundError as exc:
+        raise ConfigError(f"dataset build --kind cog: {exc}") from None
+    card = read_dataset(path).card
+    print(
+        f"cog dataset: {card['samples']:,} samples (0.14 s) of {card['trials']} trials "
+        f"{card['trials_per_kind']}, {card['slip_samples']:,} slip samples, train/val/test "
+        f"trials {card['split']['trials']} -> {path}"
+    )
+    return 0
+
+
 def _mapping(pairs: list[str] | None) -> dict[str, str] | None:
     if not pairs:
         return None
@@ -346,6 +432,8 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
         return _dataset_build_grasp(args, source)
     if args.kind == "haptic":
         return _dataset_build_haptic(args, source)
+    if args.kind == "cog":
+        return _dataset_build_cog(args, source)
     config = PreprocessConfig(
         normalization=args.normalization, mirror=not args.no_mirror,
         drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
@@ -685,13 +773,15 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--out", required=True, help="dataset folder to write")
     b.add_argument(
         "--kind",
-        choices=["selftouch", "grasp", "haptic"],
+        choices=["selftouch", "grasp", "haptic", "cog"],
         default="selftouch",
         help="selftouch: babbling dumps (default); grasp: grasp-session recordings (a run or a "
         "folder of runs), one row per control step, split by session (--seed, --test-fraction, "
         "--val-fraction, --strict, --overwrite apply; the other options are self-touch's); "
         "haptic: Lucs-hand explorations (`devrobot haptic explore`), one row per completed "
-        "grasp, split by exploration (the same options apply)",
+        "grasp, split by exploration (the same options apply); "
+        "cog: Cog's hand's recordings (`devrobot cog hardness|slip`), one row per 0.14 s "
+        "sample, split by whole trials",
     )
     b.add_argument(
         "--sync",
@@ -967,7 +1057,51 @@ def build_parser() -> argparse.ArgumentParser:
     _command(what, "haptic", cmd_bench, "Lucs hand exploration real-time factor",
              parents=(flags,))  # fmt: skip
     _add_haptic(sub)
+    _command(what, "cog", cmd_bench, "Cog's hand real-time factor", parents=(flags,))
+    _add_cog(sub)
     return parser
+
+
+def _add_cog(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
+    """`devrobot cog ...` (Hands, part 4): Cog's hand's recorded trials. Returns the actions
+    subparser (the learners' commands join it)."""
+    cg = _command(sub, "cog", None, "Cog's hand: hardness curls, slips (seed 002)")
+    action = _actions(cg, "action")
+    hd = _command(action, "hardness", cmd_cog, "curl one finger around objects, recorded",
+                  "Cog's hardness protocol (seed 002 section 4.2.1): each object is held in "
+                  "front of the palm and one finger folds in 3 s, holds 2 s, straightens in 3 s "
+                  "(PID position control on the 8-bit potentiometer); every 0.14 s the pots, "
+                  "motor currents, 15 FSRs and 4 palm strips are recorded as yarpdatadumper "
+                  "dumps (/cogHand/pot:o, current:o, fsr:o, strip:o) with a ground-truth "
+                  "sidecar. Running the same command again resumes it after its last whole "
+                  "trial. `devrobot dataset build OUT --kind cog` reads it.",
+                  parents=(_NO_PROGRESS,),
+                  epilog="example:\n  devrobot cog hardness --objects 8 --trials 10 --seed 1 "
+                         "--out runs/cog-hard")  # fmt: skip
+    hd.add_argument(
+        "--objects",
+        default="8",
+        help="how many of cog-1..cog-8 (softest first), or names: cog-1,cog-test-a",
+    )
+    hd.add_argument("--trials", type=int, default=10, help="curls per object")
+    hd.add_argument("--finger", choices=["index", "middle", "ring"], default="middle",
+                    help="the finger that curls")  # fmt: skip
+    sl = _command(action, "slip", cmd_cog, "grasp an object and make it slip, recorded",
+                  "Cog's slip trials (seed 002 section 4.2.2): the hand grasps the object, the "
+                  "support lets go, the grip settles (non-slip), then the grip loosens or the "
+                  "object is loaded until it slips; the hand grips hard and, if it caught it, "
+                  "settles again. The slip label is the simulator's ground truth: the object's "
+                  "displacement relative to the hand since the grip settled > 3 mm. Recorded "
+                  "like `cog hardness`, resumed the same way.", parents=(_NO_PROGRESS,),
+                  epilog="example:\n  devrobot cog slip --object paper-cup --slips 50 --seed 1 "
+                         "--out runs/cog-slip")  # fmt: skip
+    sl.add_argument("--object", default="paper-cup", help="the object (default: the paper cup)")
+    sl.add_argument("--slips", type=int, default=50, help="slip trials")
+    for p in (hd, sl):
+        p.add_argument("--seed", type=int, default=1, help="run seed (trial k: its own seed)")
+        p.add_argument("--out", required=True, help="output folder (resumed if it holds one)")
+        p.add_argument("--workers", type=int, default=1, help="processes running trials")
+    return action
 
 
 # ----------------------------------------------------------------------------------------------

@@ -219,7 +219,8 @@ class CogSession:
         ]
         with open(self.gt_dir / SAMPLES_FILE, "a") as fh:
             fh.write("".join(lines))
-        record = {"trial": p.trial, **trace.info, "finger": p.finger if p.kind == "hardness" else "",
+        finger = p.finger if p.kind == "hardness" else ""
+        record = {"trial": p.trial, **trace.info, "finger": finger,
                   "action": p.action if p.kind == "grasp" else -1, "start": start,
                   "samples": len(trace.time), "stable": bool(trace.stable),
                   "crushed": bool(trace.crushed)}  # fmt: skip
@@ -239,8 +240,13 @@ class CogSession:
     # -- running --------------------------------------------------------------------------------
     def run(self) -> CogSummary:
         started = time.perf_counter()
+        if self.resumed and (self.out_dir / SUMMARY_FILE).exists():
+            done = json.loads((self.out_dir / CHECKPOINT_FILE).read_text())["state"]
+            if int(done["trials_done"]) == len(self.plans):  # finished: nothing to do
+                return CogSummary(**{**json.loads((self.out_dir / SUMMARY_FILE).read_text()),
+                                     "resumed": True})  # fmt: skip
         state = self._resume() if self.resumed else self._start()
-        todo = self.plans[int(state["trials_done"]):]
+        todo = self.plans[int(state["trials_done"]) :]
         from devrobot.recording import progress_bar
 
         bar = progress_bar(self.progress, float(len(self.plans)), float(state["trials_done"]),

@@ -100,6 +100,8 @@ GRASP_SCHEMA_VERSION = 1
 """The grasp datasets' schema (one row per control step)."""
 DATASET_KINDS: dict[str, int] = {"selftouch": SCHEMA_VERSION, "grasp": GRASP_SCHEMA_VERSION}
 """Kind of dataset -> the schema version this devrobot reads and writes."""
+COG_SCHEMA_VERSION = 1  # Hands, part 4: Cog's trials, one row per 0.14 s sample
+DATASET_KINDS["cog"] = COG_SCHEMA_VERSION
 GRASP_VALUE_PREFIXES: tuple[str, ...] = ("bend:", "pressure:", "servo:", "age:")
 RECORD_COLUMN_PREFIX = "record:"
 DATA_FILE = "data.parquet"
@@ -338,7 +340,23 @@ def _check_columns(frame: pd.DataFrame, expected: dict[str, str], where: str) ->
         raise DatasetError(f"{where}: column 'split' holds {bad_split}; expected {SPLITS}")
 
 
-_VALIDATORS = {"selftouch": validate_frame, "grasp": validate_grasp_frame}
+def validate_cog_frame(frame: pd.DataFrame, where: str) -> None:
+    """Check a cog sample table (`devrobot.data.cog_dataset.cog_frame_columns`): columns,
+    dtypes, splits, and every trial in one split; DatasetError naming `where`."""
+    from devrobot.data.cog_dataset import cog_frame_columns
+
+    _check_columns(frame, cog_frame_columns(), where)
+    sides = frame.groupby("trial", sort=True)["split"].nunique()
+    straddling = sides[sides > 1]
+    if len(straddling):
+        raise DatasetError(
+            f"{where}: trial {straddling.index[0]} straddles splits ({len(straddling)} trial(s) "
+            "do); the rows of a trial must share one split"
+        )
+
+
+_VALIDATORS = {"selftouch": validate_frame, "grasp": validate_grasp_frame,
+               "cog": validate_cog_frame}  # fmt: skip
 
 
 def _check_kind(kind: str) -> str:

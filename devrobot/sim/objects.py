@@ -127,13 +127,24 @@ COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto i
 for _name, (_k, _squash) in COG_COMPLIANCE.items():
     _material = "foam" if _k < 200 else "rubber" if _k < 5000 else "wood"
     LIBRARY[_name] = ObjectSpec(
-        _name, "cylinder", (COG_DIAMETER, COG_HEIGHT), round(0.03 + 0.02 * math.log10(_k / 20), 3),
-        _material, contact_stiffness=_k, contact_damping=round(2.0 * math.sqrt(_k * 0.02), 3),
+        _name,
+        "cylinder",
+        (COG_DIAMETER, COG_HEIGHT),
+        round(0.03 + 0.02 * math.log10(_k / 20), 3),
+        _material,
+        contact_stiffness=_k,
+        contact_damping=round(2.0 * math.sqrt(_k * 0.02), 3),
         core_diameter=COG_DIAMETER - 2 * _squash / 1000 if _squash > 0 else 0.0,
     )
 LIBRARY["paper-cup"] = ObjectSpec(
-    "paper-cup", "cylinder", (0.065, 0.095), 0.012, "paper", hollow=True,
-    contact_stiffness=1500.0, contact_damping=8.0,
+    "paper-cup",
+    "cylinder",
+    (0.065, 0.095),
+    0.012,
+    "paper",
+    hollow=True,
+    contact_stiffness=1500.0,
+    contact_damping=8.0,
 )
 
 _PATTERN = re.compile(r"^(sphere|cylinder|box)-(\d+(?:\.\d+)?(?:x\d+(?:\.\d+)?){0,2})$")
