@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from devrobot.control.cog_control import PIDGains
 from devrobot.sim.cog_scene import CogScene, compliance_class, crush_force
 from devrobot.sim.hands import cog
 
@@ -41,7 +42,13 @@ SETTLE_S = 0.5  # s after that the grip has settled (a soft object sinks into it
 HOLD_S = 2.0  # s of the grasp trial's hold test
 HOLD_TOLERANCE_M = 0.010  # m: a grasp that let the object move more failed
 FOLD_S, HOLD_FOLD_S, STRAIGHTEN_S = 3.0, 2.0, 3.0  # the hardness curl (section 4.2.1)
-HARDNESS_XYZ = (0.075, 0.0, 0.040)  # m, palm frame: where the object is held
+HARDNESS_DUTY = 0.5  # PWM duty limit of the curling finger: it presses, it does not squeeze
+# the hardness program's soft PID loop: the finger gives way to what it presses (a stiff loop
+# drives through a compliant object at the ramp's pace and hides its compliance)
+HARDNESS_GAINS = PIDGains(gain=0.005, integral_time=1.0, derivative_time=0.01, integral_limit=0.15)
+HARDNESS_XYZ = (0.095, 0.0, 0.042)  # m, palm frame: the object held near the knuckle, where
+# the proximal phalanx presses into it near the joint (most pot travel per mm of squash)
+GRASP_XYZ = (0.075, 0.0, 0.040)  # m, palm frame: between the fingers and the thumb
 CUP_XYZ = (0.070, 0.0, 0.047)
 TRIAL_KINDS = ("hardness", "slip", "grasp")
 
@@ -173,14 +180,18 @@ def _jitter(rng: np.random.Generator, xyz, mm: float = 1.0) -> tuple[float, floa
     return (xyz[0] + d[0], xyz[1] + d[1] * 0.0, xyz[2] + d[2])
 
 
-def hardness_trial(object: str, seed: int, finger: str = "middle") -> CogTrace:
-    """Curl `finger` around `object` (3 s fold, 2 s hold, 3 s straighten), object held."""
+def hardness_trial(
+    object: str, seed: int, finger: str = "middle", duty: float | None = None
+) -> CogTrace:
+    """Curl `finger` around `object` (3 s fold, 2 s hold, 3 s straighten), object held; the
+    motor's duty cycle limited to `duty` (default `HARDNESS_DUTY`): a gentle touch."""
     if finger not in cog.FINGERS:
         raise ValueError(f"finger must be one of {cog.FINGERS}, got {finger!r}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, 14_001]))
     motor = cog.MOTORS.index(finger)
-    with CogScene() as scene:
+    with CogScene(gains=HARDNESS_GAINS) as scene:
         scene.place_object(object, _jitter(rng, HARDNESS_XYZ), support=True)
+        scene.pid.duty_limit = np.full(4, HARDNESS_DUTY if duty is None else float(duty))
         sampler = _Sampler(scene, rng)
         sampler.sample()  # t = 0: the open hand
 
@@ -265,7 +276,7 @@ def grasp_trial(object: str, action: int, seed: int) -> CogTrace:
     act = GRASP_ACTIONS[int(action)]
     rng = np.random.default_rng(np.random.SeedSequence([seed, 14_003, int(action)]))
     with CogScene() as scene:
-        scene.place_object(object, _jitter(rng, HARDNESS_XYZ), support=True)
+        scene.place_object(object, _jitter(rng, GRASP_XYZ), support=True)
         scene.pid.duty_limit = np.full(4, act.duty)
         used = np.array(act.motors, bool)
         sampler = _Sampler(scene, rng)
@@ -308,3 +319,29 @@ def run_trial(kind: str, object: str, seed: int, *, finger: str = "middle",
     if kind == "grasp":
         return grasp_trial(object, action, seed)
     raise ValueError(f"trial kind must be one of {TRIAL_KINDS}, got {kind!r}")
+
+
+def curl_features(trace: CogTrace, finger: str = "middle") -> tuple[int, int]:
+    """The two numbers of a hardness curl (section 4.2.1): the duration of the non-constant
+    dp/dt phase in units of 0.14 s and the largest FSR reading of the finger as a 7-bit number
+    (8-bit >> 1). Phase: from the first sample the finger's FSRs feel the object until the
+    finger stops (dp <= 0), the samples whose dp differs from the free-curl rate (median dp of
+    the 4 samples before the contact) by more than 1.5 counts; (0, force) without contact."""
+    pot = trace.columns[f"pot:{finger}"].astype(float)
+    fsr = np.max([trace.columns[c] for c in trace.columns
+                  if c.startswith(f"fsr:{finger}_")], axis=0)  # fmt: skip
+    force = int(fsr.max()) >> 1
+    fold = trace.time <= FOLD_S + HOLD_FOLD_S + 1e-9
+    touched = np.flatnonzero((fsr > 0) & fold)
+    if len(touched) == 0:
+        return 0, force
+    dp = np.diff(pot)
+    first = int(touched[0])
+    free = float(np.median(dp[max(0, first - 4) : first])) if first > 0 else float(dp[0])
+    count = 0
+    for k in range(first, int(fold.sum()) - 1):
+        if dp[k] <= 0:
+            break
+        if abs(dp[k] - free) > 1.5:
+            count += 1
+    return count, force

@@ -39,10 +39,10 @@ class PIDGains:
     """Eq. 4.3: feedback gain G (duty per count), integral time T_I (s), derivative time
     T_D (s); `integral_limit` bounds the integral's share of the duty cycle."""
 
-    gain: float = 0.005
-    integral_time: float = 1.0
-    derivative_time: float = 0.01
-    integral_limit: float = 0.15
+    gain: float = 0.02
+    integral_time: float = 0.3
+    derivative_time: float = 0.02
+    integral_limit: float = 0.5
 
     def __post_init__(self) -> None:
         if self.gain <= 0 or self.integral_time <= 0 or self.derivative_time < 0:
@@ -134,7 +134,7 @@ class ReflexConfig:
     curl_high: int = 60  # ... up to this
     curl_stop: int = 30  # a finger curls until its FSR reading reaches this (the thesis)
     curl_rate: float = 120.0  # counts/s the curling target advances
-    release_level: int = 235  # an FSR reading above this is intolerable
+    release_level: int = 200  # an FSR reading above this is intolerable (about 8 N)
     release_step: float = 6.0  # counts the finger's target backs off per control step
 
 

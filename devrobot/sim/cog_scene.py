@@ -148,8 +148,7 @@ class CogScene:
             fsr = self.fsr_now()
             finger = np.array([fsr[idx].max() for idx in self._finger_fsr])
             self.targets, curled, released = self.reflexes.apply(
-                self.targets, pot, finger, float(fsr[self._palm_fsr]), self.control_dt,
-                fingers=np.array([False, True, True, True]),
+                self.targets, pot, finger, float(fsr[self._palm_fsr]), self.control_dt
             )  # fmt: skip
             self.last_reflex = (curled, released)
         self.motors.duty = self.pid.step(self.targets, pot, self.control_dt)

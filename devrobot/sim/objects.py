@@ -116,7 +116,9 @@ LIBRARY: dict[str, ObjectSpec] = {
     )
 }
 # Cog, seed 002 (Hands, part 4): eight objects of equal size and different compliance, held-out
-# test objects between them, a paper cup (`devrobot.sim.cog_scene.COG_OBJECTS` has their classes)
+# test objects between them, a paper cup (`devrobot.sim.cog_scene.COG_OBJECTS` has their
+# classes). Their own library: they are made for Cog's hand, not for lying on an open palm.
+COG_LIBRARY: dict[str, ObjectSpec] = {}
 COG_DIAMETER, COG_HEIGHT = 0.050, 0.110
 COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto its core (mm)
     "cog-1": (20.0, 14.0), "cog-2": (45.0, 12.0), "cog-3": (55.0, 12.0), "cog-4": (110.0, 10.0),
@@ -126,7 +128,7 @@ COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto i
 }  # fmt: skip
 for _name, (_k, _squash) in COG_COMPLIANCE.items():
     _material = "foam" if _k < 200 else "rubber" if _k < 5000 else "wood"
-    LIBRARY[_name] = ObjectSpec(
+    COG_LIBRARY[_name] = ObjectSpec(
         _name,
         "cylinder",
         (COG_DIAMETER, COG_HEIGHT),
@@ -136,7 +138,7 @@ for _name, (_k, _squash) in COG_COMPLIANCE.items():
         contact_damping=round(2.0 * math.sqrt(_k * 0.02), 3),
         core_diameter=COG_DIAMETER - 2 * _squash / 1000 if _squash > 0 else 0.0,
     )
-LIBRARY["paper-cup"] = ObjectSpec(
+COG_LIBRARY["paper-cup"] = ObjectSpec(
     "paper-cup",
     "cylinder",
     (0.065, 0.095),
@@ -155,10 +157,13 @@ def object_spec(name: str, material: str = "plastic") -> ObjectSpec:
     `box-40x50x60`, sizes in mm) with the mass of a solid piece of `material`."""
     if name in LIBRARY:
         return LIBRARY[name]
+    if name in COG_LIBRARY:
+        return COG_LIBRARY[name]
     match = _PATTERN.match(name)
     if not match:
         raise ValueError(
-            f"unknown object {name!r}: use a library name ({', '.join(sorted(LIBRARY))}) or "
+            f"unknown object {name!r}: use a library name "
+            f"({', '.join(sorted(LIBRARY) + sorted(COG_LIBRARY))}) or "
             "sphere-<d>, cylinder-<d>[x<length>], box-<x>x<y>x<z> in mm"
         )
     shape = match.group(1)

@@ -86,7 +86,7 @@ PALM_FULL_SCALE_N = 8.0
 PRESSURE_COUNTS = 255  # 8-bit readings (the 6811's A/D converter)
 STRIPS = 4  # position-sensing strips on the palm, along x, at these palm y (m)
 STRIP_Y = tuple(float(v) for v in np.linspace(-1.5, 1.5, STRIPS) * INCH)
-STRIP_HALF = (PALM_LENGTH / 2 - 0.004, 0.004, 0.004)  # m: 4 mm wide strips
+STRIP_HALF = (PALM_LENGTH / 2 - 0.004, PALM_HALF_WIDTH / STRIPS - 0.001, 0.004)  # side by side
 
 
 def _box(half, xyz) -> Shape:

@@ -1,0 +1,133 @@
+"""Cog's trials end to end: the slip label from ground truth, the in-memory grasp trial, a
+tiny recording -> `dataset build --kind cog` (the contract's columns), resume, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import devrobot.cog_session as cog_session
+from devrobot.cli import main
+from devrobot.cog_trials import (
+    GRASP_ACTIONS,
+    SAMPLE_PERIOD,
+    SLIP_THRESHOLD_M,
+    sensor_columns,
+    slip_trial,
+)
+from devrobot.config import CogSessionConfig
+from devrobot.data.cog_dataset import cog_frame_columns
+from devrobot.io.dataset_files import read_dataset
+from devrobot.pipeline.cog import (
+    build_cog_dataset,
+    grasp_trial,
+    record_grasps,
+    record_hardness,
+    record_session,
+)
+
+
+def test_slip_label_comes_from_the_objects_displacement():
+    """The cup is grasped, settles, slips (load or loosened grip) and is caught: slip is
+    exactly 'moved more than 3 mm since the grip settled', and the trial has both kinds of
+    stretch."""
+    tr = slip_trial("paper-cup", 0)
+    assert np.allclose(np.diff(tr.time), SAMPLE_PERIOD)
+    disp = tr.columns["object_disp_m"]
+    assert tr.slip.any() and (~tr.slip).sum() > 5
+    assert (disp[tr.slip] > SLIP_THRESHOLD_M).all()
+    settled = np.flatnonzero(tr.time >= 2.0)  # the grip settled 0.5 s after the support went
+    assert not (disp[settled][~tr.slip[settled]] > SLIP_THRESHOLD_M).any()
+    assert tr.info["slipped_at"] is not None
+    if tr.info["caught"]:  # a new non-slip stretch after the catch (the grip settled again)
+        first = int(np.flatnonzero(tr.slip)[0])
+        assert (~tr.slip[first:]).any()
+    np.testing.assert_array_equal(tr.columns["slip"], tr.slip)
+
+
+def test_grasp_trial_api_and_outcomes():
+    firm, light = grasp_trial("cog-8", 6, 0), grasp_trial("cog-8", 4, 0)
+    assert set(firm.columns) == set(sensor_columns()) | {"slip", "object_disp_m"}
+    assert firm.stable and not firm.crushed  # power-firm holds the hard object
+    assert not light.stable and light.slip.any()  # power-light lets it slip out
+    soft = grasp_trial("cog-1", 6, 0)
+    assert soft.crushed  # power-firm crushes the softest one
+    assert len(GRASP_ACTIONS) == 8
+    with pytest.raises(ValueError, match="action must be 0..7"):
+        grasp_trial("cog-8", 8, 0)
+
+
+def test_tiny_recording_builds_the_cog_dataset(tmp_path):
+    (run,) = record_grasps(["cog-8"], 6, 2, 1, tmp_path / "grasp")
+    path = build_cog_dataset(run, tmp_path / "ds", seed=0)
+    ds = read_dataset(path)
+    assert ds.kind == "cog"
+    frame = ds.frame
+    assert list(frame.columns) == list(cog_frame_columns())
+    assert frame["trial"].nunique() == 2 and set(frame["kind"]) == {"grasp"}
+    assert (frame.groupby("trial")["split"].nunique() == 1).all()
+    assert (frame["compliance"] == 5).all() and (frame["finger"] == "").all()
+    # the dumps hold what the in-memory trial senses (same trial seed, same physics)
+    again = grasp_trial("cog-8", 6, cog_session.trial_seed(1, 0))
+    first = frame[frame["trial"] == frame["trial"].iloc[0]]
+    np.testing.assert_array_equal(first[sensor_columns()].to_numpy(), again.values())
+    np.testing.assert_allclose(first["time"].to_numpy(), again.time)
+    np.testing.assert_array_equal(first["slip"].to_numpy(), again.slip)
+
+
+def test_killed_run_resumes_to_the_same_bytes(tmp_path, monkeypatch):
+    config = CogSessionConfig(kind="grasp", objects=("cog-8",), trials=2, seed=3, action=4)
+    record_session(config, tmp_path / "whole")
+    real = cog_session._run_plan
+
+    def dies_on_second(p):
+        if p.trial == 1:
+            raise KeyboardInterrupt
+        return real(p)
+
+    monkeypatch.setattr(cog_session, "_run_plan", dies_on_second)
+    with pytest.raises(KeyboardInterrupt):
+        record_session(config, tmp_path / "killed")
+    monkeypatch.setattr(cog_session, "_run_plan", real)
+    summary = record_session(config, tmp_path / "killed")
+    assert summary.resumed and summary.trials == 2
+    for rel in ("cogHand_fsr_o/data.log", "cogHand_pot_o/data.log", "groundtruth/samples.csv",
+                "groundtruth/trials.jsonl"):  # fmt: skip
+        assert (tmp_path / "killed" / rel).read_bytes() == (tmp_path / "whole" / rel).read_bytes()
+
+
+def test_bad_input_is_refused_before_anything_is_written(tmp_path, capsys):
+    with pytest.raises(ValueError, match="unknown object 'nope'"):
+        record_hardness(["cog-1", "nope"], 1, 1, tmp_path / "a")
+    assert not (tmp_path / "a").exists()
+    assert main(["cog", "hardness", "--objects", "nope", "--out", str(tmp_path / "b")]) == 2
+    assert main(["cog", "hardness", "--objects", "9", "--out", str(tmp_path / "b")]) == 2
+    assert main(["cog", "slip", "--slips", "0", "--out", str(tmp_path / "b")]) == 2
+    assert not (tmp_path / "b").exists()
+    assert "--objects" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    out = str(tmp_path / "ds")
+    assert main(["dataset", "build", str(tmp_path / "empty"), "--kind", "cog", "--out", out]) == 2
+    assert "no cog recording" in capsys.readouterr().err
+
+
+def test_cli_records_a_hardness_curl_and_builds_its_dataset(tmp_path, capsys):
+    run = str(tmp_path / "hard")
+    args = ["cog", "hardness", "--objects", "cog-8", "--trials", "1", "--seed", "1",
+            "--no-progress", "--out", run]  # fmt: skip
+    assert main(args) == 0
+    assert "cog hardness: 1 trials, 58 samples" in capsys.readouterr().out
+    assert main(args) == 0  # finished: running again changes nothing
+    assert "(resumed)" in capsys.readouterr().out
+    ds = str(tmp_path / "ds")
+    assert main(["dataset", "build", run, "--kind", "cog", "--out", ds]) == 0
+    frame = read_dataset(ds).frame
+    assert len(frame) == 58 and set(frame["finger"]) == {"middle"}
+    assert frame["object_disp_m"].max() < 1e-3  # the experimenter held it
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("obj", ["cog-1", "cog-3", "cog-4", "cog-6", "cog-7", "cog-8"])
+def test_every_class_has_actions_that_succeed_and_actions_that_fail(obj):
+    ok = [a for a in range(8) if (t := grasp_trial(obj, a, 0)).stable and not t.crushed]
+    assert 0 < len(ok) < 8
