@@ -33,6 +33,47 @@ import numpy as np
 
 POT_COUNTS = 255  # 8-bit potentiometers and current sensors (the 6811's A/D converter)
 
+try:  # the per-step kernel; the numpy code below gives the same numbers (tested)
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
+
+
+def _pid_numpy(gain, ti, td, limit_i, duty_limit, integral, last, target, measured, dt, out):
+    """`PID.step` in numpy, in place on integral, last, out (the reference)."""
+    error = target - measured
+    rate = np.where(np.isnan(last), 0.0, (measured - last) / dt)
+    last[:] = measured
+    trial = np.clip(integral + error * dt, -limit_i, limit_i)
+    raw = gain * (error + trial / ti - td * rate)  # eq. 4.3
+    hold = (np.abs(raw) > duty_limit) & (np.sign(error) == np.sign(raw))  # anti-windup
+    integral[:] = np.where(hold, integral, trial)
+    u = gain * (error + integral / ti - td * rate)
+    out[:] = np.clip(u, -duty_limit, duty_limit)
+
+
+if HAVE_NUMBA:
+
+    @njit(cache=True, nogil=True)
+    def _pid_kernel(gain, ti, td, limit_i, duty_limit, integral, last, target, measured, dt, out):
+        """`_pid_numpy` per motor, compiled (the same operations in the same order)."""
+        for k in range(target.shape[0]):
+            error = target[k] - measured[k]
+            rate = 0.0 if np.isnan(last[k]) else (measured[k] - last[k]) / dt
+            last[k] = measured[k]
+            trial = min(max(integral[k] + error * dt, -limit_i), limit_i)
+            raw = gain * (error + trial / ti - td * rate)
+            if not (abs(raw) > duty_limit[k] and np.sign(error) == np.sign(raw)):
+                integral[k] = trial
+            u = gain * (error + integral[k] / ti - td * rate)
+            out[k] = min(max(u, -duty_limit[k]), duty_limit[k])
+
+    _pid_step = _pid_kernel
+else:  # pragma: no cover
+    _pid_step = _pid_numpy
+
 
 @dataclass(frozen=True)
 class PIDGains:
@@ -62,8 +103,8 @@ class PID:
     def __post_init__(self) -> None:
         self.integral = np.zeros(self.n)  # int e dt (counts s)
         self.last = np.full(self.n, np.nan)  # last measurement (counts)
-        if self.duty_limit is None:
-            self.duty_limit = np.ones(self.n)
+        self.duty_limit = np.ones(self.n) if self.duty_limit is None else np.asarray(
+            self.duty_limit, np.float64)  # fmt: skip
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -72,17 +113,14 @@ class PID:
     def step(self, target: np.ndarray, measured: np.ndarray, dt: float) -> np.ndarray:
         """Duty cycles (n,) for `target` and `measured` potentiometer counts, `dt` s later."""
         g = self.gains
-        error = np.asarray(target, float) - measured
-        rate = np.where(np.isnan(self.last), 0.0, (measured - self.last) / dt)
-        self.last = np.asarray(measured, float).copy()
         limit_i = g.integral_limit / g.gain * g.integral_time  # |int e dt| that gives the limit
-        trial = np.clip(self.integral + error * dt, -limit_i, limit_i)
-        raw = g.gain * (error + trial / g.integral_time - g.derivative_time * rate)  # eq. 4.3
-        saturated = np.abs(raw) > self.duty_limit
-        winding = np.sign(error) == np.sign(raw)
-        self.integral = np.where(saturated & winding, self.integral, trial)  # anti-windup
-        u = g.gain * (error + self.integral / g.integral_time - g.derivative_time * rate)
-        return np.clip(u, -self.duty_limit, self.duty_limit)
+        out = np.empty(self.n)
+        _pid_step(
+            g.gain, g.integral_time, g.derivative_time, limit_i,
+            np.asarray(self.duty_limit, np.float64), self.integral, self.last,
+            np.asarray(target, np.float64), np.asarray(measured, np.float64), float(dt), out,
+        )  # fmt: skip
+        return out
 
     def state(self) -> dict:
         return {"integral": self.integral.tolist(),
@@ -115,9 +153,11 @@ class CogMotors:
 
     def update(self, drive) -> None:
         """Servo targets of `drive` (a TendonDrive, one tendon per motor) for the coming step."""
-        load = self.load_torque(drive.tension)
-        speed = self.w0 * (self.duty - load / self.stall)  # torque-speed line (eq. 4.1, tau->0)
-        drive.set_targets(drive.servo_angle + speed * self.dt)
+        speed = self.w0 * (self.duty - drive.tension * self.spool / self.stall)  # eq. 4.1, tau->0
+        target = drive.servo_angle + speed * self.dt
+        np.minimum(np.maximum(target, drive.servo_range[:, 0]), drive.servo_range[:, 1],
+                   out=target)  # fmt: skip
+        drive.servo_target = target
 
     def current_counts(self, tension: np.ndarray) -> np.ndarray:
         """Motor current sensor (L293E), counts 0..255: proportional to the load torque, full

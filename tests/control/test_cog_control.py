@@ -100,3 +100,18 @@ def test_releasing_reflex_moves_the_finger_away_from_an_intolerable_force():
         after = int(s.pot_counts()[2])
     assert any(released_seen)
     assert after < before - 10
+
+
+def test_compiled_pid_gives_the_numpy_reference_numbers():
+    from devrobot.control import cog_control
+
+    rng = np.random.default_rng(0)
+    a = [np.zeros(4), np.full(4, np.nan), np.empty(4)]
+    b = [np.zeros(4), np.full(4, np.nan), np.empty(4)]
+    limit = np.array([1.0, 0.5, 0.3, 1.0])
+    for _ in range(200):
+        target, measured = rng.uniform(0, 255, 4), rng.uniform(0, 255, 4)
+        cog_control._pid_step(0.02, 0.3, 0.02, 7.5, limit, *a[:2], target, measured, 0.01, a[2])
+        cog_control._pid_numpy(0.02, 0.3, 0.02, 7.5, limit, *b[:2], target, measured, 0.01, b[2])
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
