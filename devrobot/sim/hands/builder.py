@@ -10,8 +10,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from devrobot.sim.body_model import to_urdf
-from devrobot.sim.hands.lucs import build_lucs
 from devrobot.sim.hands.cog import build_cog
+from devrobot.sim.hands.lucs import build_lucs
 from devrobot.sim.hands.model import HandModel
 from devrobot.sim.hands.tendon13 import build_tendon13
 
