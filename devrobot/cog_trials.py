@@ -64,7 +64,7 @@ class GraspAction:
 
 
 GRASP_ACTIONS: tuple[GraspAction, ...] = (
-    GraspAction("pinch-light", (True, True, False, False), 0.25),
+    GraspAction("pinch-medium", (True, True, False, False), 0.45),
     GraspAction("pinch-firm", (True, True, False, False), 0.70),
     GraspAction("tripod-light", (True, True, True, False), 0.25),
     GraspAction("tripod-firm", (True, True, True, False), 0.70),
