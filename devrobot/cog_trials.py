@@ -73,7 +73,13 @@ GRASP_ACTIONS: tuple[GraspAction, ...] = (
     GraspAction("power-firm", (True, True, True, True), 0.95),
     GraspAction("hook", (False, True, True, True), 0.95),
 )
-"""The 8 candidate grasp actions of the reinforced probability net (index = action)."""
+"""The 8 candidate grasp actions of the reinforced probability net (index = action): pinch =
+thumb + index, tripod = thumb + index + middle, power = thumb + all three fingers, hook = the
+three fingers without the thumb; the duty limit sets the grip force (stall torque x duty).
+Success = stable and not crushed. Measured (seed 0): the softest class (cog-1) holds only with
+the medium pinch (firmer grips crush it, light ones let it slip out), middle classes with
+several (pinch, tripod-light, power-medium), the hard one (cog-8, the heaviest) only with the
+firm grips (pinch-firm, tripod-firm, power-medium/-firm, hook); power-light always slips."""
 
 
 def sensor_columns() -> list[str]:
