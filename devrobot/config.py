@@ -700,6 +700,121 @@ class GraspExperimentConfig:
             raise ConfigError(f"workers must be >= 1, got {self.workers}")
 
 
+# --- haptic recognition: the T-MPSOM chain (issue 12, Hands part 3, the model side) ---------------
+HAPTIC_OBJECTS: tuple[str, ...] = (
+    "boccia", "boule", "cylinder", "metal-cylinder", "block-1", "block-2",
+)  # fmt: skip
+"""The six objects of seed 000 Table 1."""
+
+
+@dataclass(frozen=True)
+class TMPSOMChainSettings:
+    """The haptic model of seed 000 (devrobot.models.haptic_chain): three T-MPSOMs in a chain
+    (wrist + lift -> + hand configuration -> + tactile), the STM, a 15 x 15 SOM.
+
+    Map shapes (rows, cols): rows spread over input a, cols over input b, chosen so that
+    (size of a) / rows ~ (size of b) / cols (the paper's observation): map1 5 x 5 over the
+    wrist (5 units) and lift (5 units) codes; map2 10 x 9 over map1's 25 outputs and the hand
+    code (6 joints x 4 units = 24): 2.5 vs 2.7; map3 46 x 23 = 1058 over map2's 90 outputs and
+    the 45 pressures: 1.96 vs 1.96. Population code of a real value v in [lo, hi] (ranges
+    from the training grasps): `units` Gaussian tuning curves, centres evenly spaced over
+    [lo, hi], sigma = their spacing, v clipped to the range. `arbor_sigma` and the
+    neighbourhood in neuron spacings (`neighbourhood_start` 0: max(rows, cols) / 4);
+    `iterations` training grasps (the paper's 5000); the SOM: `som_samples` online updates
+    (1000) drawn from the training explorations' STM outputs, over `som_epochs` epochs of
+    the SOM's own schedule; `stm_normalize`: the STM sum scaled to unit length first.
+    """
+
+    variant: str = "multiplicative"
+    map1: tuple[int, int] = (5, 5)
+    map2: tuple[int, int] = (10, 9)
+    map3: tuple[int, int] = (46, 23)
+    wrist_units: int = 5
+    lift_units: int = 5
+    joint_units: int = 4
+    arbor_sigma: float = 0.5
+    alpha_start: float = 0.3
+    alpha_end: float = 0.01
+    neighbourhood_start: float = 0.0
+    neighbourhood_end: float = 0.5
+    iterations: int = 5000
+    stm_normalize: bool = True
+    som_grid: tuple[int, int] = (15, 15)
+    som_samples: int = 1000
+    som_epochs: int = 10
+    som_alpha_start: float = 0.5
+    som_alpha_end: float = 0.01
+    som_sigma_start: float = 7.5
+    som_sigma_end: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.variant not in ("multiplicative", "additive"):
+            raise ConfigError(
+                f"variant must be 'multiplicative' or 'additive', got {self.variant!r}"
+            )
+        for name in ("map1", "map2", "map3", "som_grid"):
+            if any(side < 1 for side in getattr(self, name)):
+                raise ConfigError(f"{name} sides must be >= 1, got {getattr(self, name)}")
+        for name in ("wrist_units", "lift_units", "joint_units", "iterations", "som_samples",
+                     "som_epochs"):  # fmt: skip
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.som_samples < self.som_epochs:
+            raise ConfigError("som_samples must be >= som_epochs (samples per epoch >= 1)")
+        if not 0 < self.alpha_end <= self.alpha_start <= 1:
+            raise ConfigError("need 0 < alpha_end <= alpha_start <= 1")
+        for name in ("arbor_sigma", "neighbourhood_end", "som_alpha_start", "som_alpha_end",
+                     "som_sigma_start", "som_sigma_end"):  # fmt: skip
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.neighbourhood_start < 0:
+            raise ConfigError("neighbourhood_start must be >= 0 (0: max(rows, cols) / 4)")
+
+
+@dataclass(frozen=True)
+class HapticExperimentConfig:
+    """The haptic-recognition experiment of seed 000 (`devrobot experiment run
+    experiments/haptic_tmpsom.toml`): `explorations` explorations of each of `objects`
+    recorded with `record_seed` (the paper's 30: training set and the paper's test set), and
+    `heldout_explorations` more of each with `heldout_seed` (other poses, never trained on);
+    each variant trained with every model seed in `seeds`; the additive variant also with its
+    map sides scaled by each of `sweep_scales` (seeds `sweep_seeds`), the paper's open
+    question. `workers`: processes recording the explorations."""
+
+    kind: str = "haptic_tmpsom"
+    name: str = "haptic_tmpsom"
+    objects: tuple[str, ...] = HAPTIC_OBJECTS
+    explorations: int = 5
+    record_seed: int = 1
+    heldout_explorations: int = 2
+    heldout_seed: int = 101
+    seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    variants: tuple[str, ...] = ("multiplicative", "additive")
+    chain: TMPSOMChainSettings = TMPSOMChainSettings()
+    sweep_scales: tuple[float, ...] = (0.5, 1.0, 1.5)
+    sweep_seeds: tuple[int, ...] = (1, 2, 3)
+    workers: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind != "haptic_tmpsom":
+            raise ConfigError(f"kind must be 'haptic_tmpsom', got {self.kind!r}")
+        for name in ("objects", "seeds", "variants"):
+            values = getattr(self, name)
+            if not values or len(set(values)) != len(values):
+                raise ConfigError(f"{name} must be a non-empty list of distinct values")
+        bad = [v for v in self.variants if v not in ("multiplicative", "additive")]
+        if bad:
+            raise ConfigError(f"variants: unknown {bad}; expected multiplicative, additive")
+        if self.explorations < 2 or self.heldout_explorations < 0:
+            raise ConfigError("need explorations >= 2 and heldout_explorations >= 0")
+        if self.record_seed == self.heldout_seed:
+            raise ConfigError("heldout_seed must differ from record_seed (new explorations)")
+        if any(s <= 0 for s in self.sweep_scales):
+            raise ConfigError(f"sweep_scales must be > 0, got {self.sweep_scales}")
+        if self.workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {self.workers}")
+
+
 # --- loading and saving -------------------------------------------------------------------------
 def to_dict(config: Any) -> dict:
     """A JSON-ready dict of a (nested) config dataclass."""
@@ -837,7 +952,9 @@ __all__ = [
     "FilterSettings",
     "GRASP_PHYSICS",
     "GraspSessionConfig",
+    "HAPTIC_OBJECTS",
     "HandPortsConfig",
+    "HapticExperimentConfig",
     "KinematicConfig",
     "MRFSOMSettings",
     "PhysicsConfig",
@@ -850,6 +967,7 @@ __all__ = [
     "SinusoidalConfig",
     "SkinConfig",
     "StreamTiming",
+    "TMPSOMChainSettings",
     "TorsoConfig",
     "from_dict",
     "load_config",
