@@ -113,7 +113,8 @@ def explorations_from_frame(frame: pd.DataFrame, where: str = "haptic dataset") 
     if missing or not joints or not pressures:
         raise ValueError(
             f"{where}: not a haptic dataset: missing columns {missing or ''}"
-            f"{' joint:<name>' if not joints else ''}{' pressure:<sensor>' if not pressures else ''}"
+            f"{' joint:<name>' if not joints else ''}"
+            f"{' pressure:<sensor>' if not pressures else ''}"
             f"; expected {list(REQUIRED)} + joint:* + pressure:*"
         )
     if len(frame) == 0:
@@ -207,8 +208,8 @@ class HapticChain:
     """map1 -> map2 -> map3 (T-MPSOMs), STM, SOM (module doc). Build with `HapticChain(settings,
     seed)`, then `fit(train)`; `winners(data)` gives each exploration's SOM unit coordinates."""
 
-    def __init__(self, settings: TMPSOMChainSettings = TMPSOMChainSettings(), seed: int = 0):
-        self.settings = settings
+    def __init__(self, settings: TMPSOMChainSettings | None = None, seed: int = 0):
+        self.settings = TMPSOMChainSettings() if settings is None else settings
         self.seed = int(seed)
         self.code: PopulationCode | None = None
         self.maps: list[TMPSOM] = []

@@ -30,9 +30,10 @@ paper only says 0 <= alpha(t) <= 1 and alpha(t) -> 0); t = 0..T-1 the iteration.
 
 The training step (`TMPSOM.step`) runs in a numba kernel when numba is importable
 (`_step_kernel`, one pass over the weights for the activity and one for the update), else in
-vectorized numpy (`_step_numpy`; the same arithmetic up to rounding order); `step_loops` is the
-same step written as the loops the equations read as, for the tests and the benchmark. The weights stay
-non-negative when the inputs are (the update is a convex combination), so the activity is too.
+vectorized numpy (`_step_numpy`; the same arithmetic up to rounding order); `step_loops` is
+the same step written as the loops the equations read as, for the tests and the benchmark.
+The weights stay non-negative when the inputs are (the update is a convex combination), so
+the activity is too.
 """
 
 from __future__ import annotations
