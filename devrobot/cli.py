@@ -41,6 +41,8 @@ EXAMPLES = """\
   devrobot grasp evolve --generations 30 --population 24 --out runs/evo1
   devrobot cog hardness --objects 8 --trials 10 --seed 1 --out runs/cog-hard   # Cog's hand
   devrobot experiment run experiments/grasp_ligand.toml  # grasp learning, evolution, report
+  devrobot train tmpsom runs/haptic-all --variant multiplicative --out models/tmpsom-mul
+  devrobot experiment run experiments/haptic_tmpsom.toml  # T-MPSOM haptic recognition, Fig. 5
   devrobot bench sim|parse|som|hand [--json] [--quick]"""
 
 DESCRIPTION = (
@@ -249,8 +251,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     `kind = "grasp_ligand"`, the grasp-learning experiment of seed 004."""
     from devrobot.config import read_toml
 
-    if read_toml(args.config).get("kind") == "grasp_ligand":
+    kind = read_toml(args.config).get("kind")
+    if kind == "grasp_ligand":
         return _grasp_experiment(args)
+    if kind == "haptic_tmpsom":
+        return _haptic_experiment(args)
     from devrobot.pipeline.experiment import run_experiment
 
     config = load_config(args.config, SelfTouchConfig)
@@ -281,6 +286,64 @@ def _grasp_experiment(args: argparse.Namespace) -> int:
     results = run_grasp_experiment(config, out, figures=not args.no_figures)
     print(summary_line(results, out, time.perf_counter() - started))
     return 0
+
+
+# --- haptic recognition: the T-MPSOM chain (issue 12, Hands part 3) ---------------------------
+def _haptic_experiment(args: argparse.Namespace) -> int:
+    from devrobot.config import HapticExperimentConfig
+    from devrobot.pipeline.haptic_experiment import run_haptic_experiment, summary_line
+
+    config = load_config(args.config, HapticExperimentConfig)
+    if args.seeds:
+        config = replace(config, seeds=_seeds(args.seeds))
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    started = time.perf_counter()
+    results = run_haptic_experiment(config, out, figures=not args.no_figures)
+    print(summary_line(results, out, time.perf_counter() - started))
+    return 0
+
+
+def cmd_train_tmpsom(args: argparse.Namespace) -> int:
+    """Train the T-MPSOM chain (+ STM + SOM) on a haptic dataset (seed 000)."""
+    from devrobot.config import HapticExperimentConfig, TMPSOMChainSettings
+    from devrobot.pipeline.haptic_experiment import train_stage
+    from devrobot.progress import current
+
+    chain = (load_config(args.config, HapticExperimentConfig).chain if args.config
+             else TMPSOMChainSettings())  # fmt: skip
+    changes = _settings_changes(args, ("iterations", "arbor_sigma"))
+    settings = replace(chain, **changes) if changes else chain
+    print(train_stage(args.dataset, args.out, variant=args.variant, seed=args.seed,
+                      settings=settings, split=args.split, progress=current(None)))  # fmt: skip
+    return 0
+
+
+def _add_train_tmpsom(models: argparse._SubParsersAction) -> None:
+    from devrobot.config import TMPSOMChainSettings
+
+    c = TMPSOMChainSettings()
+    t = _command(models, "tmpsom", cmd_train_tmpsom,
+                 "the T-MPSOM chain of haptic recognition (seed 000)",
+                 "Train three T-MPSOMs in a chain (wrist + lift -> + hand configuration -> + "
+                 "tactile; 25, 90, 1058 neurons), the STM and the 15 x 15 SOM on a haptic "
+                 "dataset exactly as seed 000: 5000 grasps of randomly drawn explorations, then "
+                 "the SOM on 1000 samples of the explorations' STM outputs. Writes the model "
+                 "directory (chain.json, map1-3.npz, som.npz, metrics.json, fig5.png: the "
+                 "centres of activity of the training explorations).",
+                 parents=(_NO_PROGRESS,), progress=("train tmpsom", "grasp"))  # fmt: skip
+    t.add_argument("dataset", help="haptic dataset folder (devrobot dataset build --kind haptic)")
+    t.add_argument("--variant", choices=["multiplicative", "additive"], default=c.variant,
+                   help="how a neuron combines its two inputs' sums")  # fmt: skip
+    t.add_argument("--out", required=True, help="model folder")
+    t.add_argument("--seed", type=int, default=1, help="model seed (weights, training order)")
+    t.add_argument("--iterations", type=int, help=f"training grasps (default: {c.iterations})")
+    t.add_argument("--arbor-sigma", type=float,
+                   help=f"arbor width in neuron spacings (default: {c.arbor_sigma})")  # fmt: skip
+    t.add_argument("--split", choices=["all", "train"], default="all",
+                   help="all: train and test on every exploration (the paper); train: train on "
+                   "split 'train', score the other explorations as held out")  # fmt: skip
+    t.add_argument("--config", help="HapticExperimentConfig TOML whose [chain] to use "
+                   "(default: the built-in, as experiments/haptic_tmpsom.toml)")  # fmt: skip
 
 
 def cmd_grasp_learn(args: argparse.Namespace) -> int:
@@ -936,6 +999,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     f.add_argument("dataset", help="dataset folder")
     f.add_argument("--epochs", type=int, help=f"training epochs (default: {flt.epochs})")
     unset(f, "part", "touched", "grid", "models")
+    _add_train_tmpsom(models)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -997,7 +1061,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "the config, aggregate mean / std into results.json and write report.md. A "
                  "killed run resumes where it stopped when started again.")  # fmt: skip
     x.add_argument("config", help="TOML file (experiments/selftouch.toml, "
-                   "experiments/grasp_ligand.toml)")  # fmt: skip
+                   "experiments/grasp_ligand.toml, experiments/haptic_tmpsom.toml)")  # fmt: skip
     x.add_argument("--out", help="output folder (default: runs/<config name>)")
     x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
     x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
