@@ -82,9 +82,16 @@ def normalize(v: np.ndarray, axis: int = -1) -> np.ndarray:
     return v / np.where(norm > EPS, norm, 1.0)
 
 
+_OFFSETS: dict[int, np.ndarray] = {}
+
+
 def _gaussian_1d(n: int, sigma: float) -> np.ndarray:
+    """(n, n) exp(-(k - i)^2 / 2 sigma^2): n exponentials gathered by |k - i|."""
+    if n not in _OFFSETS:
+        d = np.arange(n)
+        _OFFSETS[n] = np.abs(d[:, None] - d[None, :])
     d = np.arange(n, dtype=float)
-    return np.exp(-((d[:, None] - d[None, :]) ** 2) / (2.0 * sigma * sigma))
+    return np.exp(-(d * d) / (2.0 * sigma * sigma))[_OFFSETS[n]]
 
 
 def decay(start: float, end: float, t: int, total: int) -> float:
