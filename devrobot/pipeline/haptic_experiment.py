@@ -56,6 +56,7 @@ from devrobot.models.haptic_chain import (
     separated,
     separation_score,
 )
+from devrobot.models.tmpsom import normalize
 from devrobot.pipeline.experiment import aggregate, pin_threads, print_progress
 
 __all__ = [
@@ -133,6 +134,59 @@ def split_rows(path, split: str) -> tuple[Explorations, Explorations | None]:
 
 
 # --- one model ----------------------------------------------------------------------------------
+def _sums(values: np.ndarray, data: Explorations) -> np.ndarray:
+    out = np.zeros((len(data), values.shape[1]))
+    np.add.at(out, data.index, values)
+    return out
+
+
+def _loo_nearest(X: np.ndarray, labels: np.ndarray) -> float:
+    """Leave-one-out 1-NN accuracy (Euclidean) of the rows of X."""
+    d = np.sqrt(np.sum((X[:, None] - X[None]) ** 2, axis=-1))
+    np.fill_diagonal(d, np.inf)
+    return float(np.mean(labels[d.argmin(axis=1)] == labels))
+
+
+def raw_features(data: Explorations) -> np.ndarray:
+    """(E, 2 x (joints + sensors)): each exploration's mean and std over its grasps of every
+    joint angle (deg) and pressure (counts): the baseline's features."""
+    values = np.hstack([data.joints, data.pressure])
+    counts = np.bincount(data.index, minlength=len(data))[:, None]
+    mean = _sums(values, data) / counts
+    std = np.sqrt(np.maximum(_sums(values**2, data) / counts - mean**2, 0.0))
+    return np.hstack([mean, std])
+
+
+def stage_scores(chain: HapticChain, data: Explorations) -> dict[str, float]:
+    """Where the object information goes: leave-one-out 1-NN accuracy (by object) of the
+    exploration sums of each stage's per-grasp vector, each sum scaled to unit length (the
+    STM = `map3`), and of the SOM winners' map coordinates (`som`)."""
+    wrist, lift, hand, pressure = chain.code.encode(data, chain.settings)
+    x1 = chain.maps[0].transform(wrist, lift)
+    x2 = chain.maps[1].transform(x1, hand)
+    x3 = chain.maps[2].transform(x2, pressure)
+    out = {name: _loo_nearest(normalize(_sums(v, data)), data.objects)
+           for name, v in (("hand_code", hand), ("pressure", pressure), ("map1", x1),
+                           ("map2", x2), ("map3", x3))}  # fmt: skip
+    out["som"] = float(np.mean(loo_placed(chain.winners(data), data.objects)))
+    return out
+
+
+def baseline(train: Explorations, heldout: Explorations | None) -> dict[str, float]:
+    """1-NN on `raw_features` standardized with the training explorations' mean / std: its
+    leave-one-out accuracy on the training explorations and its held-out accuracy."""
+    features = raw_features(train)
+    mean, std = features.mean(axis=0), features.std(axis=0) + 1e-9
+    z = (features - mean) / std
+    out = {"baseline_loo_accuracy": _loo_nearest(z, train.objects)}
+    if heldout is not None and len(heldout):
+        zh = (raw_features(heldout) - mean) / std
+        d = np.sqrt(np.sum((zh[:, None] - z[None]) ** 2, axis=-1))
+        out["baseline_heldout_accuracy"] = float(np.mean(train.objects[d.argmin(1)]
+                                                         == heldout.objects))  # fmt: skip
+    return out
+
+
 def evaluate(chain: HapticChain, train: Explorations, heldout: Explorations | None) -> dict:
     """The scores of one trained chain (module doc), plus the winners for the figures."""
     positions = chain.winners(train)
@@ -145,6 +199,8 @@ def evaluate(chain: HapticChain, train: Explorations, heldout: Explorations | No
         "shape_separation_score": separation_score(positions, train.shapes),
         "loo_accuracy": float(np.mean(loo_placed(positions, train.objects))),
         "ms_per_iteration": 1e3 * chain.train_seconds.get("per_iteration", float("nan")),
+        **{f"stage_loo.{k}": v for k, v in stage_scores(chain, train).items()},
+        **baseline(train, heldout),
         "separated_shapes": shapes,
         "separated_objects": objects,
         "neurons": list(chain.n_neurons),
@@ -250,8 +306,10 @@ def _run_job(args: tuple) -> dict:
 
 
 SCORES = ("shapes_separated", "objects_separated", "separation_score", "shape_separation_score",
-          "loo_accuracy", "heldout_accuracy", "heldout_shape_accuracy",
-          "ms_per_iteration")  # fmt: skip
+          "loo_accuracy", "heldout_accuracy", "heldout_shape_accuracy", "ms_per_iteration",
+          "baseline_loo_accuracy", "baseline_heldout_accuracy",
+          *(f"stage_loo.{k}" for k in ("hand_code", "pressure", "map1", "map2", "map3",
+                                       "som")))  # fmt: skip
 
 
 def run_haptic_experiment(
@@ -443,6 +501,18 @@ def write_report(config: HapticExperimentConfig, out: Path, results: dict, by_ke
             f"{_ms(m.get(f'{v}.heldout_shape_accuracy'))} | {paper.get('shapes_separated', '?')} "
             f"/ {paper.get('objects_separated', '?')} | {_ms(m.get(f'{v}.ms_per_iteration'))} |"
         )
+    v0 = config.variants[0]
+    rows.append(
+        f"| baseline: 1-NN on raw joints + pressures | | | | | "
+        f"{_ms(m.get(f'{v0}.baseline_loo_accuracy'))} | "
+        f"{_ms(m.get(f'{v0}.baseline_heldout_accuracy'))} | | | |"
+    )
+    stages = ("hand_code", "pressure", "map1", "map2", "map3", "som")
+    stage_rows = ["| variant | " + " | ".join(stages) + " |",
+                  "| --- |" + " --- |" * len(stages)]  # fmt: skip
+    for v in config.variants:
+        stage_rows.append(f"| {v} | " + " | ".join(
+            _ms(m.get(f"{v}.stage_loo.{k}")) for k in stages) + " |")  # fmt: skip
     sweep_rows = [
         "| scale | neurons (map1/map2/map3) | objects separated | shapes separated | "
         "silhouette | held-out accuracy |",
@@ -484,6 +554,11 @@ def write_report(config: HapticExperimentConfig, out: Path, results: dict, by_ke
         f"{PAPER['additive']['note']} (additive).", "",
         "Most frequent confusions (an exploration whose nearest neighbour on the map is another "
         "object, counted over seeds):", "", *confusion_lines, "",
+        "## Where the object information goes", "",
+        "Leave-one-out 1-NN accuracy by object of each exploration's summed (unit-length) "
+        "per-grasp vector at each stage: the hand code (6 joints x population code), the 45 "
+        "pressures, the outputs of map1, map2, map3 (= the STM), and the SOM winners.", "",
+        *stage_rows, "",
         "## Fig. 5", "", link(fig5), "", link(held_fig) if held_fig else "", "",
         "## The additive variant with more neurons (the paper's open question)", "",
         *sweep_rows, "", link(sweep_fig), "",
