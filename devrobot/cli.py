@@ -331,7 +331,9 @@ def _add_train_tmpsom(models: argparse._SubParsersAction) -> None:
                  "directory (chain.json, map1-3.npz, som.npz, metrics.json, fig5.png: the "
                  "centres of activity of the training explorations).",
                  parents=(_NO_PROGRESS,), progress=("train tmpsom", "grasp"))  # fmt: skip
-    t.add_argument("dataset", help="haptic dataset folder (devrobot dataset build --kind haptic)")
+    t.add_argument("dataset", help="haptic dataset folder (devrobot dataset build --kind "
+                   "haptic), or a folder of recordings (devrobot haptic explore --out): its "
+                   "dataset is built into OUT/dataset")  # fmt: skip
     t.add_argument("--variant", choices=["multiplicative", "additive"], default=c.variant,
                    help="how a neuron combines its two inputs' sums")  # fmt: skip
     t.add_argument("--out", required=True, help="model folder")
@@ -596,8 +598,11 @@ def _add_haptic(sub: argparse._SubParsersAction) -> None:
                "--out runs/haptic1\n  devrobot haptic explore --all-objects --explorations 5 "
                "--out runs/haptic-all",
     )  # fmt: skip
-    ex.add_argument("--object", action="append",
-                    help=f"object to explore (repeatable; Table 1: {', '.join(LUCS_OBJECTS)})")
+    ex.add_argument(
+        "--object",
+        action="append",
+        help=f"object to explore (repeatable; Table 1: {', '.join(LUCS_OBJECTS)})",
+    )
     ex.add_argument("--all-objects", action="store_true", help="the six objects of Table 1")
     ex.add_argument("--explorations", type=int, default=5, help="explorations per object")
     ex.add_argument("--seed", type=int, default=1, help="seed of the explorations")

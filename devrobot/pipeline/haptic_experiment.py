@@ -95,21 +95,12 @@ Progress = Callable[[str], None]
 # --- data ---------------------------------------------------------------------------------------
 def _read_frame(path):
     """The rows of a haptic dataset directory (`devrobot dataset build --kind haptic`)."""
-    from devrobot.io import dataset_files as df
+    from devrobot.io.dataset_files import read_dataset
 
-    path = Path(path)
-    if "haptic" in df.DATASET_KINDS:
-        dataset = df.read_dataset(path)
-        if dataset.kind != "haptic":
-            raise ValueError(f"{path}: a {dataset.kind} dataset, expected a haptic one")
-        return dataset.frame
-    # until the haptic dataset kind is registered: the same files, read directly
-    import pandas as pd
-
-    card = path / df.CARD_FILE
-    if not card.is_file() or json.loads(card.read_text()).get("kind") != "haptic":
-        raise ValueError(f"{card}: missing or not a haptic dataset's card")
-    return pd.read_parquet(path / df.DATA_FILE, engine="pyarrow")
+    dataset = read_dataset(path)
+    if dataset.kind != "haptic":
+        raise ValueError(f"{path}: a {dataset.kind} dataset, expected a haptic one")
+    return dataset.frame
 
 
 def read_haptic(path) -> Explorations:
@@ -221,6 +212,21 @@ def evaluate(chain: HapticChain, train: Explorations, heldout: Explorations | No
     return metrics
 
 
+def _dataset_of(path: Path, out: Path) -> Path:
+    """`path` if it is a dataset directory; a folder of haptic recordings (`devrobot haptic
+    explore --out`) becomes its dataset in `<out>/dataset` first (reused when there)."""
+    from devrobot.io.dataset_files import SCHEMA_FILE
+
+    if (path / SCHEMA_FILE).is_file() or not path.is_dir():
+        return path  # read_dataset says what is wrong with it
+    from devrobot.pipeline.haptic import build_haptic_dataset, find_haptic_runs
+
+    target = out / "dataset"
+    if not target.exists():
+        build_haptic_dataset(find_haptic_runs(path), target, seed=0)
+    return target
+
+
 def train_stage(
     dataset,
     out,
@@ -236,6 +242,7 @@ def train_stage(
     from devrobot.viz.haptic_plots import write_centres_figure
 
     settings = replace(settings or TMPSOMChainSettings(), variant=variant)
+    dataset = _dataset_of(Path(dataset), Path(out))
     train, heldout = split_rows(dataset, split)
     if len(set(train.objects.tolist())) < 2:
         raise ValueError(f"{dataset}: needs explorations of >= 2 objects, got {len(train)}")

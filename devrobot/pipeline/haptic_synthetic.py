@@ -23,8 +23,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from devrobot.io.atomic import atomic_write_json, atomic_write_text
-
 __all__ = [
     "FINGERS",
     "OBJECTS",
@@ -112,21 +110,11 @@ def synthetic_frame(
 
 
 def write_synthetic_dataset(out, frame: pd.DataFrame) -> Path:
-    """A haptic dataset directory holding `frame` (through `write_dataset` once the haptic
-    kind is registered in `devrobot.io.dataset_files`; until then the same files directly)."""
-    from devrobot.io import dataset_files as df
+    """A haptic dataset directory holding `frame` (`write_dataset`, kind "haptic")."""
+    from devrobot.io.dataset_files import write_dataset
 
-    out = Path(out)
     card = {"kind": "haptic", "samples": len(frame), "synthetic": True,
             "explorations": int(frame.groupby(["session", "exploration"]).ngroups)}  # fmt: skip
     build = {"kind": "haptic", "source": "devrobot.pipeline.haptic_synthetic"}
-    if "haptic" in df.DATASET_KINDS:
-        return df.write_dataset(out, frame, card=card, build=build, kind="haptic",
-                                card_markdown="# Synthetic haptic dataset\n")  # fmt: skip
-    out.mkdir(parents=True, exist_ok=False)
-    frame.to_parquet(out / df.DATA_FILE, engine="pyarrow", index=False)
-    atomic_write_json(out / df.CARD_FILE, card)
-    atomic_write_json(out / df.BUILD_FILE, build)
-    atomic_write_text(out / df.CARD_MARKDOWN_FILE, "# Synthetic haptic dataset\n")
-    atomic_write_text(out / df.SCHEMA_FILE, "1\n")
-    return out
+    return write_dataset(Path(out), frame, card=card, build=build, kind="haptic",
+                         card_markdown="# Synthetic haptic dataset\n")  # fmt: skip

@@ -148,3 +148,17 @@ def test_experiment_run_dispatches_on_kind(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().out.startswith(
         "experiment haptic_tmpsom: multiplicative: shapes n/a"
     )
+
+
+@pytest.mark.slow
+@pytest.mark.physics
+def test_train_tmpsom_on_recorded_explorations(tmp_path, capsys):
+    from devrobot.pipeline.haptic import explore
+
+    explore(["boccia", "block-1"], 2, 1, tmp_path / "runs", workers=1)
+    out = tmp_path / "model"
+    code = main(["train", "tmpsom", str(tmp_path / "runs"), "--out", str(out), "--iterations",
+                 "100", "--no-progress"])  # fmt: skip
+    assert code == 0
+    assert capsys.readouterr().out.startswith("tmpsom multiplicative: 4 explorations (36 grasps)")
+    assert (out / "dataset" / "data.parquet").is_file() and (out / "fig5.png").is_file()
