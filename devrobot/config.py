@@ -1023,3 +1023,119 @@ class CogSessionConfig:
         if self.gap_s < 0:
             raise ConfigError(f"gap_s must be >= 0, got {self.gap_s}")
         _check_dump_stamps("tx", self.float_style)
+
+
+
+
+# --- Hands, part 4: Cog's hand learners (seed 002 ch. 4; devrobot.pipeline.cog_experiment) ----
+@dataclass(frozen=True)
+class CompetitiveSettings:
+    """The hardness network (devrobot.models.competitive.CompetitiveNet, eq. 4.5)."""
+
+    n_neurons: int = 6
+    epochs: int = 500
+    learning_rate: float = 0.3
+    learning_rate_end: float = 0.01
+    beta: float = 0.5  # feedback factor of eq. 4.5
+    radius: int = 3  # K of eq. 4.5
+    width_start: float = 3.0  # Mexican-hat width (neurons) at the first / last epoch
+    width_end: float = 0.5
+    confused_epochs: int = 5  # the short training of Fig. 4-9
+
+    def __post_init__(self) -> None:
+        if self.n_neurons < 2 or self.epochs < 1 or self.confused_epochs < 1:
+            raise ConfigError("competitive: n_neurons >= 2, epochs and confused_epochs >= 1")
+
+
+@dataclass(frozen=True)
+class SlipNetSettings:
+    """The slip networks (devrobot.models.backprop.MomentumMLP, eqs. 4.7-4.12): first hidden
+    layer `first_hidden`, second one each of `second_hidden`, each trained with each of
+    `learning_rates`; the pair with the lowest validation error is the slip detector."""
+
+    first_hidden: int = 6
+    second_hidden: tuple[int, ...] = (2, 6, 15)
+    learning_rates: tuple[float, ...] = (0.1, 0.5, 0.8, 1.0, 1.5, 2.0, 3.0)
+    momentum: float = 0.5
+    epochs: int = 500
+    target_sse: float = 0.006
+    val_share: float = 0.2  # shares of the slip trials (whole trials) for validation / test
+    test_share: float = 0.2
+
+    def __post_init__(self) -> None:
+        if not self.second_hidden or not self.learning_rates:
+            raise ConfigError("slip: second_hidden and learning_rates must be non-empty")
+        if not (0 < self.val_share < 1 and 0 < self.test_share < 1
+                and self.val_share + self.test_share < 1):  # fmt: skip
+            raise ConfigError("slip: val_share, test_share in (0, 1) with a sum below 1")
+
+
+@dataclass(frozen=True)
+class RPNSettings:
+    """The grasp learning (devrobot.models.rpn.ClassifiedRPN): `learning_trials` grasps per
+    hardness class with `grasp_trial` in the loop at (`learning_rate`, `damping`), then
+    `test_trials` choosing equally among the actions within `test_margin` of the best merit
+    (Table 4.3). The grid of Fig. 4-17 and the
+    long runs of Fig. 4-18 (pairs (damping ξ, learning rate η)) replay a table of
+    `table_trials` recorded grasps per action of class `figure_class` (0-based)."""
+
+    learning_rate: float = 1.0
+    damping: float = 1.0
+    learning_trials: int = 30
+    test_trials: int = 15
+    test_margin: float = 0.05  # after learning: the actions within this merit of the best
+    figure_class: int = 2  # the thesis shows H(x) = 3 (1-based)
+    table_trials: int = 3
+    grid: tuple[tuple[float, float], ...] = ((0.1, 5.0), (0.9, 5.0), (5.0, 0.1), (5.0, 5.0))
+    grid_steps: int = 40
+    long_runs: tuple[tuple[float, float], ...] = ((0.3, 0.3), (1.0, 1.0))
+    long_steps: int = 400
+
+    def __post_init__(self) -> None:
+        if min(self.learning_trials, self.test_trials, self.table_trials) < 1:
+            raise ConfigError("grasp: learning_trials, test_trials, table_trials must be >= 1")
+
+
+@dataclass(frozen=True)
+class CogHandConfig:
+    """Cog's hand learners, seed 002 ch. 4 (`devrobot experiment run experiments/cog_hand.toml`):
+    hardness curls of `objects` (`hardness_trials` each, seed `hardness_seed`) train the
+    competitive net; held-out: `heldout_objects` and the training objects recorded with
+    `heldout_seed` (`heldout_trials` each); `slips` slip trials of `slip_object` split whole by
+    trial; the grasp learning draws its seeds from `grasp_seed` on. Seconds, SI units."""
+
+    kind: str = "cog_hand"
+    name: str = "cog_hand"
+    seed: int = 1  # the models' and the split's seed
+    objects: tuple[str, ...] = tuple(f"cog-{k}" for k in range(1, 9))
+    hardness_trials: int = 10
+    hardness_seed: int = 1
+    heldout_objects: tuple[str, ...] = ("cog-test-a", "cog-test-b", "cog-test-c", "cog-test-d")
+    heldout_seed: int = 1001
+    heldout_trials: int = 3
+    slip_object: str = "paper-cup"
+    slips: int = 50
+    slip_seed: int = 2001
+    grasp_seed: int = 3001
+    competitive: CompetitiveSettings = CompetitiveSettings()
+    slip: SlipNetSettings = SlipNetSettings()
+    grasp: RPNSettings = RPNSettings()
+    workers: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind != "cog_hand":
+            raise ConfigError(f"kind must be 'cog_hand', got {self.kind!r}")
+        for name in ("objects", "heldout_objects"):
+            values = getattr(self, name)
+            if not values or len(set(values)) != len(values):
+                raise ConfigError(f"{name} must be a non-empty list of distinct names")
+        seen = set(self.objects) & set(self.heldout_objects)
+        if seen:
+            raise ConfigError(f"heldout_objects must not be training objects: {sorted(seen)}")
+        if len({self.hardness_seed, self.heldout_seed, self.slip_seed, self.grasp_seed}) < 4:
+            raise ConfigError("hardness_seed, heldout_seed, slip_seed, grasp_seed must differ")
+        if min(self.hardness_trials, self.heldout_trials, self.slips, self.workers) < 1:
+            raise ConfigError("hardness_trials, heldout_trials, slips, workers must be >= 1")
+
+
+__all__ += ["CogHandConfig", "CompetitiveSettings", "RPNSettings", "SlipNetSettings"]

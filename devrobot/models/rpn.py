@@ -68,6 +68,14 @@ class ClassifiedRPN:
     def choose(self, h: int, rng: np.random.Generator) -> int:
         return int(rng.choice(self.n_actions, p=self.probabilities(h)))
 
+    def choose_learned(self, h: int, rng: np.random.Generator, margin: float = 0.05) -> int:
+        """After learning: one of the actions whose merit is within `margin` of the best, drawn
+        equally ("if multiple actions can accomplish the grasp, the output actions are equally
+        divided among them", §4.2.3)."""
+        m = self.merits(h)
+        candidates = np.flatnonzero(m >= m.max() - margin)
+        return int(rng.choice(candidates))
+
     def best(self, h: int) -> int:
         """The action of largest merit (ties: the lowest index)."""
         return int(np.argmax(self.weights[self._check(h)]))

@@ -1,0 +1,382 @@
+"""Cog's hand learners, seed 002 ch. 4 (`devrobot experiment run experiments/cog_hand.toml`).
+
+Stages (each cached in `out`, so a killed run resumes):
+
+    record      hardness curls of `objects` (`hardness_trials` each, `hardness_seed`); held-out
+                curls of `objects` + `heldout_objects` at `heldout_seed`; `slips` slip trials;
+                three cog datasets (devrobot.pipeline.cog: record_*, build_cog_dataset)
+    hardness    the competitive net on the training curls (Figs. 4-7, 4-8), a too-short
+                training (Fig. 4-9), neurons named by the training rows' compliance class, the
+                held-out curls classified (Fig. 4-10) beside majority-class and 1-NN baselines
+    slip        slip trials split whole (train / val / test); the 6-{2,6,15}-1 nets trained on
+                the training patterns over the learning rates (Figs. 4-11..4-13); the pair
+                with the lowest validation error is the detector (Table 4.1); Table 4.2 on the
+                test trials, beside majority and 1-NN baselines
+    grasp       each training object's class = the net's majority class over its held-out
+                curls; per class the RPN learns with `grasp_trial` in the loop (reward from the
+                slip detector), then `test_trials` grasps with the learned probabilities on new
+                seeds (Table 4.3, success = the simulator's `stable`); for `figure_class` a table
+                of recorded grasps per action feeds the (ξ, η) grid (Fig. 4-17) and the long
+                runs (Fig. 4-18)
+
+Layout: <out>/config.json, record/, datasets/{hardness,heldout,slip}/, models/ (hardness.npz,
+slip.npz, object_classes.json, rpn.json), stages/*.json, results.json, report.md, figures/.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from devrobot import __version__
+from devrobot.config import CogHandConfig, from_dict, to_dict
+from devrobot.io.atomic import atomic_write_json
+from devrobot.models.persist import save_model
+from devrobot.pipeline import cog_learning as cl
+from devrobot.pipeline.experiment import Progress, print_progress
+
+RESULT_KEYS = (
+    "hardness.heldout_accuracy", "hardness.heldout_objects_accuracy",
+    "hardness.heldout_seeds_accuracy", "hardness.train_accuracy",
+    "hardness.baseline.majority_accuracy", "hardness.baseline.nearest_neighbour_accuracy",
+    "slip.heldout_slip_output_min", "slip.heldout_noslip_output_max", "slip.test_accuracy",
+    "slip.baseline.majority_accuracy", "slip.baseline.nearest_neighbour_accuracy",
+    "grasp.success_after_learning", "grasp.baseline.random_action_success", "wall_s",
+)  # fmt: skip
+"""The stable keys of results.json (numbers, or {mean, std, values} over classes)."""
+
+TARGETS = {  # issue 14
+    "hardness.heldout_accuracy": (">=", 0.90),
+    "slip.heldout_slip_output_min": (">=", 0.98),
+    "slip.heldout_noslip_output_max": ("<=", 0.01),
+    "grasp.success_after_learning": (">=", 0.90),
+}
+
+
+@dataclass
+class Backend:
+    """The simulation side (devrobot.pipeline.cog); tests pass a synthetic one."""
+
+    record_hardness: object
+    record_slips: object
+    build_cog_dataset: object
+    grasp_trial: object
+    n_actions: int
+    read_frame: object
+
+    @classmethod
+    def simulation(cls) -> Backend:
+        from devrobot.pipeline import cog
+
+        return cls(cog.record_hardness, cog.record_slips, cog.build_cog_dataset,
+                   cog.grasp_trial, len(cog.GRASP_ACTIONS), read_cog_frame)  # fmt: skip
+
+
+def read_cog_frame(path):
+    """The rows of a cog dataset directory (an error names it when it is of another kind)."""
+    from devrobot.io.dataset_files import read_dataset
+
+    dataset = read_dataset(path)
+    if dataset.kind != "cog":
+        raise ValueError(f"{path}: a {dataset.kind} dataset, expected a cog one")
+    return dataset.frame
+
+
+def _cached(path: Path, compute):
+    if path.exists():
+        return json.loads(path.read_text())
+    value = compute()
+    atomic_write_json(path, value)
+    return value
+
+
+def record(config: CogHandConfig, out: Path, backend: Backend, progress: Progress) -> dict:
+    """The three datasets (built once; a dataset directory that exists is reused)."""
+    w = config.workers
+    jobs = {
+        "hardness": lambda d: backend.record_hardness(
+            list(config.objects), config.hardness_trials, config.hardness_seed, d, workers=w),
+        "heldout": lambda d: backend.record_hardness(
+            [*config.objects, *config.heldout_objects], config.heldout_trials,
+            config.heldout_seed, d, workers=w),
+        "slip": lambda d: backend.record_slips(config.slip_object, config.slips,
+                                               config.slip_seed, d, workers=w),
+    }  # fmt: skip
+    frames = {}
+    for name, job in jobs.items():
+        dataset = out / "datasets" / name
+        if not dataset.exists():
+            started = time.perf_counter()
+            progress(f"record {name} ...")
+            runs = job(out / "record" / name)
+            backend.build_cog_dataset(runs, dataset, seed=config.seed)
+            progress(f"record {name}: {len(runs)} run(s) in {time.perf_counter() - started:.0f} s")
+        frames[name] = backend.read_frame(dataset)
+    return frames
+
+
+def hardness_stage(config: CogHandConfig, frames: dict, models: Path, progress) -> dict:
+    train = cl.hardness_features(frames["hardness"], "hardness dataset")
+    test = cl.hardness_features(frames["heldout"], "held-out hardness dataset")
+    test = test[test["compliance"] >= 0]
+    net = cl.fit_hardness(train, config.competitive, config.seed)
+    short = config.competitive.confused_epochs
+    confused = cl.fit_hardness(train, config.competitive, config.seed, short, "uniform")
+    save_model(models / "hardness.npz", net, {"seed": config.seed, "stage": "hardness"})
+    Xtr, ytr = train[["dt", "force"]].to_numpy(float), train["compliance"].to_numpy()
+    Xte, yte = test[["dt", "force"]].to_numpy(float), test["compliance"].to_numpy()
+    pred = net.predict_class(Xte)
+    unseen = test["object"].isin(config.heldout_objects).to_numpy()
+    acc = lambda sel: float(np.mean(pred[sel] == yte[sel])) if sel.any() else None  # noqa: E731
+    object_class = {
+        obj: cl.majority(pred[(test["object"] == obj).to_numpy()])
+        for obj in config.objects if (test["object"] == obj).any()
+    }  # fmt: skip
+    atomic_write_json(models / "object_classes.json", object_class)
+    result = {
+        "train": train.to_dict("list"), "test": test.assign(predicted=pred).to_dict("list"),
+        "prototypes": net.prototypes_.tolist(), "neuron_class": net.neuron_class_.tolist(),
+        "history": net.history_, "confused_prototypes": confused.prototypes_.tolist(),
+        "confused_neuron_class": confused.neuron_class_.tolist(),
+        "train_accuracy": float(np.mean(net.predict_class(Xtr) == ytr)),
+        "heldout_accuracy": acc(np.ones(len(test), bool)),
+        "heldout_objects_accuracy": acc(unseen), "heldout_seeds_accuracy": acc(~unseen),
+        "baseline_majority": float(np.mean(yte == cl.majority(ytr))),
+        "baseline_nearest_neighbour": float(np.mean(cl.nearest_neighbour(Xtr, ytr, Xte) == yte)),
+        "object_class": object_class,
+        "neurons_used": int(len(set(net.predict(Xtr).tolist()))),
+    }  # fmt: skip
+    progress(f"hardness: held-out accuracy {result['heldout_accuracy']:.1%} "
+             f"(1-NN {result['baseline_nearest_neighbour']:.1%}, majority "
+             f"{result['baseline_majority']:.1%}) over {len(test)} curls")  # fmt: skip
+    return result
+
+
+def slip_stage(config: CogHandConfig, frames: dict, models: Path, progress) -> dict:
+    rows = cl.slip_rows(frames["slip"], "slip dataset")
+    s = config.slip
+    rng = np.random.default_rng([config.seed, 7])
+    train_ids, val_ids, test_ids = cl.split_trials(rows.trial, s.val_share, s.test_share, rng)
+    train, val, test = rows.take(train_ids), rows.take(val_ids), rows.take(test_ids)
+    sweep = cl.slip_sweep(train, val, s, config.seed, progress)
+    best = min(sweep, key=lambda e: (e["val_error"], e["epochs"]))
+    net = best["net"]
+    net.save(models / "slip.npz", {"seed": config.seed, "second_hidden": best["second_hidden"],
+                                   "learning_rate": best["learning_rate"]})  # fmt: skip
+    table = cl.table_4_2(net, test)
+    slip_rows_out = [r["output"] for r in table if r["slipped"]]
+    still_rows_out = [r["output"] for r in table if not r["slipped"]]
+    out_test = net.predict_proba(test.X) if len(test.X) else np.zeros(0)
+    nn = cl.nearest_neighbour(train.X, train.y, test.X) if len(test.X) else np.zeros(0)
+    table_4_1 = []
+    for second in s.second_hidden:
+        entries = [e for e in sweep if e["second_hidden"] == second]
+        pick = min(entries, key=lambda e: (e["val_error"], e["epochs"]))
+        table_4_1.append({"second_hidden": second, "learning_rate": pick["learning_rate"],
+                          "val_error": pick["val_error"], "epochs": pick["epochs"],
+                          "converged": pick["converged"]})  # fmt: skip
+    _, _, conflicting = cl.unique_patterns(train.X, train.y)
+    result = {
+        "trials": {"train": train_ids.tolist(), "val": val_ids.tolist(),
+                   "test": test_ids.tolist()},
+        "rows": {"train": len(train.X), "val": len(val.X), "test": len(test.X)},
+        "train_patterns": int(len(np.unique(train.X, axis=0))),
+        "conflicting_patterns": conflicting,
+        "sweep": [{k: v for k, v in e.items() if k != "net"} for e in sweep],
+        "chosen": {"second_hidden": best["second_hidden"], "learning_rate": best["learning_rate"]},
+        "table_4_1": table_4_1, "table_4_2": table,
+        "heldout_slip_output_min": min(slip_rows_out) if slip_rows_out else None,
+        "heldout_noslip_output_max": max(still_rows_out) if still_rows_out else None,
+        "test_accuracy": float(np.mean((out_test >= 0.5) == test.y)) if len(test.y) else None,
+        "test_slip_share": float(test.y.mean()) if len(test.y) else None,
+        "baseline_majority": float(np.mean(test.y == cl.majority(train.y))) if len(test.y)
+        else None,
+        "baseline_nearest_neighbour": float(np.mean(nn == test.y)) if len(test.y) else None,
+    }  # fmt: skip
+    progress(f"slip: 6-6-{best['second_hidden']}-1 at eta {best['learning_rate']:g}; test "
+             f"accuracy {result['test_accuracy']}, slip output min "
+             f"{result['heldout_slip_output_min']}, no-slip max "
+             f"{result['heldout_noslip_output_max']}")  # fmt: skip
+    return result
+
+
+def _learn_class(args) -> dict:
+    h, objects, backend, slip_path, settings, n_classes, seed, grasp_seed = args
+    from devrobot.models.backprop import MomentumMLP
+    from devrobot.models.persist import load_model
+
+    slip_net = load_model(slip_path, MomentumMLP)[0] if slip_path else None
+    return cl.learn_class(h, objects, backend.grasp_trial, slip_net, settings, n_classes,
+                          backend.n_actions, seed, grasp_seed)  # fmt: skip
+
+
+def grasp_stage(config: CogHandConfig, hardness: dict, out: Path, backend: Backend,
+                progress) -> dict:  # fmt: skip
+    """RPN learning per class (classes in `workers` processes), Table 4.3, Figs. 4-17/4-18."""
+    g = config.grasp
+    models = out / "models"
+    by_class: dict[int, list[str]] = {}
+    for obj, h in hardness["object_class"].items():
+        if h >= 0:
+            by_class.setdefault(int(h), []).append(obj)
+    n_classes = config.competitive.n_neurons
+    jobs = [(h, objs, backend, models / "slip.npz", g, n_classes, config.seed, config.grasp_seed)
+            for h, objs in sorted(by_class.items())]  # fmt: skip
+    progress(f"grasp: RPN on {len(jobs)} classes x {g.learning_trials} + {g.test_trials} grasps")
+    if config.workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(min(config.workers, len(jobs)),
+                                 mp_context=get_context("spawn")) as pool:  # fmt: skip
+            classes = list(pool.map(_learn_class, jobs))
+    else:
+        classes = [_learn_class(job) for job in jobs]
+    from devrobot.models.backprop import MomentumMLP
+    from devrobot.models.persist import load_model
+
+    slip_net = load_model(models / "slip.npz", MomentumMLP)[0]
+    figure_class = min(by_class, key=lambda h: (abs(h - g.figure_class), h))
+    objs = by_class[figure_class]
+    table: dict[int, list[float]] = {}
+    stable: list[bool] = []
+    for a in range(backend.n_actions):
+        for t in range(g.table_trials):
+            seed = config.grasp_seed + 90_000 + 100 * a + t
+            outcome = cl.grasp_outcome(backend.grasp_trial(objs[t % len(objs)], a, seed), slip_net)
+            table.setdefault(a, []).append(outcome["reward"])
+            stable.append(outcome["stable"])
+    grid = cl.replay_runs(table, g.grid, g.grid_steps, backend.n_actions, config.seed)
+    long_runs = cl.replay_runs(table, g.long_runs, g.long_steps, backend.n_actions, config.seed)
+    rows = []
+    for c in classes:
+        actions = [t["action"] for t in c["test"]]
+        for a in sorted(set(actions)):
+            won = [t["stable"] for t in c["test"] if t["action"] == a]
+            rows.append({"class": c["class"], "action": a, "stable": int(sum(won)),
+                         "trials": len(won)})  # fmt: skip
+    success = [c["success"] for c in classes]
+    atomic_write_json(models / "rpn.json", {"classes": {str(c["class"]): c["probabilities"]
+                                                        for c in classes}})  # fmt: skip
+    result = {
+        "classes": classes, "table_4_3": rows, "figure_class": figure_class,
+        "reward_table": {str(a): v for a, v in table.items()}, "grid": grid,
+        "long_runs": long_runs,
+        "success_after_learning": {"mean": float(np.mean(success)),
+                                   "std": float(np.std(success)), "values": success},
+        "baseline_random_action_success": float(np.mean(stable)),
+    }  # fmt: skip
+    progress(f"grasp: success after learning {np.mean(success):.1%} over {len(classes)} "
+             f"classes (random action {np.mean(stable):.1%})")  # fmt: skip
+    return result
+
+
+def run_cog_experiment(config: CogHandConfig, out, *, figures: bool = True,
+                       progress: Progress = print_progress,
+                       backend: Backend | None = None) -> dict:  # fmt: skip
+    """Every stage (resuming), results.json and the report; returns the results."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    saved = out / "config.json"
+    record_ = json.loads(json.dumps({"config": to_dict(config), "devrobot_version": __version__}))
+    if saved.exists():
+        old = from_dict(CogHandConfig, json.loads(saved.read_text())["config"], str(saved))
+        if replace(old, workers=config.workers) != config:
+            raise ValueError(f"{saved}: this directory holds another experiment; use another --out")
+    else:
+        atomic_write_json(saved, record_)
+    backend = backend or Backend.simulation()
+    started = time.perf_counter()
+    models = out / "models"
+    models.mkdir(exist_ok=True)
+    frames = record(config, out, backend, progress)
+    stages = out / "stages"
+    stages.mkdir(exist_ok=True)
+    hardness = _cached(stages / "hardness.json",
+                       lambda: hardness_stage(config, frames, models, progress))  # fmt: skip
+    slip = _cached(stages / "slip.json", lambda: slip_stage(config, frames, models, progress))
+    grasp = _cached(stages / "grasp.json",
+                    lambda: grasp_stage(config, hardness, out, backend, progress))  # fmt: skip
+    metrics = {
+        "hardness.heldout_accuracy": hardness["heldout_accuracy"],
+        "hardness.heldout_objects_accuracy": hardness["heldout_objects_accuracy"],
+        "hardness.heldout_seeds_accuracy": hardness["heldout_seeds_accuracy"],
+        "hardness.train_accuracy": hardness["train_accuracy"],
+        "hardness.baseline.majority_accuracy": hardness["baseline_majority"],
+        "hardness.baseline.nearest_neighbour_accuracy": hardness["baseline_nearest_neighbour"],
+        "slip.heldout_slip_output_min": slip["heldout_slip_output_min"],
+        "slip.heldout_noslip_output_max": slip["heldout_noslip_output_max"],
+        "slip.test_accuracy": slip["test_accuracy"],
+        "slip.baseline.majority_accuracy": slip["baseline_majority"],
+        "slip.baseline.nearest_neighbour_accuracy": slip["baseline_nearest_neighbour"],
+        "grasp.success_after_learning": grasp["success_after_learning"],
+        "grasp.baseline.random_action_success": grasp["baseline_random_action_success"],
+    }
+    results = {
+        "name": config.name,
+        "config": record_["config"],
+        **_nested(metrics),
+        "metrics": metrics,
+        "targets": _targets(metrics),
+        "split": {
+            "hardness": {
+                "train": f"objects at seed {config.hardness_seed}",
+                "heldout": f"heldout_objects and objects at seed {config.heldout_seed}",
+            },
+            "slip": {"unit": "trial", **slip["trials"]},
+            "grasp": "learning and test grasps on disjoint seeds",
+        },  # fmt: skip
+        "software": {
+            "devrobot": __version__,
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "machine": platform.machine(),
+        },  # fmt: skip
+        "wall_s": time.perf_counter() - started,
+    }
+    atomic_write_json(out / "results.json", results)
+    if figures:
+        from devrobot.pipeline.cog_report import write_cog_report
+
+        write_cog_report(config, out, results, hardness, slip, grasp, progress=progress)
+    return results
+
+
+def _nested(metrics: dict) -> dict:
+    """{"hardness": {"heldout_accuracy": ..., "baseline": {...}}, ...} from dotted keys."""
+    out: dict = {}
+    for key, value in metrics.items():
+        node = out
+        *heads, last = key.split(".")
+        for head in heads:
+            node = node.setdefault(head, {})
+        node[last] = value
+    return out
+
+
+def _targets(metrics: dict) -> dict:
+    out = {}
+    for key, (comparison, target) in TARGETS.items():
+        value = metrics.get(key)
+        value = value["mean"] if isinstance(value, dict) else value
+        if value is not None:
+            met = value >= target if comparison == ">=" else value <= target
+            out[key] = {"value": value, "target": f"{comparison} {target:g}", "met": bool(met)}
+    return out
+
+
+def summary_line(results: dict, out: Path, wall_s: float) -> str:
+    h, s, g = results["hardness"], results["slip"], results["grasp"]
+    fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
+    return (
+        f"experiment {results['name']}: hardness held-out {h['heldout_accuracy']:.0%} (1-NN "
+        f"{h['baseline']['nearest_neighbour_accuracy']:.0%}); slip output min "
+        f"{fmt(s['heldout_slip_output_min'])} on slips, max {fmt(s['heldout_noslip_output_max'])}"
+        f" otherwise; grasp success after learning {g['success_after_learning']['mean']:.0%} "
+        f"(random action {g['baseline']['random_action_success']:.0%}); {wall_s:.0f} s -> "
+        f"{out / 'results.json'}"
+    )
