@@ -249,8 +249,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     `kind = "grasp_ligand"`, the grasp-learning experiment of seed 004."""
     from devrobot.config import read_toml
 
-    if read_toml(args.config).get("kind") == "grasp_ligand":
+    kind = read_toml(args.config).get("kind")
+    if kind == "grasp_ligand":
         return _grasp_experiment(args)
+    if kind == "cog_hand":
+        return _cog_experiment(args)
     from devrobot.pipeline.experiment import run_experiment
 
     config = load_config(args.config, SelfTouchConfig)
@@ -281,6 +284,63 @@ def _grasp_experiment(args: argparse.Namespace) -> int:
     results = run_grasp_experiment(config, out, figures=not args.no_figures)
     print(summary_line(results, out, time.perf_counter() - started))
     return 0
+
+
+# --- Hands, part 4: Cog's learners (devrobot.pipeline.cog_experiment) -------------------------
+def _cog_experiment(args: argparse.Namespace) -> int:
+    from devrobot.config import CogHandConfig
+    from devrobot.pipeline.cog_experiment import run_cog_experiment, summary_line
+
+    if args.seeds:
+        raise ConfigError("--seeds: the cog_hand experiment has one seed (`seed` in its config)")
+    config = load_config(args.config, CogHandConfig)
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    started = time.perf_counter()
+    results = run_cog_experiment(config, out, figures=not args.no_figures)
+    print(summary_line(results, out, time.perf_counter() - started))
+    return 0
+
+
+def cmd_cog_grasp_learn(args: argparse.Namespace) -> int:
+    """The reinforced probability net learning grasp actions per hardness class."""
+    from devrobot.config import CogHandConfig
+    from devrobot.pipeline.cog_experiment import grasp_learn
+
+    config = load_config(args.config, CogHandConfig) if args.config else CogHandConfig()
+    options = (("learning_trials", args.trials), ("test_trials", args.test_trials),
+               ("learning_rate", args.eta), ("damping", args.xi))  # fmt: skip
+    changes = {k: v for k, v in options if v is not None}
+    settings = replace(config.grasp, **changes)
+    objects = tuple(args.objects.split(",")) if args.objects else config.objects
+    print(grasp_learn(args.seed, args.out, models=args.models, objects=objects,
+                      settings=settings, workers=args.workers))  # fmt: skip
+    return 0
+
+
+def _add_cog_learners(sub: argparse._SubParsersAction) -> None:
+    """`devrobot cog grasp-learn` (the `cog` group is shared with the hand's recordings)."""
+    group = sub.choices.get("cog")
+    if group is None:
+        group = _command(sub, "cog", None, "Cog's hand (seed 002): recordings and learners")
+        group.cog_actions = _actions(group, "action")
+    gl = _command(group.cog_actions, "grasp-learn", cmd_cog_grasp_learn,
+                  "grasp actions by a reinforced probability net",
+                  "The classified reinforced probability net (seed 002 Fig. 4-15): per hardness "
+                  "class 8 action merits; each grasp (simulated) is rewarded r = -2 S(x) + 1 "
+                  "from the slip network (--models) or the simulator's slip; then the learned "
+                  "choice is tested on new seeds. Writes rpn.json (probabilities), curves.json, "
+                  "summary.json, figures/rpn-curves.png.")  # fmt: skip
+    gl.add_argument("--out", required=True, help="output folder")
+    gl.add_argument("--seed", type=int, default=1, help="seed of the action choices and grasps")
+    gl.add_argument("--models", help="an experiment's models/ folder (runs/cog_hand/models): "
+                    "hardness classes and slip network; default: ground truth")  # fmt: skip
+    gl.add_argument("--objects", help="comma-separated objects (default: cog-1 ... cog-8)")
+    gl.add_argument("--trials", type=int, help="learning grasps per class (default: 30)")
+    gl.add_argument("--test-trials", type=int, help="test grasps per class (default: 15)")
+    gl.add_argument("--eta", type=float, help="learning rate (default: 1.0)")
+    gl.add_argument("--xi", type=float, help="damping constant (default: 1.0)")
+    gl.add_argument("--workers", type=int, default=1, help="classes in parallel processes")
+    gl.add_argument("--config", help="CogHandConfig TOML (default: built-in)")
 
 
 def cmd_grasp_learn(args: argparse.Namespace) -> int:
@@ -997,7 +1057,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "the config, aggregate mean / std into results.json and write report.md. A "
                  "killed run resumes where it stopped when started again.")  # fmt: skip
     x.add_argument("config", help="TOML file (experiments/selftouch.toml, "
-                   "experiments/grasp_ligand.toml)")  # fmt: skip
+                   "experiments/grasp_ligand.toml, experiments/cog_hand.toml)")  # fmt: skip
     x.add_argument("--out", help="output folder (default: runs/<config name>)")
     x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
     x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
@@ -1045,6 +1105,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--genes", choices=["parameters", "structure", "all"],
                     help="which genes evolve (default: the config's)")  # fmt: skip
     ev.add_argument("--config", help="GraspExperimentConfig TOML (default: built-in)")
+
+    _add_cog_learners(sub)
 
     be = _command(sub, "bench", None, "measure the performance figures")
     what = _actions(be, "what")

@@ -380,3 +380,87 @@ def summary_line(results: dict, out: Path, wall_s: float) -> str:
         f"(random action {g['baseline']['random_action_success']:.0%}); {wall_s:.0f} s -> "
         f"{out / 'results.json'}"
     )
+
+
+def _compliance_class(name: str) -> int:
+    """Ground-truth compliance class of an object (the simulation's object ladder)."""
+    try:
+        from devrobot.pipeline.cog import compliance_class
+    except ImportError:
+        from devrobot.sim.cog_scene import compliance_class
+    return int(compliance_class(name))
+
+
+def grasp_learn(seed: int, out, *, models=None, objects: tuple[str, ...] | None = None,
+                settings=None, workers: int = 1, backend: Backend | None = None,
+                classes_of=None) -> str:  # fmt: skip
+    """`devrobot cog grasp-learn`: the RPN loop on its own, per hardness class.
+
+    With `models` (an experiment's models/ folder): classes from its object_classes.json and
+    the reward from its slip network (slip.npz); without: the objects' ground-truth compliance
+    classes and S(x) = 1 if the simulator saw the object slip, else 0. Writes rpn.json (learned
+    probabilities per class), curves.json (weights per grasp), figures/rpn-curves.png and
+    summary.json into `out`; returns the one-line summary."""
+    config = CogHandConfig()
+    settings = settings or config.grasp
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    backend = backend or Backend.simulation()
+    objects = tuple(objects or config.objects)
+    slip_path = None
+    if models is not None:
+        models = Path(models)
+        try:
+            classes = json.loads((models / "object_classes.json").read_text())
+        except FileNotFoundError:
+            raise FileNotFoundError(f"{models / 'object_classes.json'}: not an experiment's "
+                                    "models folder (run devrobot experiment run "
+                                    "experiments/cog_hand.toml first)") from None  # fmt: skip
+        unknown = [o for o in objects if o not in classes]
+        if unknown:
+            raise ValueError(f"{models / 'object_classes.json'} has no class for {unknown}")
+        classes = {o: int(classes[o]) for o in objects}
+        slip_path = models / "slip.npz"
+        if not slip_path.exists():
+            raise FileNotFoundError(f"{slip_path}: missing")
+    else:
+        classes = {o: (classes_of or _compliance_class)(o) for o in objects}
+        bad = [o for o, h in classes.items() if h < 0]
+        if bad:
+            raise ValueError(f"objects outside the compliance ladder: {bad}")
+    by_class: dict[int, list[str]] = {}
+    for obj, h in classes.items():
+        by_class.setdefault(h, []).append(obj)
+    n_classes = max(config.competitive.n_neurons, max(by_class) + 1)
+    jobs = [(h, objs, backend, slip_path, settings, n_classes, seed, config.grasp_seed + seed)
+            for h, objs in sorted(by_class.items())]  # fmt: skip
+    started = time.perf_counter()
+    if workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+            runs = list(pool.map(_learn_class, jobs))
+    else:
+        runs = [_learn_class(job) for job in jobs]
+    atomic_write_json(out / "rpn.json", {
+        "seed": seed, "learning_rate": settings.learning_rate, "damping": settings.damping,
+        "reward": "slip network" if slip_path else "ground-truth slip",
+        "classes": {str(r["class"]): {"objects": r["objects"], "probabilities": r["probabilities"]}
+                    for r in runs},
+    })  # fmt: skip
+    atomic_write_json(out / "curves.json", {str(r["class"]): {
+        "weights": r["weights"], "rewards": [t["reward"] for t in r["learning"]],
+        "actions": [t["action"] for t in r["learning"]]} for r in runs})  # fmt: skip
+    success = [r["success"] for r in runs]
+    summary = {"success_after_learning": {"mean": float(np.mean(success)),
+                                          "std": float(np.std(success)), "values": success},
+               "classes": [r["class"] for r in runs],
+               "chosen_actions": {str(r["class"]): sorted({t["action"] for t in r["test"]})
+                                  for r in runs},
+               "wall_s": time.perf_counter() - started}  # fmt: skip
+    atomic_write_json(out / "summary.json", summary)
+    from devrobot.pipeline.cog_report import plot_rpn_curves
+
+    plot_rpn_curves(runs, out / "figures" / "rpn-curves.png")
+    return (f"cog grasp-learn: {len(runs)} classes x {settings.learning_trials} grasps, success "
+            f"after learning {np.mean(success):.0%} over {settings.test_trials} grasps per class "
+            f"(reward from {'the slip network' if slip_path else 'ground-truth slip'}); "
+            f"{summary['wall_s']:.0f} s -> {out / 'rpn.json'}")  # fmt: skip

@@ -61,6 +61,7 @@ def write_figures(hardness: dict, slip: dict, grasp: dict, directory: Path) -> d
         _scatter_inputs(ax, hardness["train"])
         _neurons(ax, protos)
         ax.set_title(f"epoch {epoch}")
+    fig.tight_layout()
     save_figure(fig, directory / "fig4-8.png")
     captions["fig4-8"] = "Fig. 4-8: the neurons (o) over the inputs (+) as they train."
 
@@ -155,7 +156,8 @@ def write_cog_report(config, out, results: dict, hardness: dict, slip: dict, gra
         "## Slip (back-propagation with momentum, eqs. 4.7-4.12)", "",
         f"Trials split whole: {len(slip['trials']['train'])} train, "
         f"{len(slip['trials']['val'])} validation, {len(slip['trials']['test'])} test "
-        f"({slip['rows']}); {slip['train_patterns']} distinct training patterns "
+        f"({slip['rows']['train']} / {slip['rows']['val']} / {slip['rows']['test']} input rows); "
+        f"{slip['train_patterns']} distinct training patterns "
         f"({slip['conflicting_patterns']} seen with both labels).", "",
         "Table 4.1: learning rate per network, chosen on validation (thesis: fastest "
         "convergence).", "",
@@ -167,7 +169,7 @@ def write_cog_report(config, out, results: dict, hardness: dict, slip: dict, gra
         "", f"Detector: 6-6-{slip['chosen']['second_hidden']}-1 at η "
         f"{slip['chosen']['learning_rate']:g}.", "",
         "Table 4.2: outputs on the test trials per input difference.", "",
-        "| input difference | rows | slipped? (share) | output | thesis |",
+        "| input difference | rows | slipped? (share) | output | thesis (its sign convention) |",
         "| --- | --- | --- | --- | --- |",
         *[f"| {r['input_difference']} | {r['rows']} | {'yes' if r['slipped'] else 'no'} "
           f"({r['slipped_share']:.2f}) | {r['output']:.4f} | "
@@ -190,3 +192,22 @@ def write_cog_report(config, out, results: dict, hardness: dict, slip: dict, gra
         *[f"![{name}](figures/{name}.png)\n\n{caption}\n" for name, caption in captions.items()],
     ]  # fmt: skip
     return atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
+
+
+def plot_rpn_curves(runs: list[dict], path: Path) -> Path:
+    """RPN weights per grasp, one panel per hardness class (`cog grasp-learn`)."""
+    cols = min(3, len(runs))
+    rows = int(np.ceil(len(runs) / cols))
+    fig = new_figure(figsize=(4 * cols, 3 * rows))
+    for k, run in enumerate(runs):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        w = np.asarray(run["weights"])
+        for a in range(w.shape[1]):
+            ax.plot(w[:, a], label=f"a{a + 1}")
+        ax.set_title(f"H(x) = {run['class'] + 1}: success {run['success']:.0%}")
+        ax.set_xlabel("grasp")
+        ax.set_ylabel("synaptic weight")
+    fig.axes[0].legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return save_figure(fig, path)

@@ -172,7 +172,7 @@ def _small_config(**changes) -> CogHandConfig:
 
 def test_experiment_on_a_synthetic_backend(tmp_path):
     config = _small_config()
-    results = cx.run_cog_experiment(config, tmp_path, progress=lambda line: None,
+    results = cx.run_cog_experiment(config, tmp_path, figures=False, progress=lambda line: None,
                                     backend=fake_backend())  # fmt: skip
     h, s, g = results["hardness"], results["slip"], results["grasp"]
     assert h["heldout_accuracy"] >= 0.9 and h["baseline"]["majority_accuracy"] < 0.5
@@ -182,11 +182,6 @@ def test_experiment_on_a_synthetic_backend(tmp_path):
     assert results["metrics"]["hardness.heldout_accuracy"] == h["heldout_accuracy"]
     stages = json.loads((tmp_path / "stages" / "slip.json").read_text())
     assert not set(stages["trials"]["train"]) & set(stages["trials"]["test"])
-    for name in ("fig4-7", "fig4-8", "fig4-9", "fig4-10", "fig4-11", "fig4-12", "fig4-17",
-                 "fig4-18"):  # fmt: skip
-        assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000
-    report = (tmp_path / "report.md").read_text()
-    assert "Table 4.3" in report and "Table 4.1" in report and "Table 4.2" in report
     for model in ("hardness.npz", "slip.npz", "object_classes.json", "rpn.json"):
         assert (tmp_path / "models" / model).exists()
     # a second run reuses every stage; another config in the same folder is refused
@@ -195,3 +190,58 @@ def test_experiment_on_a_synthetic_backend(tmp_path):
     assert again["grasp"] == results["grasp"]
     with pytest.raises(ValueError, match="another experiment"):
         cx.run_cog_experiment(_small_config(seed=5), tmp_path, backend=fake_backend())
+
+
+def test_grasp_learn_on_its_own(tmp_path):
+    from devrobot.config import RPNSettings
+
+    line = cx.grasp_learn(
+        1, tmp_path, objects=("cog-1", "cog-4", "cog-8"),
+        settings=RPNSettings(learning_trials=40, test_trials=6), backend=fake_backend(),
+        classes_of=CLASS.get,
+    )  # fmt: skip
+    assert "3 classes" in line and "ground-truth slip" in line
+    rpn = json.loads((tmp_path / "rpn.json").read_text())
+    assert set(rpn["classes"]) == {"0", "2", "5"}
+    for h, entry in rpn["classes"].items():
+        probabilities = entry["probabilities"]
+        assert int(np.argmax(probabilities)) == GOOD_ACTION[int(h)]
+    assert (tmp_path / "figures" / "rpn-curves.png").exists()
+    with pytest.raises(FileNotFoundError, match="models folder"):
+        cx.grasp_learn(1, tmp_path / "x", models=tmp_path / "none", backend=fake_backend())
+
+
+def test_experiment_command_dispatches_on_the_kind(tmp_path, monkeypatch):
+    from devrobot import cli
+
+    seen = {}
+
+    def fake_run(config, out, figures=True):
+        seen["config"] = config
+        return {"name": "cog_hand", "hardness": {"heldout_accuracy": 1.0, "baseline": {
+            "nearest_neighbour_accuracy": 0.5}}, "slip": {"heldout_slip_output_min": 0.99,
+            "heldout_noslip_output_max": 0.001}, "grasp": {"success_after_learning": {
+            "mean": 1.0}, "baseline": {"random_action_success": 0.1}}}  # fmt: skip
+
+    monkeypatch.setattr(cx, "run_cog_experiment", fake_run)
+    code = cli.main(["experiment", "run", str(REPO / "experiments" / "cog_hand.toml"),
+                     "--out", str(tmp_path)])  # fmt: skip
+    assert code == 0 and seen["config"] == CogHandConfig()
+
+
+@pytest.mark.slow
+def test_report_writes_every_figure_and_table(tmp_path):
+    from devrobot.pipeline.cog_report import write_cog_report
+
+    config = _small_config()
+    results = cx.run_cog_experiment(config, tmp_path, figures=False, progress=lambda line: None,
+                                    backend=fake_backend())  # fmt: skip
+    stages = {n: json.loads((tmp_path / "stages" / f"{n}.json").read_text())
+              for n in ("hardness", "slip", "grasp")}  # fmt: skip
+    write_cog_report(config, tmp_path, results, stages["hardness"], stages["slip"],
+                     stages["grasp"])  # fmt: skip
+    for name in ("fig4-7", "fig4-8", "fig4-9", "fig4-10", "fig4-11", "fig4-12", "fig4-17",
+                 "fig4-18"):  # fmt: skip
+        assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000
+    report = (tmp_path / "report.md").read_text()
+    assert "Table 4.3" in report and "Table 4.1" in report and "Table 4.2" in report
