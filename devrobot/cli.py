@@ -322,8 +322,10 @@ def _add_cog_learners(sub: argparse._SubParsersAction) -> None:
     group = sub.choices.get("cog")
     if group is None:
         group = _command(sub, "cog", None, "Cog's hand (seed 002): recordings and learners")
-        group.cog_actions = _actions(group, "action")
-    gl = _command(group.cog_actions, "grasp-learn", cmd_cog_grasp_learn,
+        actions = _actions(group, "action")
+    else:  # the hand's `cog hardness|slip` group: join its actions
+        actions = next(a for a in group._actions if isinstance(a, argparse._SubParsersAction))
+    gl = _command(actions, "grasp-learn", cmd_cog_grasp_learn,
                   "grasp actions by a reinforced probability net",
                   "The classified reinforced probability net (seed 002 Fig. 4-15): per hardness "
                   "class 8 action merits; each grasp (simulated) is rewarded r = -2 S(x) + 1 "
@@ -1106,8 +1108,6 @@ def build_parser() -> argparse.ArgumentParser:
                     help="which genes evolve (default: the config's)")  # fmt: skip
     ev.add_argument("--config", help="GraspExperimentConfig TOML (default: built-in)")
 
-    _add_cog_learners(sub)
-
     be = _command(sub, "bench", None, "measure the performance figures")
     what = _actions(be, "what")
     flags = _flag_parser(("--json", "machine-readable output"),
@@ -1121,6 +1121,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_haptic(sub)
     _command(what, "cog", cmd_bench, "Cog's hand real-time factor", parents=(flags,))
     _add_cog(sub)
+    _add_cog_learners(sub)  # after the hand's `cog` group, which it joins
     return parser
 
 
