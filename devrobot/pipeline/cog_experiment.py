@@ -14,10 +14,10 @@ Stages (each cached in `out`, so a killed run resumes):
                 test trials, beside majority and 1-NN baselines
     grasp       each training object's class = the net's majority class over its held-out
                 curls; per class the RPN learns with `grasp_trial` in the loop (reward from the
-                slip detector), then `test_trials` grasps with the learned probabilities on new
-                seeds (Table 4.3, success = the simulator's `stable`); for `figure_class` a table
-                of recorded grasps per action feeds the (ξ, η) grid (Fig. 4-17) and the long
-                runs (Fig. 4-18)
+                slip detector), then `test_trials` grasps with the learned choice on new seeds
+                (Table 4.3; success = the simulator's `stable` and not `crushed`); for
+                `figure_class` a table of recorded grasps per action feeds the (ξ, η) grid
+                (Fig. 4-17) and the long runs (Fig. 4-18)
 
 Layout: <out>/config.json, record/, datasets/{hardness,heldout,slip}/, models/ (hardness.npz,
 slip.npz, object_classes.json, rpn.json), stages/*.json, results.json, report.md, figures/.
@@ -249,16 +249,17 @@ def grasp_stage(config: CogHandConfig, hardness: dict, out: Path, backend: Backe
             seed = config.grasp_seed + 90_000 + 100 * a + t
             outcome = cl.grasp_outcome(backend.grasp_trial(objs[t % len(objs)], a, seed), slip_net)
             table.setdefault(a, []).append(outcome["reward"])
-            stable.append(outcome["stable"])
+            stable.append(outcome["success"])
     grid = cl.replay_runs(table, g.grid, g.grid_steps, backend.n_actions, config.seed)
     long_runs = cl.replay_runs(table, g.long_runs, g.long_steps, backend.n_actions, config.seed)
     rows = []
     for c in classes:
         actions = [t["action"] for t in c["test"]]
         for a in sorted(set(actions)):
-            won = [t["stable"] for t in c["test"] if t["action"] == a]
-            rows.append({"class": c["class"], "action": a, "stable": int(sum(won)),
-                         "trials": len(won)})  # fmt: skip
+            won = [t["success"] for t in c["test"] if t["action"] == a]
+            crushed = [t["crushed"] for t in c["test"] if t["action"] == a]
+            rows.append({"class": c["class"], "action": a, "successful": int(sum(won)),
+                         "crushed": int(sum(crushed)), "trials": len(won)})  # fmt: skip
     success = [c["success"] for c in classes]
     atomic_write_json(models / "rpn.json", {"classes": {str(c["class"]): c["probabilities"]
                                                         for c in classes}})  # fmt: skip

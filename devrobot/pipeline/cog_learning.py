@@ -214,9 +214,11 @@ GraspFn = Callable[[str, int, int], object]  # (object, action, seed) -> CogTrac
 
 
 def grasp_outcome(trace, slip_net) -> dict:
+    """S(x), r and the ground truth of one grasp; `success` = stable and not crushed."""
     s = slip_output(slip_net, trace.columns, trace.slip)
     return {"slip_output": s, "reward": reward_from_slip(min(max(s, 0.0), 1.0)),
-            "stable": bool(trace.stable), "crushed": bool(trace.crushed)}  # fmt: skip
+            "stable": bool(trace.stable), "crushed": bool(trace.crushed),
+            "success": bool(trace.stable) and not bool(trace.crushed)}  # fmt: skip
 
 
 def learn_class(h: int, objects: Sequence[str], grasp: GraspFn, slip_net, settings,
@@ -244,7 +246,7 @@ def learn_class(h: int, objects: Sequence[str], grasp: GraspFn, slip_net, settin
     return {"class": h, "objects": list(objects), "learning": trials,
             "weights": run["weights"].tolist(), "probabilities": rpn.probabilities(h).tolist(),
             "test": tests,
-            "success": float(np.mean([t["stable"] for t in tests]))}  # fmt: skip
+            "success": float(np.mean([t["success"] for t in tests]))}  # fmt: skip
 
 
 def replay_runs(table: dict[int, list[float]], pairs, steps: int, n_actions: int,

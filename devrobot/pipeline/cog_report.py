@@ -181,9 +181,11 @@ def write_cog_report(config, out, results: dict, hardness: dict, slip: dict, gra
         f"η = {config.grasp.learning_rate:g}, ξ = {config.grasp.damping:g}, "
         f"{config.grasp.learning_trials} learning grasps per class with the simulator in the "
         f"loop, then {config.grasp.test_trials} test grasps on new seeds.", "",
-        "Table 4.3: stable grasps after learning.", "",
-        "| H(x) | a(n) | stable / trials |", "| --- | --- | --- |",
-        *[f"| {r['class'] + 1} | {r['action'] + 1} | {r['stable']}/{r['trials']} |"
+        "Table 4.3: successful grasps after learning (stable through the hold test, not "
+        "crushed).", "",
+        "| H(x) | a(n) | successful / trials | crushed |", "| --- | --- | --- | --- |",
+        *[f"| {r['class'] + 1} | {r['action'] + 1} | {r['successful']}/{r['trials']} | "
+          f"{r.get('crushed', 0)} |"
           for r in grasp["table_4_3"]],
         "", f"Success after learning {g['success_after_learning']['mean']:.1%} ± "
         f"{g['success_after_learning']['std']:.1%} over classes "
