@@ -65,7 +65,7 @@ def curl_features(
     `pot`: (T,) potentiometer readings of the finger's motor, one per 0.14 s sample, 0..255,
     increasing as the finger closes. `force`: (T,) or (T, k) 8-bit readings of the finger's FSRs.
     dp/dt is the difference of consecutive readings (counts per sample). The free-motion rate C1
-    is the median of the first quarter of the positive differences of the closing phase; a
+    is the fastest rate the closing phase holds over 3 samples (the median of 3); a
     difference is "constant" when within `rate_tolerance` x C1 of C1 and "zero" when at most
     `zero_tolerance` x C1 (at least 1 count); Δt counts the closing-phase differences that are
     neither, from the first such one on (the object yields) to the last.
@@ -81,7 +81,13 @@ def curl_features(
     positive = closing[closing > 0]
     if len(positive) == 0:
         return 0, max_force
-    rate = float(np.median(positive[: max(1, len(positive) // 4)]))  # C1 of eq. 4.6
+    if len(closing) >= 3:  # C1 of eq. 4.6: the fastest rate held over 3 samples (not the
+        # PID's start-up, which accelerates towards it)
+        rate = float(np.max(np.median(np.lib.stride_tricks.sliding_window_view(closing, 3), 1)))
+    else:
+        rate = float(np.max(closing))
+    if rate <= 0:
+        return 0, max_force
     constant = np.abs(closing - rate) <= rate_tolerance * rate
     zero = np.abs(closing) <= max(1.0, zero_tolerance * rate)
     yielding = np.flatnonzero(~constant & ~zero)

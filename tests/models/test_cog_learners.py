@@ -48,6 +48,9 @@ def test_delta_t_counts_the_non_constant_samples_of_dp_dt():
     assert curl_features(hard, np.zeros(len(hard)))[0] == 0
     soft = _curl(4, [8, 7, 6, 5, 4, 3, 2, 2], 4)
     assert curl_features(soft, np.zeros(len(soft)))[0] == 7  # 8 is within 25 % of 10
+    # the PID's start-up accelerates towards C1: not a yielding phase
+    start = np.concatenate([[0, 2, 5, 9], 9 + np.cumsum([10] * 6 + [7, 5, 3, 2] + [0] * 6)])
+    assert curl_features(start, np.zeros(len(start)))[0] == 4
 
 
 def test_slip_inputs_pair_readings_0_28_s_apart():
