@@ -261,6 +261,11 @@ def grasp_stage(config: CogHandConfig, hardness: dict, out: Path, backend: Backe
             rows.append({"class": c["class"], "action": a, "successful": int(sum(won)),
                          "crushed": int(sum(crushed)), "trials": len(won)})  # fmt: skip
     success = [c["success"] for c in classes]
+    learning = [t for c in classes for t in c["learning"]]
+    ok = np.array([t["success"] for t in learning], dtype=bool)
+    s_out = np.array([t["slip_output"] for t in learning])
+    # does the slip network's S(x) tell the failed grasps from the good ones (the reward's use)?
+    s_gap = float(s_out[~ok].mean() - s_out[ok].mean()) if ok.any() and (~ok).any() else None
     atomic_write_json(models / "rpn.json", {"classes": {str(c["class"]): c["probabilities"]
                                                         for c in classes}})  # fmt: skip
     result = {
@@ -270,6 +275,8 @@ def grasp_stage(config: CogHandConfig, hardness: dict, out: Path, backend: Backe
         "success_after_learning": {"mean": float(np.mean(success)),
                                    "std": float(np.std(success)), "values": success},
         "baseline_random_action_success": float(np.mean(stable)),
+        "learning_success_share": float(ok.mean()) if len(ok) else None,
+        "slip_output_failed_minus_successful": s_gap,
     }  # fmt: skip
     progress(f"grasp: success after learning {np.mean(success):.1%} over {len(classes)} "
              f"classes (random action {np.mean(stable):.1%})")  # fmt: skip
@@ -316,6 +323,9 @@ def run_cog_experiment(config: CogHandConfig, out, *, figures: bool = True,
         "slip.baseline.nearest_neighbour_accuracy": slip["baseline_nearest_neighbour"],
         "grasp.success_after_learning": grasp["success_after_learning"],
         "grasp.baseline.random_action_success": grasp["baseline_random_action_success"],
+        "grasp.slip_output_failed_minus_successful": grasp.get(
+            "slip_output_failed_minus_successful"
+        ),
     }
     results = {
         "name": config.name,

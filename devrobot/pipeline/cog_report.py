@@ -189,7 +189,10 @@ def write_cog_report(config, out, results: dict, hardness: dict, slip: dict, gra
           for r in grasp["table_4_3"]],
         "", f"Success after learning {g['success_after_learning']['mean']:.1%} ± "
         f"{g['success_after_learning']['std']:.1%} over classes "
-        f"(random action {g['baseline']['random_action_success']:.1%}).", "",
+        f"(random action {g['baseline']['random_action_success']:.1%}). The reward's "
+        "S(x) on failed minus successful learning grasps: "
+        f"{_fmt(g.get('slip_output_failed_minus_successful'))} (must be > 0 for the RPN to "
+        "learn the stable actions).", "",
         "## Figures", "",
         *[f"![{name}](figures/{name}.png)\n\n{caption}\n" for name, caption in captions.items()],
     ]  # fmt: skip

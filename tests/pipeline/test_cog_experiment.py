@@ -179,6 +179,7 @@ def test_experiment_on_a_synthetic_backend(tmp_path):
     assert s["heldout_slip_output_min"] > 0.5 > s["heldout_noslip_output_max"]
     assert g["success_after_learning"]["mean"] >= 0.8
     assert len(g["success_after_learning"]["values"]) == 6
+    assert g["slip_output_failed_minus_successful"] > 0.5  # the reward tells failures apart
     assert results["metrics"]["hardness.heldout_accuracy"] == h["heldout_accuracy"]
     stages = json.loads((tmp_path / "stages" / "slip.json").read_text())
     assert not set(stages["trials"]["train"]) & set(stages["trials"]["test"])
