@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from devrobot.data.ecs_features import ECS_CLASSES, N_SECTIONS
 from devrobot.io.atomic import atomic_write_bytes, atomic_write_json, fsync_dir
@@ -492,6 +493,12 @@ class ECSQDA(ClassifierMixin, BaseEstimator):
     """
 
     def fit(self, X, y):
+        # the products are small (<= 495 columns): BLAS threads only add overhead, and on a
+        # busy 2-core machine they make QDA 10-30x slower
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._fit(X, y)
+
+    def _fit(self, X, y):
         from sklearn.discriminant_analysis import QuadraticDiscriminantAnalysis
 
         X = check_frames(X)
@@ -539,7 +546,7 @@ class ECSQDA(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X) -> np.ndarray:
         """(n, 9) probabilities (classes absent from training get 0)."""
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), threadpool_limits(limits=1, user_api="blas"):
             p = self.qda_.predict_proba(self._z(X))
         p = np.nan_to_num(p, nan=0.0)
         out = np.zeros((p.shape[0], N_CLASSES))
@@ -547,5 +554,5 @@ class ECSQDA(ClassifierMixin, BaseEstimator):
         return out
 
     def predict(self, X) -> np.ndarray:
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), threadpool_limits(limits=1, user_api="blas"):
             return self.qda_.predict(self._z(X)).astype(np.int64)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from devrobot.data.ecs_features import ECS_CLASSES, N_RAW, N_SECTIONS, SWF_SLICE
 from devrobot.models.ecs import ECSCNN, ECSQDA, check_frames
@@ -283,7 +284,8 @@ def cross_validate(
         result["fold"] = k
         result["train_seconds"] = elapsed
         if baselines:
-            result |= _baselines(x[train], labels[train], x[test], labels[test], rng)
+            with threadpool_limits(limits=1, user_api="blas"):  # small products: see ECSQDA
+                result |= _baselines(x[train], labels[train], x[test], labels[test], rng)
         per_fold.append(result)
         if progress is not None:
             progress(k + 1, len(splits))

@@ -78,8 +78,8 @@ def synthetic_recording(
         labels[start : start + length] = cls
         trials[start : start + length] = trial
         start += length
-    # the little finger's SA-II drift with the pose (below T2 = 25 counts), zeroed by Algorithm 1
-    drift = 8.0 * np.sin(np.arange(n) / 150.0)[:, None]
+    # the little finger's SA-II drifts with the pose (|change| < T2 = 25): Algorithm 1 zeroes it
+    drift = 4.0 * np.sin(np.arange(n) / 150.0)[:, None]
     signal[:, CONTACT_SECTIONS:, N_TAXELS:] += drift[:, :, None]
     signal += noise * rng.normal(size=signal.shape)
     return signal.reshape(n, -1), labels, trials
