@@ -117,8 +117,18 @@ def cnn_parameter_count(width: int, height: int = N_SECTIONS, n_classes: int = N
     return conv + (h * w * c2 + 1) * n_classes
 
 
-def build_cnn(width: int, *, learning_rate: float = 1e-3, n_classes: int = N_CLASSES):
-    """The compiled Keras CNN for 15 x `width` frames; asserts the trainable parameter count."""
+def build_cnn(
+    width: int,
+    *,
+    learning_rate: float = 1e-3,
+    n_classes: int = N_CLASSES,
+    steps_per_execution: int = 1,
+):
+    """The compiled Keras CNN for 15 x `width` frames; asserts the trainable parameter count.
+
+    `steps_per_execution`: optimizer steps per compiled call (Keras' compile argument): the
+    same updates in the same order, with less Python and dispatch per step.
+    """
     keras = _keras()
     layers = keras.layers
     model = keras.Sequential(
@@ -146,6 +156,7 @@ def build_cnn(width: int, *, learning_rate: float = 1e-3, n_classes: int = N_CLA
         optimizer=keras.optimizers.Adam(learning_rate=float(learning_rate)),
         loss="sparse_categorical_crossentropy",
         metrics=["accuracy"],
+        steps_per_execution=int(steps_per_execution),
     )
     return model
 
@@ -170,14 +181,17 @@ class ECSCNN(ClassifierMixin, BaseEstimator):
 
     Parameters: epochs (15), batch_size (12), learning_rate (0.001), random_state (int seeds
     ``keras.utils.set_random_seed`` and TensorFlow op determinism, as the touch filter does;
-    None seeds nothing), verbose (Keras verbosity).
+    None seeds nothing), verbose (Keras verbosity), steps_per_execution (64: optimizer steps
+    per compiled call; the updates are the same, a step of batch 12 costs 2-4x less on two CPU
+    cores, see benchmarks/README.md).
 
     Attributes: model_ (compiled keras.Model), mean_ / scale_ (15, W) standardization,
     history_ (per-epoch "loss", "accuracy"), classes_ (0..8), width_ (W).
     """
 
     def __init__(self, epochs=15, batch_size=12, learning_rate=1e-3, random_state=None,
-                 verbose=0):  # fmt: skip
+                 verbose=0, steps_per_execution=64):  # fmt: skip
+        self.steps_per_execution = steps_per_execution
         self.epochs = epochs
         self.batch_size = batch_size
         self.learning_rate = learning_rate
@@ -185,7 +199,7 @@ class ECSCNN(ClassifierMixin, BaseEstimator):
         self.verbose = verbose
 
     def _check_params(self) -> None:
-        for name in ("epochs", "batch_size"):
+        for name in ("epochs", "batch_size", "steps_per_execution"):
             value = getattr(self, name)
             if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
@@ -212,7 +226,8 @@ class ECSCNN(ClassifierMixin, BaseEstimator):
                 keras.utils.set_random_seed(int(self.random_state))
                 tf.config.experimental.enable_op_determinism()
             self.mean_, self.scale_ = _standardization(X)
-            model = build_cnn(X.shape[2], learning_rate=self.learning_rate)
+            model = build_cnn(X.shape[2], learning_rate=self.learning_rate,
+                              steps_per_execution=self.steps_per_execution)  # fmt: skip
             callbacks = []
             if progress is not None:
                 epochs = int(self.epochs)

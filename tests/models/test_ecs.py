@@ -48,6 +48,8 @@ def test_parameter_counts_match_the_paper():
 def test_numpy_forward_pass_equals_keras(cnn, data):
     frames, _ = data
     assert cnn.n_parameters == 2985 and cnn.width_ == 33
+    # several steps per compiled call still make one optimizer step per batch of 12
+    assert int(cnn.model_.optimizer.iterations.numpy()) == -(-len(frames) // 12)
     keras_p = cnn.predict_proba(frames[:300])
     numpy_model = cnn.numpy_model()
     np.testing.assert_allclose(numpy_model.predict_proba(frames[:300]), keras_p, atol=1e-5)
