@@ -15,25 +15,25 @@ output directory::
     <out>/results.json                 mean / std / values per key over the seeds
     <out>/report.md, <out>/figures/    the report
 
-Seeds run in `config.workers` processes; each seed's numbers depend only on the config and
-the seed (every library is pinned to one thread in a seed's process), so the worker count
-does not change them. A killed run resumes: a seed with `metrics.json` is done and skipped, a
-babbling session without `summary.json` continues from its checkpoint, a dataset directory
-that exists is reused (the dataset writer renames a complete directory into place).
+Seeds are tasks of `devrobot.scale` (`run_tasks`: `<out>/manifest.json` lists them), run in
+`config.workers` local processes or on any executor passed in (`--workers` / `--ray`); each
+seed's numbers depend only on the config and the seed (every library is pinned to one thread in
+a seed's process), so the worker count does not change them. A seed's folder is written as
+`<out>/.partial/seed-<s>` and renamed into place when the seed is done. A killed run resumes: a
+finished seed is skipped, a babbling session without `summary.json` continues from its
+checkpoint, a dataset directory that exists is reused (the dataset writer renames a complete
+directory into place).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import platform
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +51,7 @@ from devrobot.pipeline.selftouch import (
     touch_data,
     train_models,
 )
+from devrobot.scale import Task, make_executor, pin_threads, run_tasks
 
 __all__ = [
     "RESULT_KEYS",
@@ -112,15 +113,6 @@ class ExperimentResult:
             f"{self.wall_s:.0f} s -> {self.out / 'results.json'}"
             + (f", {self.report}" if self.report else "")
         )
-
-
-def pin_threads() -> None:
-    """One thread for BLAS and TensorFlow in this process: a seed's numbers then do not depend
-    on how many seeds run beside it (call before TensorFlow is imported)."""
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
-    os.environ.setdefault("TF_NUM_INTRAOP_THREADS", "1")
-    os.environ.setdefault("TF_NUM_INTEROP_THREADS", "1")
 
 
 def _babble(session_config, out: Path) -> str | None:
@@ -207,9 +199,19 @@ def run_seed(
     return metrics
 
 
-def _run_seed_job(args: tuple) -> tuple[int, dict]:
-    config, seed, seed_dir = args
-    return seed, run_seed(config, seed, seed_dir)
+def seed_task(out: Path, seed: int, config: SelfTouchConfig, progress: Progress) -> dict:
+    """`run_seed` as a `devrobot.scale` task (its directory is the seed's folder)."""
+    return run_seed(config, seed, out, progress)
+
+
+def _run_seed_tasks(tasks, executor, out: Path, progress, name: str, close: bool = True):
+    try:
+        run = run_tasks(tasks, executor, out, progress=progress, name=f"experiment {name}")
+    finally:
+        if close:
+            executor.close()
+    run.raise_failures()
+    return run
 
 
 def aggregate(per_seed: dict[int, dict]) -> dict[str, dict]:
@@ -270,9 +272,10 @@ def run_experiment(
     *,
     figures: bool = True,
     progress: Progress = print_progress,
+    executor=None,
 ) -> ExperimentResult:
-    """Run every seed (resuming, `config.workers` in parallel), aggregate into
-    `results.json`, write the report."""
+    """Run every seed (resuming; on `executor`, default `config.workers` local processes),
+    aggregate into `results.json`, write the report."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "config.json"
@@ -294,20 +297,18 @@ def run_experiment(
     else:
         atomic_write_json(saved, config_record)
     started = time.perf_counter()
-    per_seed: dict[int, dict] = {}
-    jobs = [(config, seed, out / f"seed-{seed}") for seed in config.seeds]
-    workers = min(config.workers, len(jobs))
-    progress(f"experiment {config.name}: {len(jobs)} seeds on {workers} worker(s) -> {out}")
-    if workers == 1:
-        for k, job in enumerate(jobs):
-            progress(f"[{k + 1}/{len(jobs)}] seed {job[1]}")
-            per_seed[job[1]] = run_seed(*job, progress)
+    # the seeds as tasks of devrobot.scale: each seed's folder appears complete (renamed from
+    # .partial/seed-<s>, where a killed run's babbling and dataset are resumed)
+    same = replace(config, workers=1)  # the worker count does not change a seed's numbers
+    tasks = [Task(f"seed-{seed}", "devrobot.pipeline.experiment:seed_task", {"config": same},
+                  seed) for seed in config.seeds]  # fmt: skip
+    if executor is None:
+        workers = min(config.workers, len(tasks))
+        run = _run_seed_tasks(tasks, make_executor(workers, progress=progress), out, progress,
+                              config.name)  # fmt: skip
     else:
-        # spawn: TensorFlow and forked processes do not mix; a seed's output goes to stderr
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for k, (seed, metrics) in enumerate(pool.map(_run_seed_job, jobs)):
-                per_seed[seed] = metrics
-                progress(f"[{k + 1}/{len(jobs)}] seed {seed} done")
+        run = _run_seed_tasks(tasks, executor, out, progress, config.name, close=False)
+    per_seed = {seed: run.results[f"seed-{seed}"] for seed in config.seeds}
     metrics = aggregate(per_seed)
     results = {
         "name": config.name,

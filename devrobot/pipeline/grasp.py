@@ -4,7 +4,7 @@ A trial builds the grasp scene and the ligand-receptor network, runs the schedul
 `devrobot.control.grasp_learning` (place, explore, grasp, the tilted holding test, removal,
 re-opening) and returns flat numbers: whether the object was held, the holding force, and the
 Fig. 8 shares of randomly firing motor neurons. Trials are independent and picklable, so the
-evolution and the experiment run them in worker processes (`map_trials`).
+evolution and the experiment run them as `devrobot.scale` tasks (`map_trials`).
 
 Morphology changes (the paper's future work): `disabled_pads` read zero, `weak_servo` is
 scaled to `weak_factor` of its stall torque, `friction` is the covering of the hand's links.
@@ -14,9 +14,7 @@ With `learning=False` the network never changes its weights (learning rate 0): t
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
-from multiprocessing import get_context
 
 import numpy as np
 
@@ -109,16 +107,27 @@ def trial_metrics(trial: Trial, run: GraspLearningRun) -> dict:
     return out
 
 
-def _run(trial: Trial) -> dict:
-    from devrobot.pipeline.experiment import pin_threads
-
-    pin_threads()
+def trial_task(out, seed: int, trial: Trial) -> dict:
+    """`run_trial` as a `devrobot.scale` task (the trial carries its own seed; nothing is
+    written to `out`: its numbers are the task's result)."""
     return run_trial(trial)
 
 
-def map_trials(trials: list[Trial], workers: int = 1) -> list[dict]:
-    """Run trials in order (`workers` spawned processes; the numbers do not depend on it)."""
-    if workers <= 1 or len(trials) <= 1:
+def map_trials(trials: list[Trial], workers: int = 1, executor=None) -> list[dict]:
+    """Run trials, results in order: in this process (`workers` <= 1), in `workers` spawned
+    processes, or on `executor` (`devrobot.scale`); the numbers do not depend on which."""
+    from devrobot.scale import Task, make_executor, run_tasks
+
+    if executor is None and (workers <= 1 or len(trials) <= 1):
         return [run_trial(t) for t in trials]
-    with ProcessPoolExecutor(min(workers, len(trials)), mp_context=get_context("spawn")) as pool:
-        return list(pool.map(_run, trials, chunksize=1))
+    tasks = [Task(f"trial-{k}", "devrobot.pipeline.grasp:trial_task", {"trial": t}, t.seed)
+             for k, t in enumerate(trials)]  # fmt: skip
+    own = executor is None
+    executor = executor or make_executor(min(workers, len(trials)))
+    try:
+        run = run_tasks(tasks, executor, None)
+    finally:
+        if own:
+            executor.close()
+    run.raise_failures()
+    return [run.results[task.id] for task in tasks]
