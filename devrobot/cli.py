@@ -43,7 +43,9 @@ EXAMPLES = """\
   devrobot experiment run experiments/grasp_ligand.toml  # grasp learning, evolution, report
   devrobot train tmpsom runs/haptic-all --variant multiplicative --out models/tmpsom-mul
   devrobot experiment run experiments/haptic_tmpsom.toml  # T-MPSOM haptic recognition, Fig. 5
-  devrobot bench sim|parse|som|hand [--json] [--quick]"""
+  devrobot bench sim|parse|som|hand [--json] [--quick]
+  devrobot babble --sessions 8 --workers 2 --seed 1 --out runs/big   # 8 seeded sessions
+  devrobot sweep experiments/bal_sweep.toml --workers 2   # or --ray auto"""
 
 DESCRIPTION = (
     "Developmental robotics in PyBullet: an iCub-like torso with per-chip skin babbles and "
@@ -87,6 +89,10 @@ def _session_config(args: argparse.Namespace) -> SessionConfig:
 def cmd_babble(args: argparse.Namespace) -> int:
     from devrobot.session import BabbleSession
 
+    if args.sessions is not None:  # many seeded sessions (devrobot.scale)
+        from devrobot.scale.cli import babble_many
+
+        return babble_many(args, _session_config(args))
     if args.resume:
         session = BabbleSession.resume(
             args.resume,
@@ -263,8 +269,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     config = load_config(args.config, SelfTouchConfig)
     if args.seeds:
         config = replace(config, seeds=_seeds(args.seeds))
+    if args.workers is not None:
+        config = replace(config, workers=args.workers)
     out = Path(args.out) if args.out else Path("runs") / config.name
-    result = run_experiment(config, out, figures=not args.no_figures)
+    with _ray_block(args):
+        result = run_experiment(config, out, figures=not args.no_figures)
     print(result.line())
     return 0
 
@@ -283,9 +292,12 @@ def _grasp_experiment(args: argparse.Namespace) -> int:
     config = load_config(args.config, GraspExperimentConfig)
     if args.seeds:
         config = replace(config, seeds=_seeds(args.seeds))
+    if args.workers is not None:
+        config = replace(config, workers=args.workers)
     out = Path(args.out) if args.out else Path("runs") / config.name
     started = time.perf_counter()
-    results = run_grasp_experiment(config, out, figures=not args.no_figures)
+    with _ray_block(args):
+        results = run_grasp_experiment(config, out, figures=not args.no_figures)
     print(summary_line(results, out, time.perf_counter() - started))
     return 0
 
@@ -441,7 +453,8 @@ def cmd_grasp_evolve(args: argparse.Namespace) -> int:
     if args.workers is not None:
         config = replace(config, workers=args.workers)
     progress = (lambda line: None) if args.no_progress else print_progress
-    print(evolve_stage(config, args.out, progress))
+    with _ray_block(args):
+        print(evolve_stage(config, args.out, progress))
     return 0
 
 
@@ -672,6 +685,68 @@ def _add_haptic(sub: argparse._SubParsersAction) -> None:
     ex.add_argument("--grasps", type=int, default=9, help="grasps per exploration (<= 10)")
 
 
+# --- scale out (issue 13): --workers / --ray / --retries, babble --sessions, sweep -------------
+def _add_scale_options(
+    parser: argparse.ArgumentParser, *, workers: bool = True, sessions: bool = False
+) -> None:
+    from devrobot.scale.cli import add_executor_options
+
+    if sessions:
+        parser.add_argument(
+            "--sessions", type=int, help="record N independent sessions under --out "
+            "(session-000, ...; session k's seed is child k of --seed's SeedSequence)",
+        )  # fmt: skip
+    add_executor_options(parser, workers=workers, retries=sessions)
+
+
+def _ray_block(args: argparse.Namespace):
+    """With --ray, a block whose task maps run on Ray (devrobot.scale.using); else nothing."""
+    if not getattr(args, "ray", None):
+        return nullcontext()
+    from contextlib import ExitStack
+
+    from devrobot.scale import using
+    from devrobot.scale.cli import executor_for
+
+    stack = ExitStack()
+    stack.enter_context(using(stack.enter_context(executor_for(args, workers=1))))
+    return stack
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Grid or random search over pipeline parameters, scored on the validation split."""
+    from devrobot.scale.cli import executor_for, progress_of
+    from devrobot.scale.sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.config)
+    out = Path(args.out) if args.out else Path("runs") / sweep.name
+    with executor_for(args) as executor:
+        result = run_sweep(sweep, out, executor, retries=args.retries,
+                           progress=progress_of(args))  # fmt: skip
+    print(result.line())
+    return 0 if not result.run.failed else 1
+
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    sw = _command(
+        sub, "sweep", cmd_sweep, "grid / random search over any stage's parameters",
+        "Train and score the self-touch models at every point of a grid or of random draws "
+        "over parameters of any stage (dotted SelfTouchConfig keys: session.*, som.*, "
+        "mrfsom.*, bal.*, filter.*), each point a task (--workers / --ray), scored on the "
+        "validation split only (the test split is never read). Writes sweep.parquet (one row "
+        "per point), sweep.png (best point highlighted), best.json and the manifest; running "
+        "it again skips the finished points.",
+        parents=(_NO_PROGRESS,),
+        epilog="examples:\n  devrobot sweep experiments/bal_sweep.toml --workers 2\n"
+        "  devrobot sweep experiments/bal_sweep.toml --ray auto",
+    )  # fmt: skip
+    sw.add_argument("config", help="sweep TOML (experiments/bal_sweep.toml)")
+    sw.add_argument("--out", help="output folder (default: runs/<sweep name>)")
+    from devrobot.scale.cli import add_executor_options
+
+    add_executor_options(sw)
+
+
 # --- dataset regenerate (issue 9): datasets/<name>.toml recipes, checked against their lock ---
 def cmd_dataset_regenerate(args: argparse.Namespace) -> int:
     """Re-run a dataset recipe and check the result against its lock (exit 1, naming every
@@ -882,6 +957,7 @@ def _add_babble(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--stamp", choices=["tx", "rx", "tx+rx"],
                    help=f"data.log time stamps (default: {c.ports.stamp})")  # fmt: skip
     b.add_argument("--gui", action="store_true", help="show the PyBullet window (real time)")
+    _add_scale_options(b, sessions=True)
 
 
 def _add_dataset(sub: argparse._SubParsersAction) -> None:
@@ -1103,6 +1179,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_dataset(sub)
     _add_train(sub)
+    _add_sweep(sub)
 
     ev = _command(sub, "evaluate", None, "score trained models on a dataset, with figures")
     what = _actions(ev, "what")
@@ -1132,6 +1209,7 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--out", help="output folder (default: runs/<config name>)")
     x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
     x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
+    _add_scale_options(x)
 
     gr = _command(sub, "grasp", None, "the tendon hand learns to grasp (seed 004)")
     action = _actions(gr, "action")
@@ -1176,6 +1254,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--genes", choices=["parameters", "structure", "all"],
                     help="which genes evolve (default: the config's)")  # fmt: skip
     ev.add_argument("--config", help="GraspExperimentConfig TOML (default: built-in)")
+    _add_scale_options(ev, workers=False)
 
     be = _command(sub, "bench", None, "measure the performance figures")
     what = _actions(be, "what")

@@ -32,7 +32,7 @@ import io
 import json
 import math
 import platform
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -410,6 +410,15 @@ def format_card(card: Mapping[str, Any], *, figure: bool = False) -> str:
     for motor, (low, high) in zip(ARM_MOTORS, norm["ranges"]):
         left, right = norm["clipped"][f"left_{motor}"], norm["clipped"][f"right_{motor}"]
         lines.append(f"| {motor} | {low:g} | {high:g} | {left} | {right} |")
+    if card.get("sessions"):  # a build over many sessions (devrobot babble --sessions N)
+        lines += ["", "## Sessions", "",
+                  "| session | seed | synced rows | samples | touch | train / val / test |",
+                  "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+        for s in card["sessions"]:
+            split = s.get("splits", {})
+            lines.append(f"| {s['id']} | {s.get('seed')} | {s['synced_rows']} | "
+                         f"{s.get('samples')} | {s.get('touch_samples')} | {split.get('train')} "
+                         f"/ {split.get('val')} / {split.get('test')} |")  # fmt: skip
     lines += ["", "## Rejected dump lines", ""]
     if card["rejected"]:
         lines += ["| file | kind | lines |", "| --- | --- | --- |"]
@@ -524,6 +533,7 @@ def build_dataset(
     moves: MoveLabels | None = None,
     figure: bool = True,
     overwrite: bool = False,
+    card_extra: Callable[[PreprocessedTable], Mapping[str, Any]] | None = None,
 ) -> Path:
     """Preprocess `samples` and write the dataset directory `out`; returns `out`.
 
@@ -531,8 +541,9 @@ def build_dataset(
     without ground truth; `method` must be `samples.method`); `rejected`: dump file -> {kind of
     rejected line: count}; `sources`: name -> dump port folder (its data.log / info.log are
     hashed into build.json) or file. `moves`: the rows' move labels (None: detected from the
-    joints, see `preprocess_samples`). `figure`: draw `chip_touch_map.png`. The directory appears
-    complete or not at all (see `devrobot.io.dataset_files.write_dataset`).
+    joints, see `preprocess_samples`). `figure`: draw `chip_touch_map.png`. `card_extra(table)`:
+    keys added to (or replacing) the card's, e.g. per-session counts of a merged build. The
+    directory appears complete or not at all (see `devrobot.io.dataset_files.write_dataset`).
     """
     if len(samples) == 0:
         raise ValueError("no samples to build a dataset from (the synchronized table is empty)")
@@ -545,6 +556,8 @@ def build_dataset(
     hashes = source_hashes(sources)
     table = preprocess_samples(samples, config, moves)
     card = make_card(table, config, report, rejected)
+    if card_extra is not None:
+        card.update(_jsonable(dict(card_extra(table))))
     build = {
         "schema_version": SCHEMA_VERSION,
         "config": to_dict(config),

@@ -36,11 +36,13 @@ from devrobot.data.grasp_dataset import (
 from devrobot.data.mislabel import measure_against_groundtruth
 from devrobot.data.moves import MoveLabels, moves_from_groundtruth
 from devrobot.data.preprocess import PreprocessConfig
+from devrobot.data.samples import SyncedSamples
 from devrobot.data.sync import Streams, streams_from_dumps, sync_interpolate, sync_thesis
 from devrobot.icub import ARM_MOTORS, SKIN_PARTS
 from devrobot.io.atomic import atomic_write_text
 from devrobot.io.dataset_files import (
     GRASP_SCHEMA_VERSION,
+    TOUCHED_COLUMNS,
     read_dataset,
     source_hashes,
     write_dataset,
@@ -101,20 +103,21 @@ def _epoch_offset(run_dir: Path) -> float | None:
         return None
 
 
-def build_from_dumps(
-    run_dir: str | Path,
-    out: str | Path,
-    *,
-    method: str = "interpolate",
-    preprocess: PreprocessConfig | None = None,
-    mapping: Mapping[str, str] | None = None,
-    strict: bool = False,
-    overwrite: bool = False,
-) -> BuildResult:
-    """Build a dataset directory `out` from the yarpdatadumper folders under `run_dir`."""
-    if method not in SYNC_METHODS:
-        raise ValueError(f"sync method must be one of {SYNC_METHODS}, got {method!r}")
-    run_dir = Path(run_dir)
+@dataclass
+class _Session:
+    """One run folder read and synchronized: the chosen method's rows and what was measured."""
+
+    samples: SyncedSamples
+    reports: dict[str, dict]
+    moves: MoveLabels | None
+    rejected: dict[str, dict[str, int]]
+    sources: dict[str, Path]
+    sync_report: dict[str, Any]
+
+
+def _read_session(run_dir: Path, method: str, mapping, strict: bool) -> _Session:
+    """Read the dumps of one run folder, synchronize them (both methods: the other one's
+    mislabel rate goes into the card), measure against the sidecar if there is one."""
     streams = streams_from_dumps(run_dir, mapping=mapping)
     rejected = _rejected(streams)
     if strict:
@@ -147,18 +150,191 @@ def build_from_dumps(
     }
     folders = find_port_dumps(run_dir)
     sources = {port: folders[port] for port in streams.ports.values()}
+    return _Session(chosen, reports, moves, rejected, sources, sync_report)
+
+
+def build_from_dumps(
+    run_dir: str | Path,
+    out: str | Path,
+    *,
+    method: str = "interpolate",
+    preprocess: PreprocessConfig | None = None,
+    mapping: Mapping[str, str] | None = None,
+    strict: bool = False,
+    overwrite: bool = False,
+) -> BuildResult:
+    """Build a dataset directory `out` from the yarpdatadumper folders under `run_dir`, or,
+    when `run_dir` holds session folders instead (`devrobot babble --sessions N`), from all
+    of them (`build_from_sessions`)."""
+    if method not in SYNC_METHODS:
+        raise ValueError(f"sync method must be one of {SYNC_METHODS}, got {method!r}")
+    run_dir = Path(run_dir)
+    if session_folders(run_dir):
+        return build_from_sessions(run_dir, out, method=method, preprocess=preprocess,
+                                   mapping=mapping, strict=strict, overwrite=overwrite)  # fmt: skip
+    session = _read_session(run_dir, method, mapping, strict)
     path = build_dataset(
-        chosen,
+        session.samples,
         out=Path(out),
         config=preprocess or PreprocessConfig(),
-        sync_report=sync_report,
-        rejected=rejected,
-        sources=sources,
-        moves=moves,
+        sync_report=session.sync_report,
+        rejected=session.rejected,
+        sources=session.sources,
+        moves=session.moves,
         overwrite=overwrite,
     )
     card = read_dataset(path).card
-    return BuildResult(path, card, reports)
+    return BuildResult(path, card, session.reports)
+
+
+# --- many sessions (issue 13): `devrobot babble --sessions N` run folders --------------------
+def _is_dump_folder(folder: Path) -> bool:
+    return (folder / "data.log").is_file() or (folder / "info.log").is_file()
+
+
+def session_folders(path: str | Path) -> list[Path]:
+    """The session folders of a many-session run (`devrobot babble --sessions N`): the
+    sub-folders of `path` with dumps inside, sorted by name; [] when `path` is itself a run
+    folder (one of its sub-folders is a dump folder) or has none."""
+    path = Path(path)
+    if not path.is_dir():
+        return []
+    children = sorted(p for p in path.iterdir() if p.is_dir() and not p.name.startswith("."))
+    if any(_is_dump_folder(child) for child in children):
+        return []
+    return [child for child in children
+            if any(_is_dump_folder(d) for d in child.iterdir() if d.is_dir())]  # fmt: skip
+
+
+def _compact_skin(values: np.ndarray) -> np.ndarray:
+    """Port values as uint8 when that is lossless (they are 0..255 integers): 1/8 the memory."""
+    small = values.astype(np.uint8)
+    return small if np.array_equal(small, values) else values
+
+
+def build_from_sessions(
+    run_dir: str | Path,
+    out: str | Path,
+    *,
+    method: str = "interpolate",
+    preprocess: PreprocessConfig | None = None,
+    mapping: Mapping[str, str] | None = None,
+    strict: bool = False,
+    overwrite: bool = False,
+) -> BuildResult:
+    """One dataset from every session folder under `run_dir` (`session_folders`), streaming:
+    each session is read, synchronized, measured against its sidecar and reduced to the rows
+    the preprocessing keeps (step 1 of `devrobot.data.dataset`: one settled row per move, or
+    every row) before the next is read, so memory holds one session's dumps plus the kept
+    rows. The kept rows are then preprocessed together (duplicates, near-copies and the
+    train/val/test split across sessions; a row's `session` column is its session's index).
+    The card counts per session (`sessions`: rows, moves, touch rows, split sizes, mislabel
+    rate, rejected lines) and its `moves` counts are summed over the sessions; the mislabel
+    rates are the sessions' weighted by their measured rows."""
+    from devrobot.data.dataset import _select_rows
+    from devrobot.data.moves import detect_moves
+
+    config = preprocess or PreprocessConfig()
+    folders = session_folders(run_dir)
+    if not folders:
+        raise FileNotFoundError(f"{run_dir}: no session folder (a sub-folder with dumps) inside")
+    kept: list[SyncedSamples] = []
+    labels: list[MoveLabels] = []
+    sessions: list[dict[str, Any]] = []
+    rejected: dict[str, dict[str, int]] = {}
+    sources: dict[str, Path] = {}
+    reports: dict[str, dict] = {}
+    measured: dict[str, list[tuple[float, int]]] = {"interpolate": [], "thesis": []}
+    move_totals: dict[str, int] = {}
+    sources_of_moves = set()
+    for k, folder in enumerate(folders):
+        one = _read_session(folder, method, mapping, strict)
+        samples = one.samples
+        if len(samples) == 0:
+            raise ValueError(f"{folder}: no synchronized row (the session recorded nothing)")
+        moves = one.moves or detect_moves(
+            samples.time, samples.joints, settle_velocity=config.settle_velocity,
+            settle_hold=config.settle_hold, min_step=config.move_min_step,
+        )  # fmt: skip
+        moves = MoveLabels(moves.move, moves.settled, moves.source,
+                           np.full(len(moves), k, dtype=np.int64))  # fmt: skip
+        sources_of_moves.add(moves.source)
+        rows, info = _select_rows(samples, moves, config)
+        for key, value in info.items():
+            if key != "source":
+                move_totals[key] = move_totals.get(key, 0) + int(value)
+        kept.append(SyncedSamples(
+            time=samples.time[rows], joints=samples.joints[rows],
+            skin={p: _compact_skin(samples.skin[p][rows]) for p in SKIN_PARTS},
+            time_error=samples.time_error[rows], method=samples.method,
+            info={"session": folder.name, **samples.info},
+        ))  # fmt: skip
+        labels.append(moves.take(rows))
+        for name, report in one.reports.items():
+            reports[f"{folder.name}:{name}"] = report
+            if report.get("mislabel_rate") is not None and np.isfinite(report["mislabel_rate"]):
+                measured[name].append((float(report["mislabel_rate"]), int(report["n_samples"])))
+        rejected.update(one.rejected)
+        sources.update({f"{folder.name}:{port}": path for port, path in one.sources.items()})
+        sessions.append({
+            "id": folder.name, "index": k, "seed": _session_seed(folder),
+            "synced_rows": int(len(samples)), "kept_rows": int(len(rows)),
+            "moves": int(info["moves"]), "mislabel_rate": one.sync_report["mislabel_rate"],
+            "rejected_lines": int(sum(sum(c.values()) for c in one.rejected.values())),
+        })  # fmt: skip
+        del one, samples, moves
+    if len(sources_of_moves) > 1:
+        raise ValueError(
+            f"{run_dir}: the sessions' move labels come from "
+            f"{sorted(sources_of_moves)}; build sessions of one kind together"
+        )
+    merged = SyncedSamples(
+        time=np.concatenate([s.time for s in kept]),
+        joints=np.concatenate([s.joints for s in kept]),
+        skin={p: np.concatenate([s.skin[p] for s in kept]) for p in SKIN_PARTS},
+        time_error=np.concatenate([s.time_error for s in kept]),
+        method=kept[0].method,
+        info={"sessions": [s.info for s in kept]},
+    )
+    merged_moves = MoveLabels(
+        np.concatenate([m.move for m in labels]), np.concatenate([m.settled for m in labels]),
+        labels[0].source, np.concatenate([m.session for m in labels]),
+    )  # fmt: skip
+    del kept, labels
+
+    def weighted(name: str) -> float | None:
+        pairs = measured[name]
+        total = sum(n for _, n in pairs)
+        return sum(r * n for r, n in pairs) / total if pairs and total else None
+
+    sync_report = {"method": merged.method, "mislabel_rate": weighted(method),
+                   "mislabel_rate_thesis": weighted("thesis")}  # fmt: skip
+
+    def card_extra(table) -> dict[str, Any]:
+        frame = table.frame
+        touch = frame[list(TOUCHED_COLUMNS)].any(axis=1)
+        for entry in sessions:
+            mine = frame["session"].to_numpy() == entry["index"]
+            entry["samples"] = int(mine.sum())
+            entry["touch_samples"] = int((touch.to_numpy() & mine).sum())
+            entry["splits"] = {name: int(((frame["split"] == name).to_numpy() & mine).sum())
+                               for name in ("train", "val", "test")}  # fmt: skip
+        moves_card = {"source": table.moves["source"], **move_totals}
+        return {"sessions": sessions, "moves": moves_card}
+
+    path = build_dataset(
+        merged, out=Path(out), config=config, sync_report=sync_report, rejected=rejected,
+        sources=sources, moves=merged_moves, overwrite=overwrite, card_extra=card_extra,
+    )  # fmt: skip
+    return BuildResult(path, read_dataset(path).card, reports)
+
+
+def _session_seed(folder: Path) -> int | None:
+    try:
+        saved = json.loads((folder / "config.json").read_text())
+        return int(saved.get("seed", saved["config"]["seed"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 # --- grasp recordings ---------------------------------------------------------------------------

@@ -51,7 +51,7 @@ from devrobot.pipeline.selftouch import (
     touch_data,
     train_models,
 )
-from devrobot.scale import Task, make_executor, pin_threads, run_tasks
+from devrobot.scale import Task, current, make_executor, pin_threads, run_tasks
 
 __all__ = [
     "RESULT_KEYS",
@@ -274,7 +274,8 @@ def run_experiment(
     progress: Progress = print_progress,
     executor=None,
 ) -> ExperimentResult:
-    """Run every seed (resuming; on `executor`, default `config.workers` local processes),
+    """Run every seed (resuming; on `executor`, default: an enclosing `devrobot.scale.using`
+    block's, else `config.workers` local processes),
     aggregate into `results.json`, write the report."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -302,6 +303,7 @@ def run_experiment(
     same = replace(config, workers=1)  # the worker count does not change a seed's numbers
     tasks = [Task(f"seed-{seed}", "devrobot.pipeline.experiment:seed_task", {"config": same},
                   seed) for seed in config.seeds]  # fmt: skip
+    executor = current(executor)
     if executor is None:
         workers = min(config.workers, len(tasks))
         run = _run_seed_tasks(tasks, make_executor(workers, progress=progress), out, progress,

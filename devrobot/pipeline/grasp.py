@@ -115,9 +115,11 @@ def trial_task(out, seed: int, trial: Trial) -> dict:
 
 def map_trials(trials: list[Trial], workers: int = 1, executor=None) -> list[dict]:
     """Run trials, results in order: in this process (`workers` <= 1), in `workers` spawned
-    processes, or on `executor` (`devrobot.scale`); the numbers do not depend on which."""
-    from devrobot.scale import Task, make_executor, run_tasks
+    processes, or on `executor` (`devrobot.scale`; default: that of an enclosing
+    `devrobot.scale.using` block); the numbers do not depend on which."""
+    from devrobot.scale import Task, current, make_executor, run_tasks
 
+    executor = current(executor)  # a `devrobot.scale.using` block's (--ray) if none is given
     if executor is None and (workers <= 1 or len(trials) <= 1):
         return [run_trial(t) for t in trials]
     tasks = [Task(f"trial-{k}", "devrobot.pipeline.grasp:trial_task", {"trial": t}, t.seed)

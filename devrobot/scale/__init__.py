@@ -7,7 +7,14 @@ with atomic outputs, retries, a manifest and progress; `devrobot.scale.jobs` hol
 functions of the commands (babbling sessions); `devrobot.scale.sweep` the parameter sweeps.
 """
 
-from devrobot.scale.executors import InlineExecutor, LocalExecutor, RayExecutor, make_executor
+from devrobot.scale.executors import (
+    InlineExecutor,
+    LocalExecutor,
+    RayExecutor,
+    current,
+    make_executor,
+    using,
+)
 from devrobot.scale.runner import MANIFEST_FILE, TASK_FILE, RunResult, TaskFailed, run_tasks
 from devrobot.scale.tasks import Task, pin_threads, spawn_seeds
 
@@ -20,8 +27,10 @@ __all__ = [
     "RunResult",
     "Task",
     "TaskFailed",
+    "current",
     "make_executor",
     "pin_threads",
     "run_tasks",
     "spawn_seeds",
+    "using",
 ]

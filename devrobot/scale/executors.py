@@ -20,13 +20,18 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
 from devrobot.scale.tasks import Call, Outcome, execute, pin_threads, stderr_lines
 
-__all__ = ["InlineExecutor", "LocalExecutor", "RayExecutor", "make_executor"]
+__all__ = [
+    "InlineExecutor", "LocalExecutor", "RayExecutor", "current", "make_executor", "using",
+]  # fmt: skip
 
 
 class InlineExecutor:
@@ -257,3 +262,22 @@ def make_executor(workers: int | None = 1, ray: str | None = None, progress=None
 
 def stderr_progress(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
+
+
+_CURRENT: ContextVar[Any] = ContextVar("devrobot_executor", default=None)
+
+
+@contextmanager
+def using(executor) -> Iterator[Any]:
+    """Run the task maps inside the block (`devrobot.pipeline.grasp.map_trials`, the
+    experiment's seeds) on `executor` unless they are given one (None: their own default)."""
+    token = _CURRENT.set(executor)
+    try:
+        yield executor
+    finally:
+        _CURRENT.reset(token)
+
+
+def current(executor=None):
+    """`executor` if given, else the one of the enclosing `using` block, else None."""
+    return executor if executor is not None else _CURRENT.get()

@@ -40,6 +40,7 @@ __all__ = ["MANIFEST_FILE", "PARTIAL_DIR", "TASK_FILE", "RunResult", "TaskFailed
 MANIFEST_FILE = "manifest.json"
 TASK_FILE = "task.json"
 PARTIAL_DIR = ".partial"
+SCRATCH_ENV = "DEVROBOT_SCRATCH"  # where `out=None` runs put their temporary folder
 MANIFEST_EVERY_S = 1.0  # the manifest is rewritten at most this often while tasks finish
 
 
@@ -151,10 +152,11 @@ def run_tasks(
 ) -> RunResult:
     """Run `tasks` on `executor`, each into `<out>/<id>` (module docstring); return what ran.
 
-    `out=None`: a temporary folder removed at the end (the results are only returned: no
-    manifest, nothing skipped). `progress(line)`: one line per finished attempt (done / running
-    / failed counts, samples so far) and the summary table at the end. The caller closes
-    the executor. Failed tasks do not raise: call `RunResult.raise_failures()`.
+    `out=None`: a temporary folder (under $DEVROBOT_SCRATCH if set) removed at the end (the
+    results are only returned: no manifest, nothing skipped). `progress(line)`: one line per
+    finished attempt (done / running / failed counts, samples so far) and the summary table
+    at the end. The caller closes the executor. Failed tasks do not raise: call
+    `RunResult.raise_failures()`.
     """
     say = progress or (lambda line: None)
     ids = [t.id for t in tasks]
@@ -166,7 +168,8 @@ def run_tasks(
     started = time.perf_counter()
     scratch = None
     if out is None:
-        scratch = tempfile.mkdtemp(prefix="devrobot-tasks-")
+        # on a cluster, a folder every node sees (the workers write their task folders there)
+        scratch = tempfile.mkdtemp(prefix="devrobot-tasks-", dir=os.environ.get(SCRATCH_ENV))
         root = Path(scratch)
     else:
         root = Path(out)
@@ -315,7 +318,6 @@ def run_tasks(
                        [r for r in records if r["status"] == "failed"])  # fmt: skip
     if len(records) > 1:
         say(result.table())
-    say(result.line())
     return result
 
 
