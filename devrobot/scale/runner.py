@@ -284,6 +284,7 @@ def run_tasks(
         why = (outcome.error.strip().splitlines() or ["?"])[-1]
         if retry:
             record["status"] = "pending"
+            record.setdefault("lost", []).append(why)  # the manifest keeps why each was lost
             say(f"{status_line()} {task.id} attempt {record['attempts']} lost ({why}); retrying")
             submit(k)
         else:
