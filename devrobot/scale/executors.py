@@ -182,6 +182,19 @@ def _code_path() -> str:
     return str(Path(__file__).resolve().parents[2])
 
 
+def _local_token() -> None:
+    """A token for a Ray instance this process starts (Ray >= 2.5x refuses to start one
+    without; a cluster's own token comes from RAY_AUTH_TOKEN / RAY_AUTH_TOKEN_PATH /
+    ~/.ray/auth_token, which are left as they are)."""
+    import secrets
+
+    given = [os.environ.get(k) for k in ("RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH")]
+    if any(given) or (Path.home() / ".ray" / "auth_token").exists():
+        return
+    if os.environ.get("RAY_AUTH_MODE", "").lower() != "disabled":
+        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
+
+
 class RayExecutor:
     """Attempts as Ray tasks (one CPU each) on the cluster at `address`.
 
@@ -205,12 +218,17 @@ class RayExecutor:
         options: dict[str, Any] = {"runtime_env": env, "log_to_driver": True}
         if not ray.is_initialized():
             if address == "local":
-                ray.init(**options)
+                _local_token()
+                ray.init(address="local", **options)
             elif address == "auto":
                 try:
                     ray.init(address="auto", **options)
-                except ConnectionError:
-                    ray.init(**options)
+                except (ConnectionError, getattr(ray.exceptions, "AuthenticationError",
+                                                 ConnectionError)) as exc:  # fmt: skip
+                    print(f"ray: no cluster to join ({type(exc).__name__}); starting a local "
+                          "Ray instance", file=sys.stderr, flush=True)  # fmt: skip
+                    _local_token()
+                    ray.init(address="local", **options)
             else:
                 ray.init(address=address, **options)
         self.address = address
