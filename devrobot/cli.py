@@ -699,9 +699,10 @@ def _add_scale_options(
     add_executor_options(parser, workers=workers, retries=sessions)
 
 
-def _ray_block(args: argparse.Namespace):
-    """With --ray, a block whose task maps run on Ray (devrobot.scale.using); else nothing."""
-    if not getattr(args, "ray", None):
+def _ray_block(args: argparse.Namespace, workers: bool = False):
+    """With --ray (or, `workers`, --workers N > 1), a block whose task maps run on that
+    executor (devrobot.scale.using); else nothing."""
+    if not getattr(args, "ray", None) and not (workers and (args.workers or 1) > 1):
         return nullcontext()
     from contextlib import ExitStack
 
@@ -709,7 +710,8 @@ def _ray_block(args: argparse.Namespace):
     from devrobot.scale.cli import executor_for
 
     stack = ExitStack()
-    stack.enter_context(using(stack.enter_context(executor_for(args, workers=1))))
+    count = (args.workers or 1) if workers else 1
+    stack.enter_context(using(stack.enter_context(executor_for(args, workers=count))))
     return stack
 
 
@@ -754,7 +756,9 @@ def cmd_dataset_regenerate(args: argparse.Namespace) -> int:
     from devrobot.pipeline.recipes import LockMismatchError, run_recipe
 
     try:
-        run = run_recipe(args.path, args.out, write_lock=args.write_lock, bars=sys.stderr.isatty())
+        with _ray_block(args, workers=True):
+            run = run_recipe(args.path, args.out, write_lock=args.write_lock,
+                             bars=sys.stderr.isatty() and not (args.workers or 1) > 1)  # fmt: skip
     except LockMismatchError as exc:
         print(f"devrobot: error: {exc}", file=sys.stderr)
         return 1
@@ -1054,6 +1058,7 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     g.add_argument("path", metavar="RECIPE", help="dataset recipe (datasets/NAME.toml)")
     g.add_argument("--out", help="output folder (default: runs/datasets/NAME)")
     g.add_argument("--write-lock", action="store_true", help="(re)write the lock, do not check")
+    _add_scale_options(g)
 
     e = _command(actions, "export", cmd_dataset_export, "write a dataset in another format",
                  "Write the dataset in the thesis' JSON layout (both arms' joints with the 32 "

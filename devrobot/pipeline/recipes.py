@@ -557,6 +557,12 @@ def _regenerate_seed(
     )
 
 
+def seed_task(out: Path, seed: int, recipe: Recipe, seed_dir: str, progress) -> SeedResult:
+    """`_regenerate_seed` as a `devrobot.scale` task: it works in `seed_dir` (the layout and the
+    resume rules above), not in its own task folder `out`."""
+    return _regenerate_seed(recipe, seed, Path(seed_dir), progress, bars=False)
+
+
 def regenerate(
     recipe: Recipe,
     out: str | Path,
@@ -567,14 +573,26 @@ def regenerate(
 ) -> Regeneration:
     """Babble and build every seed of `recipe` under `out` (resuming what is there) and write
     `<out>/lock.json`. `digest`: the recipe's `recipe_digest` (from `load_recipe`); `bars`:
-    show the sessions' tqdm bars (stderr)."""
+    show the sessions' tqdm bars (stderr). Inside a `devrobot.scale.using` block (`--workers N`,
+    `--ray`) the seeds run in parallel on its executor (the same lock: seeds are independent)."""
+    from devrobot.scale import Task, current, run_tasks
+
     out = Path(out)
     _claim_out(recipe, out)
     started = time.perf_counter()
     results: dict[int, SeedResult] = {}
-    for k, seed in enumerate(recipe.seeds):
-        progress(f"[{k + 1}/{len(recipe.seeds)}] seed {seed}")
-        results[seed] = _regenerate_seed(recipe, seed, out / f"seed-{seed}", progress, bars)
+    executor = current(None)  # --workers N / --ray: the seeds as devrobot.scale tasks
+    if executor is None:
+        for k, seed in enumerate(recipe.seeds):
+            progress(f"[{k + 1}/{len(recipe.seeds)}] seed {seed}")
+            results[seed] = _regenerate_seed(recipe, seed, out / f"seed-{seed}", progress, bars)
+    else:
+        tasks = [Task(f"seed-{seed}", "devrobot.pipeline.recipes:seed_task",
+                      {"recipe": recipe, "seed_dir": str(out / f"seed-{seed}")}, seed)
+                 for seed in recipe.seeds]  # fmt: skip
+        run = run_tasks(tasks, executor, None, progress=progress, name=f"regenerate {recipe.name}")
+        run.raise_failures()
+        results = {seed: run.results[f"seed-{seed}"] for seed in recipe.seeds}
     lock = make_lock(recipe, digest, results, software_versions())
     save_lock(out / "lock.json", lock)
     skipped = [seed for seed, r in results.items() if r.skipped]
