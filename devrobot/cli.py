@@ -687,8 +687,9 @@ def _add_haptic(sub: argparse._SubParsersAction) -> None:
 
 # --- scale out (issue 13): --workers / --ray / --retries, babble --sessions, sweep -------------
 def _add_scale_options(
-    parser: argparse.ArgumentParser, *, workers: bool = True, sessions: bool = False
-) -> None:
+    parser: argparse.ArgumentParser, *, workers: bool = True, sessions: bool = False,
+    workers_default: str = "1, this process",
+) -> None:  # fmt: skip
     from devrobot.scale.cli import add_executor_options
 
     if sessions:
@@ -696,7 +697,8 @@ def _add_scale_options(
             "--sessions", type=int, help="record N independent sessions under --out "
             "(session-000, ...; session k's seed is child k of --seed's SeedSequence)",
         )  # fmt: skip
-    add_executor_options(parser, workers=workers, retries=sessions)
+    add_executor_options(parser, workers=workers, retries=sessions,
+                         workers_default=workers_default)  # fmt: skip
 
 
 def _ray_block(args: argparse.Namespace, workers: bool = False):
@@ -1058,7 +1060,7 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     g.add_argument("path", metavar="RECIPE", help="dataset recipe (datasets/NAME.toml)")
     g.add_argument("--out", help="output folder (default: runs/datasets/NAME)")
     g.add_argument("--write-lock", action="store_true", help="(re)write the lock, do not check")
-    _add_scale_options(g)
+    _add_scale_options(g, workers_default="1: the seeds one after the other")
 
     e = _command(actions, "export", cmd_dataset_export, "write a dataset in another format",
                  "Write the dataset in the thesis' JSON layout (both arms' joints with the 32 "
@@ -1214,7 +1216,7 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--out", help="output folder (default: runs/<config name>)")
     x.add_argument("--seeds", help="comma-separated seeds replacing the config's")
     x.add_argument("--no-figures", action="store_true", help="results.json only, no report")
-    _add_scale_options(x)
+    _add_scale_options(x, workers_default="the config's `workers`")
 
     gr = _command(sub, "grasp", None, "the tendon hand learns to grasp (seed 004)")
     action = _actions(gr, "action")

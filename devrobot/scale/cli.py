@@ -16,14 +16,19 @@ RAY_HELP = ("run the tasks on Ray: auto (the running cluster, else a local Ray),
             "HOST:6379 or ray://HOST:10001 (needs pip install 'devrobot[ray]')")  # fmt: skip
 
 
-def add_executor_options(parser: argparse.ArgumentParser, *, workers: bool = True,
-                         retries: bool = True) -> None:  # fmt: skip
+def add_executor_options(
+    parser: argparse.ArgumentParser,
+    *,
+    workers: bool = True,
+    retries: bool = True,
+    workers_default: str = "1, this process",
+) -> None:
     """Add --workers N, --ray ADDRESS and --retries N to a command's parser."""
     if workers:
         parser.add_argument(
             "--workers",
             type=int,
-            help="local processes running the tasks (default: 1, this process)",
+            help=f"local processes running the tasks (default: {workers_default})",
         )
     parser.add_argument("--ray", metavar="ADDRESS", help=RAY_HELP)
     if retries:
