@@ -27,7 +27,14 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
-from devrobot.scale.tasks import Call, Outcome, execute, pin_threads, stderr_lines
+from devrobot.scale.tasks import (
+    PIN_VARIABLES,
+    Call,
+    Outcome,
+    execute,
+    pin_threads,
+    stderr_lines,
+)
 
 __all__ = [
     "InlineExecutor", "LocalExecutor", "RayExecutor", "current", "make_executor", "using",
@@ -85,7 +92,18 @@ class _Worker:
     def __init__(self, context) -> None:
         self.conn, child = context.Pipe()
         self.process = context.Process(target=_worker_main, args=(child,), daemon=True)
-        self.process.start()
+        # the child starts with one BLAS / TensorFlow thread (its interpreter imports numpy
+        # before `_worker_main` runs); this process's own settings are left as they were
+        saved = {name: os.environ.get(name) for name in PIN_VARIABLES}
+        try:
+            pin_threads()
+            self.process.start()
+        finally:
+            for name, value in saved.items():
+                if value is None:
+                    os.environ.pop(name, None)
+                else:
+                    os.environ[name] = value
         child.close()
         self.key: int | None = None  # the attempt it runs (None: idle)
 
@@ -214,7 +232,8 @@ class RayExecutor:
             ) from None
         self._ray = ray
         path = os.pathsep.join(p for p in (_code_path(), os.environ.get("PYTHONPATH")) if p)
-        env = {"env_vars": {"PYTHONPATH": path, "OMP_NUM_THREADS": "1"}}
+        pins = {name: os.environ.get(name, "1") for name in PIN_VARIABLES}
+        env = {"env_vars": {"PYTHONPATH": path, **pins}}
         options: dict[str, Any] = {"runtime_env": env, "log_to_driver": True}
         if not ray.is_initialized():
             if address == "local":

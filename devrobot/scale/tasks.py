@@ -128,13 +128,16 @@ def resolve(name: str) -> Callable[..., Any]:
     return fn
 
 
+PIN_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                 "TF_NUM_INTRAOP_THREADS", "TF_NUM_INTEROP_THREADS")  # fmt: skip
+
+
 def pin_threads() -> None:
     """One thread for BLAS and TensorFlow in this process: a task's numbers then do not depend
-    on how many tasks run beside it (call before numpy's BLAS or TensorFlow start threads)."""
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    on how many tasks run beside it (call before numpy's BLAS or TensorFlow start threads; a
+    value already set wins)."""
+    for name in PIN_VARIABLES:
         os.environ.setdefault(name, "1")
-    os.environ.setdefault("TF_NUM_INTRAOP_THREADS", "1")
-    os.environ.setdefault("TF_NUM_INTEROP_THREADS", "1")
 
 
 def stderr_lines(task_id: str) -> Callable[[str], None]:
