@@ -12,10 +12,10 @@ A task's attempt writes into `.partial/<id>`; when it returns, the runner writes
 there and renames the directory to `<id>` (one `rename`, atomic on a POSIX file system). A
 task whose `<id>/task.json` exists is done and skipped by a later run (with the same
 fingerprint: another task under the same id is refused). An attempt whose worker died (or that
-raised OSError / MemoryError) is retried up to `retries` more times; an attempt that raised any
-other exception is a bug that a retry would repeat, so the task fails at once; failed tasks are
-listed at the end (`RunResult.raise_failures`). `manifest.json` is rewritten atomically as the
-run goes (at most once a second, and at the end).
+raised OSError / MemoryError) is retried up to `retries` more times in one invocation; an
+attempt that raised any other exception is a bug that a retry would repeat, so the task fails
+at once; failed tasks are listed at the end (`RunResult.raise_failures`). `manifest.json` is
+rewritten atomically as the run goes (at most once a second, and at the end).
 """
 
 from __future__ import annotations
@@ -242,6 +242,7 @@ def run_tasks(
         + (f" -> {root}" if not scratch else ""))  # fmt: skip
     write_manifest(force=True)
     running: dict[int, float] = {}
+    lost: dict[int, int] = {}
 
     def submit(k: int) -> None:
         task, record = tasks[k], records[k]
@@ -280,7 +281,8 @@ def run_tasks(
                 )
                 return
         record["error"] = outcome.error
-        retry = (outcome.died or outcome.transient) and record["attempts"] <= retries
+        lost[k] = lost.get(k, 0) + 1  # this invocation's lost attempts (earlier runs' aside)
+        retry = (outcome.died or outcome.transient) and lost[k] <= retries
         why = (outcome.error.strip().splitlines() or ["?"])[-1]
         if retry:
             record["status"] = "pending"
@@ -294,9 +296,10 @@ def run_tasks(
     try:
         queue = list(pending)
         while queue or running:
-            while queue and len(running) < executor.slots:
-                submit(queue.pop(0))
-            write_manifest(force=True)
+            if queue and len(running) < executor.slots:
+                while queue and len(running) < executor.slots:
+                    submit(queue.pop(0))
+                write_manifest()
             for k, outcome in executor.poll(poll_s):
                 finish(k, outcome)
                 write_manifest()
