@@ -13,8 +13,11 @@ Run: ``python benchmarks/bench_scale.py [--quick] [--no-ray]`` from the reposito
    CPUs): the overhead (Ray wall - local wall) / local wall (target <= 10 % for tasks >= 30 s),
    with the Ray start-up (``ray.init``) timed apart; and the per-task dispatch cost of both
    (20 empty tasks: wall / task).
-3. Load average and CPU count before / after go with the figures (this machine is shared:
-   absolute numbers move, the side-by-side ratio less). Results: ``benchmarks/results/scale.json``.
+3. The peer, before and after (1): the same fixed pure-Python work twice, serially and on a
+   plain `multiprocessing` pool of 2 (no devrobot): what a second process can get from the
+   machine right now (~2 on 2 free cores); `babble.efficiency_vs_peer` = our ratio / the peer's.
+   Load average and CPU count before / after go with the figures (this machine is shared:
+   absolute numbers move). Results: ``benchmarks/results/scale.json``.
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ def bench_babble(sessions: int, samples: int, rounds: int) -> dict:
     walls: dict[int, list[float]] = {1: [], 2: []}
     digests: dict[int, str] = {}
     per_task: dict[int, list[float]] = {1: [], 2: []}
+    cpu: dict[int, list[float]] = {1: [], 2: []}  # CPU s per session: contention shows as
+    # a wall time above it
     for _ in range(rounds):
         for workers in (1, 2):
             out = Path(tempfile.mkdtemp(prefix=f"bench-scale-{workers}-"))
@@ -65,6 +70,7 @@ def bench_babble(sessions: int, samples: int, rounds: int) -> dict:
                 executor.close()
             walls[workers].append(time.perf_counter() - started)
             per_task[workers] += [r["duration_s"] for r in run.records]
+            cpu[workers] += [run.results[r["id"]]["cpu_s"] for r in run.records]
             digests[workers] = _digest(out)
             shutil.rmtree(out, ignore_errors=True)
     configs = sessions * samples
@@ -76,9 +82,38 @@ def bench_babble(sessions: int, samples: int, rounds: int) -> dict:
         "configs_per_s": {str(w): round(configs / best[w], 1) for w in best},
         "ratio_2_over_1": round(best[1] / best[2], 3),
         "task_s_median": {str(w): round(sorted(v)[len(v) // 2], 3) for w, v in per_task.items()},
+        "task_cpu_s_median": {str(w): round(sorted(v)[len(v) // 2], 3) for w, v in cpu.items()},
         "dumps_identical": digests[1] == digests[2],
         "target_ratio": 1.8,
     }
+
+
+def _spin(n: int) -> int:
+    """Fixed pure-Python CPU work (no I/O, no library threads)."""
+    x = 0
+    for i in range(n):
+        x += i * i % 7
+    return x
+
+
+def bench_machine(n: int = 15_000_000, rounds: int = 2) -> dict:
+    """The peer: what 2 processes get out of this machine right now. The same fixed work twice,
+    serially in this process and on a plain `multiprocessing` spawn pool of 2 (no devrobot):
+    serial wall / parallel wall. On 2 free cores ~2; on a machine other jobs saturate, ~1."""
+    import multiprocessing
+
+    ratios = []
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(2) as pool:
+        pool.map(_spin, [1, 1])  # started before the clock
+        for _ in range(rounds):
+            started = time.perf_counter()
+            _spin(n), _spin(n)
+            serial = time.perf_counter() - started
+            started = time.perf_counter()
+            pool.map(_spin, [n, n])
+            ratios.append(serial / (time.perf_counter() - started))
+    return {"ratio_2_over_1": round(max(ratios), 3), "ratios": [round(r, 3) for r in ratios]}
 
 
 def _probe_tasks(n: int, seconds: float) -> list[Task]:
@@ -158,7 +193,13 @@ def main(argv: list[str] | None = None) -> int:
         },  # fmt: skip
         "command": " ".join(["python benchmarks/bench_scale.py", *(argv or sys.argv[1:])]),
     }
+    result["machine"]["two_process_peer_before"] = bench_machine()
     result["babble"] = bench_babble(args.sessions, samples, rounds)
+    result["machine"]["two_process_peer_after"] = bench_machine()
+    peer = max(result["machine"]["two_process_peer_before"]["ratio_2_over_1"],
+               result["machine"]["two_process_peer_after"]["ratio_2_over_1"])  # fmt: skip
+    # ours against what 2 processes can get from the machine at all (1.0: all of it)
+    result["babble"]["efficiency_vs_peer"] = round(result["babble"]["ratio_2_over_1"] / peer, 3)
     print(json.dumps(result["babble"], indent=1), flush=True)
     if not args.no_ray:
         try:
@@ -174,7 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     b = result["babble"]
     print(f"babble: {b['sessions']} sessions x {b['samples_per_session']:,} configurations: "
           f"{b['configs_per_s']['1']:,} /s on 1 worker, {b['configs_per_s']['2']:,} /s on 2 -> "
-          f"x{b['ratio_2_over_1']} (target >= 1.8); load {result['machine']['load_before']} -> "
+          f"x{b['ratio_2_over_1']} (target >= 1.8; plain 2-process peer x{peer}, ours / peer "
+          f"{b['efficiency_vs_peer']}); load {result['machine']['load_before']} -> "
           f"{result['machine']['load_after']} -> {args.out}")  # fmt: skip
     if "overhead" in result.get("ray", {}):
         r = result["ray"]

@@ -11,6 +11,7 @@ the run (session config, run seed, count) so that a re-run with other settings i
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 from devrobot.config import SessionConfig, from_dict, replace, to_dict
@@ -32,9 +33,10 @@ def _final_dir(out: Path) -> Path:
 def babble_session(out: Path, seed: int, config: SessionConfig) -> dict:
     """One babbling session (`config` with `seed`) recorded in `out`, resumed from its
     checkpoint if an earlier attempt left one; returns its counts (`samples`: the most samples
-    any port recorded)."""
+    any port recorded; `cpu_s`: this attempt's CPU time, s)."""
     from devrobot.session import BabbleSession
 
+    cpu_started = time.process_time()
     summary_file = out / "summary.json"
     if not summary_file.exists():
         if (out / "checkpoint.json").exists():
@@ -52,6 +54,7 @@ def babble_session(out: Path, seed: int, config: SessionConfig) -> dict:
         "sim_time": float(summary.get("sim_time", 0.0)),
         "moves": int(summary.get("moves", 0)),
         "blowups": int(summary.get("blowups", 0)),
+        "cpu_s": round(time.process_time() - cpu_started, 3),  # this attempt's CPU time
     }
 
 
