@@ -28,9 +28,7 @@ from __future__ import annotations
 import json
 import platform
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +39,7 @@ from devrobot.io.atomic import atomic_write_json
 from devrobot.models.persist import save_model
 from devrobot.pipeline import cog_learning as cl
 from devrobot.pipeline.experiment import Progress, print_progress
+from devrobot.scale.mapping import map_calls
 
 RESULT_KEYS = (
     "hardness.heldout_accuracy", "hardness.heldout_objects_accuracy",
@@ -230,12 +229,7 @@ def grasp_stage(config: CogHandConfig, hardness: dict, out: Path, backend: Backe
     jobs = [(h, objs, backend, models / "slip.npz", g, n_classes, config.seed, config.grasp_seed)
             for h, objs in sorted(by_class.items())]  # fmt: skip
     progress(f"grasp: RPN on {len(jobs)} classes x {g.learning_trials} + {g.test_trials} grasps")
-    if config.workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(min(config.workers, len(jobs)),
-                                 mp_context=get_context("spawn")) as pool:  # fmt: skip
-            classes = list(pool.map(_learn_class, jobs))
-    else:
-        classes = [_learn_class(job) for job in jobs]
+    classes = map_calls(_learn_class, jobs, workers=config.workers)
     from devrobot.models.backprop import MomentumMLP
     from devrobot.models.persist import load_model
 
@@ -446,11 +440,7 @@ def grasp_learn(seed: int, out, *, models=None, objects: tuple[str, ...] | None 
     jobs = [(h, objs, backend, slip_path, settings, n_classes, seed, config.grasp_seed + seed)
             for h, objs in sorted(by_class.items())]  # fmt: skip
     started = time.perf_counter()
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
-            runs = list(pool.map(_learn_class, jobs))
-    else:
-        runs = [_learn_class(job) for job in jobs]
+    runs = map_calls(_learn_class, jobs, workers=workers)
     atomic_write_json(out / "rpn.json", {
         "seed": seed, "learning_rate": settings.learning_rate, "damping": settings.damping,
         "reward": "slip network" if slip_path else "ground-truth slip",

@@ -107,29 +107,10 @@ def trial_metrics(trial: Trial, run: GraspLearningRun) -> dict:
     return out
 
 
-def trial_task(out, seed: int, trial: Trial) -> dict:
-    """`run_trial` as a `devrobot.scale` task (the trial carries its own seed; nothing is
-    written to `out`: its numbers are the task's result)."""
-    return run_trial(trial)
-
-
 def map_trials(trials: list[Trial], workers: int = 1, executor=None) -> list[dict]:
-    """Run trials, results in order: in this process (`workers` <= 1), in `workers` spawned
-    processes, or on `executor` (`devrobot.scale`; default: that of an enclosing
-    `devrobot.scale.using` block); the numbers do not depend on which."""
-    from devrobot.scale import Task, current, make_executor, run_tasks
+    """Run trials, results in order, through `devrobot.scale.map_calls` (this process,
+    `workers` spawned processes, or an enclosing `devrobot.scale.using` block's executor);
+    the numbers do not depend on which."""
+    from devrobot.scale.mapping import map_calls
 
-    executor = current(executor)  # a `devrobot.scale.using` block's (--ray) if none is given
-    if executor is None and (workers <= 1 or len(trials) <= 1):
-        return [run_trial(t) for t in trials]
-    tasks = [Task(f"trial-{k}", "devrobot.pipeline.grasp:trial_task", {"trial": t}, t.seed)
-             for k, t in enumerate(trials)]  # fmt: skip
-    own = executor is None
-    executor = executor or make_executor(min(workers, len(trials)))
-    try:
-        run = run_tasks(tasks, executor, None)
-    finally:
-        if own:
-            executor.close()
-    run.raise_failures()
-    return [run.results[task.id] for task in tasks]
+    return map_calls(run_trial, trials, workers=workers, executor=executor)

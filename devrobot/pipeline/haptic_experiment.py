@@ -37,9 +37,7 @@ import json
 import platform
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +56,7 @@ from devrobot.models.haptic_chain import (
 )
 from devrobot.models.tmpsom import normalize
 from devrobot.pipeline.experiment import aggregate, pin_threads, print_progress
+from devrobot.scale.mapping import map_calls
 
 __all__ = [
     "PAPER",
@@ -361,11 +360,7 @@ def run_haptic_experiment(
     workers = min(config.workers, len(args))
     progress(f"training {len(args)} models on {workers} worker(s)")
     trained_at = time.perf_counter()
-    if workers == 1:
-        per_job = [_run_job(a) for a in args]
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            per_job = list(pool.map(_run_job, args))
+    per_job = map_calls(_run_job, args, workers=workers)
     by_key = dict(zip(keys, per_job))
     models_s = time.perf_counter() - trained_at
     metrics: dict[str, dict] = {}
