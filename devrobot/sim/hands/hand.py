@@ -250,6 +250,13 @@ class Hand:
         )
         self._pad_links = sorted(set(self._pad_link.tolist()))
         self._pads_of_link = {k: np.flatnonzero(self._pad_link == k) for k in self._pad_links}
+        # per link: its pads' centres and half extents (margin included), (n_pads, 1, 3) m,
+        # so that one broadcast tests every contact point against every pad of the link
+        self._link_boxes = {
+            k: (self._pad_centre[idx][:, None, :], self._pad_half[idx][:, None, :])
+            for k, idx in self._pads_of_link.items()
+        }
+        self._spread = float(self.model.pad_spread_m)
 
     def joint_angles(self, names: list[str]) -> np.ndarray:
         """Joint angles (rad) by name."""
@@ -268,7 +275,14 @@ class Hand:
         return points
 
     def pad_forces(self, points=None) -> np.ndarray:
-        """Normal force (N) on every pad (model order) from the contact points inside it."""
+        """Normal force (N) on every pad (model order) from the hand's contact points.
+
+        `model.pad_spread_m` == 0: a pad's force is the sum of the normal forces of the points
+        inside its box (grown by its margin). `pad_spread_m` = sigma > 0: the sensor plate's
+        elastic cover spreads the force F of every point that presses the plate (inside some pad
+        of its link) over all the pads of that link, pad k getting
+        F w_k / sum_j w_j, w_k = exp(-d_k^2 / (2 sigma^2)), d_k (m) the point's distance to pad
+        k's box (0 inside it): the plate's total force is conserved."""
         forces = np.zeros(len(self.model.pads))
         points = self.contact_points() if points is None else points
         if not points:
@@ -292,9 +306,19 @@ class Hand:
             mine = links == link
             local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
             pressing = normal[mine]
-            for k in self._pads_of_link[link]:
-                inside = (np.abs(local - self._pad_centre[k]) <= self._pad_half[k]).all(axis=1)
-                forces[k] += pressing[inside].sum()
+            centre, half = self._link_boxes[link]
+            offset = np.abs(local[None, :, :] - centre) - half  # (pads, points, 3) m, <= 0 inside
+            inside = (offset <= 0.0).all(axis=2)
+            idx = self._pads_of_link[link]
+            if self._spread <= 0.0:
+                forces[idx] += np.where(inside, pressing, 0.0).sum(axis=1)
+                continue
+            d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
+            weight = np.exp(-d2 / (2.0 * self._spread**2))  # Gaussian spread of the cover
+            on_plate = inside.any(axis=0)  # points elsewhere on the link press no sensor
+            weight[:, ~on_plate] = 0.0
+            total = np.where(on_plate, weight.sum(axis=0), 1.0)  # >= 1 on the plate (d = 0)
+            forces[idx] += (weight / total) @ pressing  # columns sum to 1: force conserved
         return forces
 
     def pressure_counts(self, forces: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:

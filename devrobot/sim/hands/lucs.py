@@ -57,7 +57,19 @@ LIFT_SERVO = dict(kind="position", speed_deg_s=250.0, stall_torque=0.94, positio
                   pinion_radius=LIFT_PINION)  # fmt: skip
 # sensor plates: rows from the segment's joint towards its end, 2 columns (-y, +y)
 ROWS = {"proximal": 4, "distal": 3}
-PAD_FULL_SCALE = 4.0  # N at 90 % of the 10-bit range: small piezo discs
+# Sensor full scale (N at 90 % of the 10-bit range, `Hand.pressure_counts`): the largest force
+# a segment squeezes an object with, so that a grasp's readings stay graded (seed 000 Fig. 3)
+# instead of saturating. The strongest servo (the proximal one, 0.94 N m stall) pressing at
+# mid-segment (0.0275 m from its joint) pushes 0.94 / 0.0275 = 34 N; measured grasps (clamped
+# objects, 6 objects x 9 grasps) end with 7-30 N on a segment's plate and peaks of ~22 N on one
+# contact. (The first value, 4 N, put the 2-4 lit sensors of a grasp at ~990 counts.)
+PAD_FULL_SCALE = PROXIMAL_SERVO["stall_torque"] / (SEGMENT_LENGTH["proximal"] / 2)  # 34.2 N
+# The sensor plate's elastic cover spreads each contact over neighbouring sensors
+# (`HandModel.pad_spread_m`, SPEC 2.2): sigma = one sensor pitch across the plate (2 columns on
+# a 20 mm wide segment: 10 mm; along it the pitch is 12-14 mm). PyBullet touches a convex object
+# at 1-2 points: with the spread a contact lights its sensor and, graded, its neighbours
+# (weight 0.8-0.9 at the next sensor, ~0.1 two rows away, ~0 at the plate's far end).
+PAD_SPREAD = 0.010  # m
 PAD_MARGIN = 0.0015  # m
 PRESSURE_NOISE = 3.0  # counts (1 sd)
 
@@ -186,7 +198,7 @@ def build_lucs() -> HandModel:
         name=NAME, body=BodyModel(links, joints), servos=servos, pads=pads, fingers=fingers,
         port_prefix="/lucsHand", palm_link="plate",
         palm_centre=(0.0, 0.0, -PLATE_HALF_THICKNESS), tilt_joint="",
-        noise=SensorNoise(pressure_counts=PRESSURE_NOISE),
+        noise=SensorNoise(pressure_counts=PRESSURE_NOISE), pad_spread_m=PAD_SPREAD,
         open_servo_deg={"lift": 0.0, "wrist": 0.0,
                         **{f"{f}_{s}": OPEN_DEG[s] for f in finger_names() for s in SEGMENTS}},
     )  # fmt: skip

@@ -188,6 +188,10 @@ class HandModel:
     palm_centre: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the palm's surface, palm frame
     tilt_joint: str = "rig_tilt"  # "" for a hand without the rig's tilt joint
     pressure_counts: int = 1023  # 10-bit ADC of the FSR readings
+    # m: sigma of the sensor plates' elastic cover, which spreads each contact point's force
+    # over the pads of its link (Gaussian in the distance to each pad, `Hand.pad_forces`);
+    # 0: no cover, a point presses only the pads it is inside
+    pad_spread_m: float = 0.0
     noise: SensorNoise = field(default_factory=SensorNoise)
     open_servo_deg: dict[str, float] = field(default_factory=dict)  # the open (initial) pose
 
@@ -227,6 +231,9 @@ class HandModel:
     # -- checks ---------------------------------------------------------------------------------
     def validate(self) -> None:
         """Every name refers to something that exists; raises ValueError naming what is wrong."""
+        if not self.pad_spread_m >= 0.0:
+            raise ValueError(f"hand {self.name!r}: pad_spread_m must be >= 0 m, "
+                             f"got {self.pad_spread_m}")  # fmt: skip
         links = {link.name for link in self.body.links}
         joints = {j.name for j in self.body.joints}
         servos = {s.name for s in self.servos}
