@@ -2,7 +2,7 @@
 Grasping Module on real physics in the haptic scene (the object clamped under the hand):
 proximal segments stop at contact (their summed reading over the threshold) or at their limit,
 a finger's distal segment starts only after its proximal one stopped, the hand takes other
-shapes on a sphere than on a block, and the 45 sensors light in a Fig. 3-like pattern.
+shapes on a sphere than on a block, and the 45 sensors light in a graded Fig. 3-like pattern.
 One grasp per object (about 1.5 s simulated each), so the file runs in seconds."""
 
 from __future__ import annotations
@@ -128,14 +128,19 @@ def test_the_hand_takes_the_shape_of_the_object(block, sphere):
 
 
 @pytest.mark.physics
-def test_sensors_light_in_a_pattern(block, sphere, model):
+def test_sensors_light_in_a_graded_pattern(block, sphere, model):
+    """Fig. 3: a grasp lights many of the 45 sensors with graded readings (the cover spreads
+    each contact over neighbouring sensors, the full scale is the servos' squeeze), not 2-4
+    saturated ones, and the sensors away from the contacts read their noise."""
     pads = segment_pads(model)
     for _, ends, _, _ in (block, sphere):
         ((_, pressure),) = ends
         assert pressure.shape == (45,)
-        lit = pressure > 100
-        assert 3 <= lit.sum() < 45  # a pattern, not everything
-        assert (pressure[~lit] < 40).all()  # the rest read their noise
+        lit = pressure > 30  # 10 x the noise's sd
+        assert 10 <= lit.sum() < 45, pressure  # a pattern, not everything (it was 2-4)
+        assert pressure.max() < 0.9 * model.pressure_counts, pressure  # none saturated
+        assert np.ptp(pressure[lit]) > 200, pressure  # graded, not all alike
+        assert (pressure < 15).sum() >= 5, pressure  # far from the contacts: noise
     ((_, pressure),) = block[1]
     for segment, idx in pads.items():  # the block presses every segment's plate
         assert (pressure[idx] > 100).any(), segment
