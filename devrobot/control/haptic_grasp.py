@@ -72,6 +72,9 @@ class GraspingModule:
         self.segments = segment_names()
         pads = segment_pads(scene_model)
         self._pads = [np.asarray(pads[s]) for s in self.segments]
+        self._sum = np.zeros((len(self.segments), len(scene_model.pads)))  # (6, 45): 1 = mine
+        for i, idx in enumerate(self._pads):
+            self._sum[i, idx] = 1.0
         servos = {s.name: s for s in scene_model.servos}
         self._open = np.array([scene_model.open_servo_deg.get(s, 0.0) for s in self.segments])
         self._max = np.array([servos[s].range_deg[1] for s in self.segments])
@@ -100,7 +103,7 @@ class GraspingModule:
 
     def segment_readings(self, pressure: np.ndarray) -> np.ndarray:
         """Summed sensor reading (counts) of each segment."""
-        return np.array([float(pressure[p].sum()) for p in self._pads])
+        return self._sum @ pressure  # integer counts: the sums are exact
 
     def step(self, angles_deg: np.ndarray, pressure: np.ndarray) -> dict[str, float]:
         """One control step on the segments' angles (deg) and the sensors' counts now; returns
@@ -130,7 +133,7 @@ class GraspingModule:
                     self.state[f + 1] = MOVING
                     self.best[f + 1] = angles_deg[f + 1]
                     self.still[f + 1] = 0
-            if np.isin(self.state, STOPPED).all():
+            if (self.state >= STOP_THRESHOLD).all():  # every segment in STOPPED
                 self.phase = "hold"
                 self.hold_left = self._hold_steps
         elif self.phase == "hold":

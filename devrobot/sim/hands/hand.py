@@ -250,12 +250,8 @@ class Hand:
         )
         self._pad_links = sorted(set(self._pad_link.tolist()))
         self._pads_of_link = {k: np.flatnonzero(self._pad_link == k) for k in self._pad_links}
-        # per link: its pads' centres and half extents (margin included), (n_pads, 1, 3) m,
-        # so that one broadcast tests every contact point against every pad of the link
-        self._link_boxes = {
-            k: (self._pad_centre[idx][:, None, :], self._pad_half[idx][:, None, :])
-            for k, idx in self._pads_of_link.items()
-        }
+        self._pad_box = (self._pad_centre[:, None, :], self._pad_half[:, None, :])  # (pads,1,3)
+        self._pad_half_force = np.array([p.full_scale for p in pads]) / 9.0  # N: F_half
         self._spread = float(self.model.pad_spread_m)
 
     def joint_angles(self, names: list[str]) -> np.ndarray:
@@ -297,35 +293,33 @@ class Hand:
         c = self.backend.client
         moving = [k for k in touched if k >= 0]  # link frames in one call
         frames = dict(zip(moving, c.getLinkStates(self.body, moving))) if moving else {}
-        for link in touched:
+        local = np.full_like(where, np.inf)  # points on links without pads stay far away
+        for link in touched:  # world -> link frame
             if link < 0:
                 pos, orn = c.getBasePositionAndOrientation(self.body)
             else:
                 pos, orn = frames[link][4], frames[link][5]
             rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
             mine = links == link
-            local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
-            pressing = normal[mine]
-            centre, half = self._link_boxes[link]
-            offset = np.abs(local[None, :, :] - centre) - half  # (pads, points, 3) m, <= 0 inside
-            inside = (offset <= 0.0).all(axis=2)
-            idx = self._pads_of_link[link]
-            if self._spread <= 0.0:
-                forces[idx] += np.where(inside, pressing, 0.0).sum(axis=1)
-                continue
-            d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
-            weight = np.exp(-d2 / (2.0 * self._spread**2))  # Gaussian spread of the cover
-            on_plate = inside.any(axis=0)  # points elsewhere on the link press no sensor
-            weight[:, ~on_plate] = 0.0
-            total = np.where(on_plate, weight.sum(axis=0), 1.0)  # >= 1 on the plate (d = 0)
-            forces[idx] += (weight / total) @ pressing  # columns sum to 1: force conserved
-        return forces
+            local[mine] = (where[mine] - np.asarray(pos)) @ rot
+        # every pad against every point: (pads, points, 3) m, <= 0 inside the pad's box
+        centre, half = self._pad_box
+        offset = np.abs(local[None, :, :] - centre) - half
+        same = self._pad_link[:, None] == links[None, :]  # (pads, points): the pad's link
+        inside = (offset <= 0.0).all(axis=2) & same
+        if self._spread <= 0.0:  # the points inside each pad, summed in their order
+            return np.cumsum(np.where(inside, normal, 0.0), axis=1)[:, -1]
+        d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
+        weight = np.where(same, np.exp(-d2 / (2.0 * self._spread**2)), 0.0)  # Gaussian cover
+        on_plate = inside.any(axis=0)  # points elsewhere on the link press no sensor
+        weight[:, ~on_plate] = 0.0
+        total = np.where(on_plate, weight.sum(axis=0), 1.0)  # >= 1 on the plate (d = 0)
+        return (weight / total) @ normal  # every point's shares sum to 1: force conserved
 
     def pressure_counts(self, forces: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """FSR readings (integer counts) for pad forces (N), with noise when `rng` is given."""
         full = self.model.pressure_counts
-        half = np.array([p.full_scale for p in self.model.pads]) / 9.0
-        reading = full * forces / (forces + half)
+        reading = full * forces / (forces + self._pad_half_force)
         if rng is not None:
             reading = reading + rng.normal(0.0, self.model.noise.pressure_counts, reading.shape)
         return np.clip(np.rint(reading), 0, full).astype(np.int64)
