@@ -70,6 +70,10 @@ PAD_FULL_SCALE = PROXIMAL_SERVO["stall_torque"] / (SEGMENT_LENGTH["proximal"] / 
 # at 1-2 points: with the spread a contact lights its sensor and, graded, its neighbours
 # (weight 0.8-0.9 at the next sensor, ~0.1 two rows away, ~0 at the plate's far end).
 PAD_SPREAD = 0.010  # m
+# The Grasping Module's stop threshold (`HapticGraspConfig.threshold_counts`, 350 counts summed
+# over a plate) stays: with this full scale it is 2.0 N on one sensor, ~1.4 N spread over six,
+# while a closing segment's plate carries 8-19 N at the first control step in contact
+# (measured on block-1, boccia, cylinder), so segments still stop at contact.
 PAD_MARGIN = 0.0015  # m
 PRESSURE_NOISE = 3.0  # counts (1 sd)
 
