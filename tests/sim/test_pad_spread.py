@@ -12,7 +12,7 @@ import pytest
 
 from devrobot.sim.backend import Backend
 from devrobot.sim.hands.builder import hand_model
-from devrobot.sim.hands.hand import Hand
+from devrobot.sim.hands.hand import Hand, quaternion_matrices
 from devrobot.sim.hands.lucs import PAD_SPREAD
 
 SIGMA = 0.010  # m
@@ -121,3 +121,13 @@ def test_the_lucs_hand_has_the_cover_and_a_negative_sigma_is_refused():
     assert hand_model("tendon13").pad_spread_m == 0.0
     with pytest.raises(ValueError, match="pad_spread_m"):
         dataclasses.replace(model, pad_spread_m=-0.001)
+
+
+def test_quaternion_matrices_are_pybullets(hands):
+    bare, _ = hands
+    rng = np.random.default_rng(5)
+    quat = rng.normal(size=(20, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    c = bare.backend.client
+    expected = np.array([np.reshape(c.getMatrixFromQuaternion(q.tolist()), (3, 3)) for q in quat])
+    assert np.allclose(quaternion_matrices(quat), expected, rtol=0, atol=1e-14)

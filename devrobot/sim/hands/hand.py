@@ -24,6 +24,20 @@ from devrobot.sim.hands.tendon import TendonDrive
 JOINT_LIMIT_FORCE = 20.0  # N m: the most a joint stop pushes back (PyBullet's jointLimitForce)
 
 
+def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotation matrices (link -> world, as `getMatrixFromQuaternion`) of (n, 4)
+    unit quaternions (x, y, z, w)."""
+    x, y, z, w = quat.T
+    return np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+        ],
+        axis=-1,
+    ).reshape(-1, 3, 3)  # fmt: skip
+
+
 class Hand:
     """One hand, fixed to the world at `base_xyz` (m) with `base_rpy` (rad)."""
 
@@ -249,6 +263,7 @@ class Hand:
             [[p.margin] * 3 for p in pads]
         )
         self._pad_links = sorted(set(self._pad_link.tolist()))
+        self._pad_links_arr = np.array(self._pad_links, dtype=np.int64)
         self._pads_of_link = {k: np.flatnonzero(self._pad_link == k) for k in self._pad_links}
         self._pad_box = (self._pad_centre[:, None, :], self._pad_half[:, None, :])  # (pads,1,3)
         self._pad_half_force = np.array([p.full_scale for p in pads]) / 9.0  # N: F_half
@@ -284,29 +299,27 @@ class Hand:
         if not points:
             return forces
         links = np.array([p[0] for p in points])
-        present = set(links.tolist())
-        touched = [k for k in self._pad_links if k in present]
-        if not touched:
+        touched = self._pad_links_arr[np.isin(self._pad_links_arr, links)]
+        if not len(touched):
             return forces
         where = np.array([p[1] for p in points])
         normal = np.array([p[2] for p in points])
         c = self.backend.client
-        moving = [k for k in touched if k >= 0]  # link frames in one call
-        frames = dict(zip(moving, c.getLinkStates(self.body, moving))) if moving else {}
-        local = np.full_like(where, np.inf)  # points on links without pads stay far away
-        for link in touched:  # world -> link frame
-            if link < 0:
-                pos, orn = c.getBasePositionAndOrientation(self.body)
-            else:
-                pos, orn = frames[link][4], frames[link][5]
-            rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
-            mine = links == link
-            local[mine] = (where[mine] - np.asarray(pos)) @ rot
+        moving = touched[touched >= 0].tolist()  # link frames in one call
+        frames = [(f[4], f[5]) for f in c.getLinkStates(self.body, moving)] if moving else []
+        if touched[0] < 0:
+            frames.insert(0, c.getBasePositionAndOrientation(self.body))
+        origin = np.array([f[0] for f in frames])  # (links, 3) m, world
+        rot = quaternion_matrices(np.array([f[1] for f in frames]))  # (links, 3, 3)
+        # each point's link among `touched` (points on links without pads get a wrong frame,
+        # masked out below by `same`)
+        row = np.minimum(np.searchsorted(touched, links), len(touched) - 1)
+        local = np.einsum("pi,pij->pj", where - origin[row], rot[row])  # world -> link frame
         # every pad against every point: (pads, points, 3) m, <= 0 inside the pad's box
         centre, half = self._pad_box
         offset = np.abs(local[None, :, :] - centre) - half
         same = self._pad_link[:, None] == links[None, :]  # (pads, points): the pad's link
-        inside = (offset <= 0.0).all(axis=2) & same
+        inside = (offset.max(axis=2) <= 0.0) & same
         if self._spread <= 0.0:  # the points inside each pad, summed in their order
             return np.cumsum(np.where(inside, normal, 0.0), axis=1)[:, -1]
         d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
