@@ -24,18 +24,31 @@ from devrobot.sim.hands.tendon import TendonDrive
 JOINT_LIMIT_FORCE = 20.0  # N m: the most a joint stop pushes back (PyBullet's jointLimitForce)
 
 
+def _quaternion_basis() -> np.ndarray:
+    """(4, 4, 3, 3): R = sum_ab q_a q_b B_ab for a unit quaternion q = (x, y, z, w), i.e.
+    R = (w^2 - |v|^2) I + 2 v v^T + 2 w [v]_x, v = (x, y, z) (the rotation matrix of q)."""
+    basis = np.zeros((4, 4, 3, 3))
+    eye = np.eye(3)
+    basis[3, 3] += eye  # w^2 I
+    for a in range(3):
+        basis[a, a] -= eye  # -|v|^2 I
+        for b in range(3):
+            basis[a, b, a, b] += 2.0  # 2 v v^T
+    for a, (i, j) in enumerate(((2, 1), (0, 2), (1, 0))):  # 2 w [v]_x: +2 w v_a at (i, j)
+        basis[3, a, i, j] += 1.0
+        basis[a, 3, i, j] += 1.0
+        basis[3, a, j, i] -= 1.0
+        basis[a, 3, j, i] -= 1.0
+    return basis
+
+
+QUATERNION_BASIS = _quaternion_basis()
+
+
 def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     """(n, 3, 3) rotation matrices (link -> world, as `getMatrixFromQuaternion`) of (n, 4)
-    unit quaternions (x, y, z, w)."""
-    x, y, z, w = quat.T
-    return np.stack(
-        [
-            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
-        ],
-        axis=-1,
-    ).reshape(-1, 3, 3)  # fmt: skip
+    unit quaternions (x, y, z, w): one product with `QUATERNION_BASIS`."""
+    return np.tensordot(quat[:, :, None] * quat[:, None, :], QUATERNION_BASIS, 2)
 
 
 class Hand:
@@ -298,34 +311,36 @@ class Hand:
         points = self.contact_points() if points is None else points
         if not points:
             return forces
-        links = np.array([p[0] for p in points])
-        touched = self._pad_links_arr[np.isin(self._pad_links_arr, links)]
-        if not len(touched):
+        link_list = [p[0] for p in points]
+        present = set(link_list)
+        touched = [k for k in self._pad_links if k in present]
+        if not touched:
             return forces
+        links = np.array(link_list)
         where = np.array([p[1] for p in points])
         normal = np.array([p[2] for p in points])
         c = self.backend.client
-        moving = touched[touched >= 0].tolist()  # link frames in one call
+        moving = [k for k in touched if k >= 0]  # link frames in one call
         frames = [(f[4], f[5]) for f in c.getLinkStates(self.body, moving)] if moving else []
         if touched[0] < 0:
             frames.insert(0, c.getBasePositionAndOrientation(self.body))
         origin = np.array([f[0] for f in frames])  # (links, 3) m, world
         rot = quaternion_matrices(np.array([f[1] for f in frames]))  # (links, 3, 3)
-        # each point's link among `touched` (points on links without pads get a wrong frame,
+        # each point's link among `touched` (points on links without pads: any frame, they are
         # masked out below by `same`)
-        row = np.minimum(np.searchsorted(touched, links), len(touched) - 1)
-        local = np.einsum("pi,pij->pj", where - origin[row], rot[row])  # world -> link frame
+        slot = {k: i for i, k in enumerate(touched)}
+        row = [slot.get(k, 0) for k in link_list]
+        local = np.matmul((where - origin[row])[:, None, :], rot[row])[:, 0]  # world -> link
         # every pad against every point: (pads, points, 3) m, <= 0 inside the pad's box
         centre, half = self._pad_box
-        offset = np.abs(local[None, :, :] - centre) - half
-        same = self._pad_link[:, None] == links[None, :]  # (pads, points): the pad's link
+        offset = np.abs(local - centre) - half
+        same = self._pad_link[:, None] == links  # (pads, points): the pad's link
         inside = (offset.max(axis=2) <= 0.0) & same
         if self._spread <= 0.0:  # the points inside each pad, summed in their order
             return np.cumsum(np.where(inside, normal, 0.0), axis=1)[:, -1]
-        d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
-        weight = np.where(same, np.exp(-d2 / (2.0 * self._spread**2)), 0.0)  # Gaussian cover
         on_plate = inside.any(axis=0)  # points elsewhere on the link press no sensor
-        weight[:, ~on_plate] = 0.0
+        d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
+        weight = np.exp(d2 * (-0.5 / self._spread**2)) * (same & on_plate)  # Gaussian cover
         total = np.where(on_plate, weight.sum(axis=0), 1.0)  # >= 1 on the plate (d = 0)
         return (weight / total) @ normal  # every point's shares sum to 1: force conserved
 
