@@ -24,6 +24,33 @@ from devrobot.sim.hands.tendon import TendonDrive
 JOINT_LIMIT_FORCE = 20.0  # N m: the most a joint stop pushes back (PyBullet's jointLimitForce)
 
 
+def _quaternion_basis() -> np.ndarray:
+    """(4, 4, 3, 3): R = sum_ab q_a q_b B_ab for a unit quaternion q = (x, y, z, w), i.e.
+    R = (w^2 - |v|^2) I + 2 v v^T + 2 w [v]_x, v = (x, y, z) (the rotation matrix of q)."""
+    basis = np.zeros((4, 4, 3, 3))
+    eye = np.eye(3)
+    basis[3, 3] += eye  # w^2 I
+    for a in range(3):
+        basis[a, a] -= eye  # -|v|^2 I
+        for b in range(3):
+            basis[a, b, a, b] += 2.0  # 2 v v^T
+    for a, (i, j) in enumerate(((2, 1), (0, 2), (1, 0))):  # 2 w [v]_x: +2 w v_a at (i, j)
+        basis[3, a, i, j] += 1.0
+        basis[a, 3, i, j] += 1.0
+        basis[3, a, j, i] -= 1.0
+        basis[a, 3, j, i] -= 1.0
+    return basis
+
+
+QUATERNION_BASIS = _quaternion_basis()
+
+
+def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotation matrices (link -> world, as `getMatrixFromQuaternion`) of (n, 4)
+    unit quaternions (x, y, z, w): one product with `QUATERNION_BASIS`."""
+    return np.tensordot(quat[:, :, None] * quat[:, None, :], QUATERNION_BASIS, 2)
+
+
 class Hand:
     """One hand, fixed to the world at `base_xyz` (m) with `base_rpy` (rad)."""
 
@@ -249,7 +276,11 @@ class Hand:
             [[p.margin] * 3 for p in pads]
         )
         self._pad_links = sorted(set(self._pad_link.tolist()))
+        self._pad_links_arr = np.array(self._pad_links, dtype=np.int64)
         self._pads_of_link = {k: np.flatnonzero(self._pad_link == k) for k in self._pad_links}
+        self._pad_box = (self._pad_centre[:, None, :], self._pad_half[:, None, :])  # (pads,1,3)
+        self._pad_half_force = np.array([p.full_scale for p in pads]) / 9.0  # N: F_half
+        self._spread = float(self.model.pad_spread_m)
 
     def joint_angles(self, names: list[str]) -> np.ndarray:
         """Joint angles (rad) by name."""
@@ -268,40 +299,55 @@ class Hand:
         return points
 
     def pad_forces(self, points=None) -> np.ndarray:
-        """Normal force (N) on every pad (model order) from the contact points inside it."""
+        """Normal force (N) on every pad (model order) from the hand's contact points.
+
+        `model.pad_spread_m` == 0: a pad's force is the sum of the normal forces of the points
+        inside its box (grown by its margin). `pad_spread_m` = sigma > 0: the sensor plate's
+        elastic cover spreads the force F of every point that presses the plate (inside some pad
+        of its link) over all the pads of that link, pad k getting
+        F w_k / sum_j w_j, w_k = exp(-d_k^2 / (2 sigma^2)), d_k (m) the point's distance to pad
+        k's box (0 inside it): the plate's total force is conserved."""
         forces = np.zeros(len(self.model.pads))
         points = self.contact_points() if points is None else points
         if not points:
             return forces
-        links = np.array([p[0] for p in points])
-        present = set(links.tolist())
+        link_list = [p[0] for p in points]
+        present = set(link_list)
         touched = [k for k in self._pad_links if k in present]
         if not touched:
             return forces
+        links = np.array(link_list)
         where = np.array([p[1] for p in points])
         normal = np.array([p[2] for p in points])
         c = self.backend.client
         moving = [k for k in touched if k >= 0]  # link frames in one call
-        frames = dict(zip(moving, c.getLinkStates(self.body, moving))) if moving else {}
-        for link in touched:
-            if link < 0:
-                pos, orn = c.getBasePositionAndOrientation(self.body)
-            else:
-                pos, orn = frames[link][4], frames[link][5]
-            rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
-            mine = links == link
-            local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
-            pressing = normal[mine]
-            for k in self._pads_of_link[link]:
-                inside = (np.abs(local - self._pad_centre[k]) <= self._pad_half[k]).all(axis=1)
-                forces[k] += pressing[inside].sum()
-        return forces
+        frames = [(f[4], f[5]) for f in c.getLinkStates(self.body, moving)] if moving else []
+        if touched[0] < 0:
+            frames.insert(0, c.getBasePositionAndOrientation(self.body))
+        origin = np.array([f[0] for f in frames])  # (links, 3) m, world
+        rot = quaternion_matrices(np.array([f[1] for f in frames]))  # (links, 3, 3)
+        # each point's link among `touched` (points on links without pads: any frame, they are
+        # masked out below by `same`)
+        slot = {k: i for i, k in enumerate(touched)}
+        row = [slot.get(k, 0) for k in link_list]
+        local = np.matmul((where - origin[row])[:, None, :], rot[row])[:, 0]  # world -> link
+        # every pad against every point: (pads, points, 3) m, <= 0 inside the pad's box
+        centre, half = self._pad_box
+        offset = np.abs(local - centre) - half
+        same = self._pad_link[:, None] == links  # (pads, points): the pad's link
+        inside = (offset.max(axis=2) <= 0.0) & same
+        if self._spread <= 0.0:  # the points inside each pad, summed in their order
+            return np.cumsum(np.where(inside, normal, 0.0), axis=1)[:, -1]
+        on_plate = inside.any(axis=0)  # points elsewhere on the link press no sensor
+        d2 = np.square(np.maximum(offset, 0.0)).sum(axis=2)  # squared distance to each box
+        weight = np.exp(d2 * (-0.5 / self._spread**2)) * (same & on_plate)  # Gaussian cover
+        total = np.where(on_plate, weight.sum(axis=0), 1.0)  # >= 1 on the plate (d = 0)
+        return (weight / total) @ normal  # every point's shares sum to 1: force conserved
 
     def pressure_counts(self, forces: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """FSR readings (integer counts) for pad forces (N), with noise when `rng` is given."""
         full = self.model.pressure_counts
-        half = np.array([p.full_scale for p in self.model.pads]) / 9.0
-        reading = full * forces / (forces + half)
+        reading = full * forces / (forces + self._pad_half_force)
         if rng is not None:
             reading = reading + rng.normal(0.0, self.model.noise.pressure_counts, reading.shape)
         return np.clip(np.rint(reading), 0, full).astype(np.int64)
