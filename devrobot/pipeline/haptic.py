@@ -128,30 +128,26 @@ def explore(
     for job_config, run in jobs:
         _check_existing(job_config, run)
     out.mkdir(parents=True, exist_ok=True)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    if workers == 1:
+        bar = None
+        if progress:
+            from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), unit="exploration", dynamic_ncols=True)
-    try:
-        if workers == 1:
+            bar = tqdm(total=len(jobs), unit="exploration", dynamic_ncols=True)
+        try:
             for job in jobs:
                 _record_one(job)
                 if bar is not None:
                     bar.update(1)
-        else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
+        finally:
+            if bar is not None:
+                bar.close()
+    else:  # one progress line per finished exploration
+        from devrobot.scale.executors import stderr_progress
+        from devrobot.scale.mapping import map_calls
 
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-                for future in as_completed([pool.submit(_record_one, job) for job in jobs]):
-                    future.result()
-                    if bar is not None:
-                        bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+        map_calls(_record_one, jobs, workers=workers,
+                  progress=stderr_progress if progress else None)  # fmt: skip
     return [run for _, run in jobs]
 
 

@@ -44,11 +44,13 @@ def map_calls(
     workers: int = 1,
     executor=None,
     star: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> list[Any]:
     """`[fn(item) for item in items]` (`fn(*item)` with `star`), run through `devrobot.scale`:
     in this process when `workers` <= 1 and no executor is given or active, else on `executor`
     (default: an enclosing `using` block's, else `workers` local processes). A failed call
-    raises `TaskFailed` naming it, after the others have finished."""
+    raises `TaskFailed` naming it, after the others have finished. `progress(line)`: a line per
+    finished call when they run as tasks (`run_tasks`)."""
     items = list(items)
     executor = current(executor)
     if executor is None and (workers <= 1 or len(items) <= 1):
@@ -60,7 +62,7 @@ def map_calls(
     own = executor is None
     executor = executor or make_executor(min(workers, len(items)))
     try:
-        run = run_tasks(tasks, executor, None)
+        run = run_tasks(tasks, executor, None, progress=progress)
     finally:
         if own:
             executor.close()
