@@ -152,11 +152,14 @@ class CogSession:
     def _start(self) -> dict:
         start_run_folder(self.out_dir, self.config, "the same command")
         self.gt_dir.mkdir(exist_ok=True)
-        from devrobot.cog_trials import SAMPLE_PERIOD, SLIP_THRESHOLD_M, sensor_columns
+        from devrobot.cog_trials import (
+            SAMPLE_PERIOD, SLIP_MOTION_M, SLIP_THRESHOLD_M, SLIP_WINDOW_S, sensor_columns,
+        )  # fmt: skip
 
         atomic_write_json(self.gt_dir / META_FILE, {
             "kind": COG_KIND, "hand": "cog", "sample_period_s": SAMPLE_PERIOD,
-            "slip_threshold_m": SLIP_THRESHOLD_M, "columns": sensor_columns(),
+            "slip_threshold_m": SLIP_THRESHOLD_M, "slip_window_s": SLIP_WINDOW_S,
+            "slip_motion_m": SLIP_MOTION_M, "columns": sensor_columns(),
             "ports": self.ports, "motors": list(cog.MOTORS), "fsrs": list(cog.FSR_NAMES),
         })  # fmt: skip
         (self.gt_dir / SAMPLES_FILE).write_text(SAMPLE_HEADER)

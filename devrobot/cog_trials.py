@@ -18,10 +18,13 @@ the ground-truth slip label and the object's displacement relative to the hand.
   object moved less than `HOLD_TOLERANCE_M` from where the grip settled and still touches the
   hand; `crushed` = the grip force exceeded the object's crush force.
 
-Slip ground truth (the "visual" label): the object's centre in the palm frame minus its
-position when the grip last settled; `slip` = that displacement > `SLIP_THRESHOLD_M` (3 mm).
-The grip settles when the support lets go (slip, grasp) and again, in slip trials, once the
-object has moved less than 1 mm over 0.28 s after a slip.
+Slip ground truth (the "visual" label, section 4.2.2): the object moving in the hand NOW. A
+sample is `slip` when, after the grip first settled, the object's centre in the palm frame has
+moved more than `SLIP_MOTION_M` (1.5 mm, about 5 mm/s) over the last `SLIP_WINDOW_S` = 0.28 s
+(the slip network's two time steps). `object_disp_m` keeps the displacement since the grip
+last settled (`SLIP_THRESHOLD_M`, 3 mm, is what the slip trial's hand reacts to and what a
+grasp's hold test measures against). The grip settles when the support lets go (slip, grasp)
+and again, in slip trials, once the object has moved less than 1 mm over 0.28 s after a slip.
 """
 
 from __future__ import annotations
@@ -36,7 +39,10 @@ from devrobot.sim.cog_scene import CogScene, compliance_class, crush_force
 from devrobot.sim.hands import cog
 
 SAMPLE_PERIOD = 0.14  # s: the 6811 records every 0.14 s (section 4.2.1)
-SLIP_THRESHOLD_M = 0.003  # m of object displacement since the grip settled that is a slip
+SLIP_THRESHOLD_M = 0.003  # m of object displacement since the grip settled: the hand reacts
+SLIP_WINDOW_S = 0.28  # s: the slip label looks back over the slip network's two time steps
+SLIP_MOTION_M = 0.0015  # m moved within SLIP_WINDOW_S that is a slip (5 mm/s; the settled grip
+# of a soft object creeps well under it, a slipping cup moves centimetres per second)
 RELEASE_S = 1.5  # s: the support lets go (slip, grasp trials)
 SETTLE_S = 0.5  # s after that the grip has settled (a soft object sinks into its grip first)
 HOLD_S = 2.0  # s of the grasp trial's hold test
@@ -132,13 +138,17 @@ class _Sampler:
         self.grip: list[float] = []
         self.settled = False  # the grip has settled once (slip is measured from then on)
         self.settled_at: list[bool] = []
+        self.epoch = 0  # how many times the grip has settled
+        self.epochs: list[int] = []
         self.ref: np.ndarray | None = scene.object_in_palm()
+        self.where: list[np.ndarray] = []  # the object in the palm frame at each sample (m)
         self.max_grip = 0.0
 
     def settle(self) -> None:
         """The grip settled now: displacement is measured from here."""
         self.ref = self.scene.object_in_palm()
         self.settled = True
+        self.epoch += 1
 
     def displacement(self) -> float:
         here = self.scene.object_in_palm()
@@ -151,18 +161,37 @@ class _Sampler:
         self.rows.append(np.concatenate([r.pot, r.current, r.fsr, r.strip]).astype(np.int64))
         self.times.append(self.scene.time)
         self.disp.append(self.displacement())
+        here = self.scene.object_in_palm()
+        self.where.append(np.full(3, np.nan) if here is None else np.asarray(here, float))
         self.grip.append(self.scene.grip_force())
         self.settled_at.append(self.settled)
+        self.epochs.append(self.epoch)
         self.max_grip = max(self.max_grip, self.grip[-1])
 
     def trace(self, **kw) -> CogTrace:
         values = np.array(self.rows, dtype=np.int64).reshape(-1, 27)
         disp = np.array(self.disp)
-        slip = (disp > SLIP_THRESHOLD_M) & np.array(self.settled_at, dtype=bool)
+        slip = slip_label(np.array(self.where).reshape(-1, 3), np.array(self.epochs))
         columns = {c: values[:, k] for k, c in enumerate(sensor_columns())}
         columns["object_disp_m"] = disp
         columns["slip"] = slip
         return CogTrace(np.array(self.times), columns, slip, grip_force=np.array(self.grip), **kw)
+
+
+def slip_label(where: np.ndarray, epochs: np.ndarray) -> np.ndarray:
+    """(T,) bool: the object moved more than SLIP_MOTION_M (m) over the last SLIP_WINDOW_S
+    (in samples of SAMPLE_PERIOD) within one settled grip. `where`: (T, 3) the object's centre
+    in the palm frame (m), NaN without an object; `epochs`: (T,) how many times the grip had
+    settled at each sample (0 = not yet: the support holds it, or it is still sinking into the
+    grip; a window across a new settling -- the catch -- does not count)."""
+    epochs = np.asarray(epochs)
+    lag = int(round(SLIP_WINDOW_S / SAMPLE_PERIOD))
+    out = np.zeros(len(where), dtype=bool)
+    if len(where) > lag:
+        step = np.nan_to_num(np.linalg.norm(where[lag:] - where[:-lag], axis=1), nan=0.0)
+        same = (epochs[lag:] == epochs[:-lag]) & (epochs[lag:] > 0)
+        out[lag:] = (step > SLIP_MOTION_M) & same
+    return out
 
 
 def _run(scene: CogScene, sampler: _Sampler, seconds: float, policy) -> None:

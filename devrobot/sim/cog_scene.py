@@ -12,6 +12,17 @@ constraint: the experimenter's hand or a stand) until `release_support()`; then 
 holds them. Sensors (`read`): 15 FSRs (0..255, blind below 0.196 N = 20 g), 4 palm strips
 (barycentric contact position along the strip, eq. 3.21, 1..255; 0 = no contact), 4
 potentiometers (0..255 over the spool range), 4 motor currents (0..255 of the stall torque).
+
+The FSR layer (`fsr_effective_force`, updated every control step by `sense`): an FSR's film
+saturates locally, so a force concentrated on a narrow footprint reads less than the same force
+spread over the sensor (the thesis' spongy-object effect, seed 002 section 4.2.1: a squashed
+sponge "has the resistance force orthogonal to the finger surface" over the whole FSR, a hard
+object touches it along a line). Each FSR's footprint is the contact width of the object's
+cylinder pressed `depth` into the phalanx (2 sqrt(2 R depth), at least `FSR_MIN_WIDTH_M`, at
+most the FSR's length) times the FSR's width; its effective force F / (1 + F / (P_s A)) with
+P_s = `FSR_SATURATION_PA`. The divider's reading (8-bit, blind below 20 g) then passes the
+conditioning circuit's first-order low-pass of time constant `FSR_TAU_S`: a held contact
+reads steadily between two 0.14 s samples instead of the last physics step's contact force.
 """
 
 from __future__ import annotations
@@ -36,6 +47,10 @@ MOUNT_XYZ = (0.0, 0.0, 0.30)
 MOUNT_RPY = (math.pi / 2, 0.0, 0.0)  # palm z -> world -y, palm y -> world +z
 CONTROL_DT = 0.01  # s: the 6811's PID loop
 MAX_SPEED = 20.0  # m/s: faster means a physics blow-up
+FSR_TAU_S = 0.05  # s: the FSR conditioning circuit's RC low-pass (time constant), well under
+# the 0.14 s sample period, so a new contact shows in the next sample
+FSR_SATURATION_PA = 20e3  # Pa: local pressure at which the FSR film's response halves
+FSR_MIN_WIDTH_M = 0.002  # m: the FSR's elastomer cover spreads a line contact over this width
 
 # object -> compliance class (0 softest .. 5 hardest; eight training objects fall into six
 # classes, the held-out test objects into the class their stiffness lies in), crush force (N:
@@ -124,6 +139,13 @@ class CogScene:
         self._palm_fsr = cog.FSR_NAMES.index("palm")
         self._strip_pads = [pads[f"strip{k}"] for k in range(cog.STRIPS)]
         self._palm_link = self.hand.link_index["palm"]
+        self._fsr_link = np.array([self.hand.link_index[pads[n].link] for n in cog.FSR_NAMES])
+        self._fsr_centre = np.array([pads[n].centre for n in cog.FSR_NAMES], float)
+        self._fsr_half = np.array([pads[n].half_extents for n in cog.FSR_NAMES], float)
+        self._fsr_margin = np.array([pads[n].margin for n in cog.FSR_NAMES], float)
+        self._fsr_alpha = 1.0 - math.exp(-control_dt / FSR_TAU_S)  # first-order low-pass
+        self._fsr_level = np.zeros(len(cog.FSR_NAMES))  # filtered reading, counts (float)
+        self._fsr_force = np.zeros(len(cog.FSR_NAMES))  # filtered effective force, N
         self.object: ObjectSpec | None = None
         self.object_body: int | None = None
         self.support: int | None = None
@@ -142,7 +164,8 @@ class CogScene:
             self.backend.step(1)
 
     def control(self) -> None:
-        """One 6811 control step: PID (and reflexes) -> duty cycles."""
+        """One 6811 control step: the FSR layer senses, then PID (and reflexes) -> duties."""
+        self.sense()
         pot = self.pot_counts().astype(float)
         if self.reflexes is not None:
             fsr = self.fsr_now()
@@ -170,6 +193,12 @@ class CogScene:
         self.motors.duty[:] = 0.0
         self.pid.reset()
         self.targets[:] = 0.0
+        self.reset_fsr()
+
+    def reset_fsr(self) -> None:
+        """The FSR layer at rest (nothing touches, the filter discharged)."""
+        self._fsr_level[:] = 0.0
+        self._fsr_force[:] = 0.0
 
     def set_targets(self, counts) -> None:
         """PID targets (pot counts, motors in cog.MOTORS order)."""
@@ -188,23 +217,74 @@ class CogScene:
     def pad_forces(self) -> np.ndarray:
         return self.hand.pad_forces()
 
+    def fsr_contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(normal force N, deepest penetration m) on each FSR (cog.FSR_NAMES order) from the
+        hand's contacts with the object now (instantaneous, one physics step)."""
+        force = np.zeros(len(cog.FSR_NAMES))
+        depth = np.zeros(len(cog.FSR_NAMES))
+        if self.object_body is None:
+            return force, depth
+        c = self.backend.client
+        pts = c.getContactPoints(bodyA=self.hand.body, bodyB=self.object_body)
+        if not pts:
+            return force, depth
+        links = np.array([p[3] for p in pts])
+        where = np.array([p[5] for p in pts])
+        normal = np.array([p[9] for p in pts])
+        pen = np.maximum(0.0, -np.array([p[8] for p in pts]))
+        for link in set(links.tolist()) & set(self._fsr_link.tolist()):
+            if link < 0:
+                pos, orn = c.getBasePositionAndOrientation(self.hand.body)
+            else:
+                pos, orn = c.getLinkState(self.hand.body, link)[4:6]
+            rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            mine = links == link
+            local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
+            for k in np.flatnonzero(self._fsr_link == link):
+                half = self._fsr_half[k] + self._fsr_margin[k]
+                inside = (np.abs(local - self._fsr_centre[k]) <= half).all(axis=1)
+                if inside.any():
+                    force[k] = normal[mine][inside].sum()
+                    depth[k] = pen[mine][inside].max()
+        return force, depth
+
+    def fsr_effective_force(self, force: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """What the FSR film reports (N) for `force` (N) pressed `depth` (m) into it: the
+        footprint A = width x the FSR's width, width = 2 sqrt(2 R depth) (a cylinder of radius R
+        on a flat face) clipped to [FSR_MIN_WIDTH_M, the FSR's length]; F / (1 + F / (P_s A))."""
+        radius = self.object.size[0] / 2 if self.object is not None else 0.0
+        length = 2 * np.maximum(self._fsr_half[:, 0], self._fsr_half[:, 2])  # along the link
+        width = 2 * self._fsr_half[:, 1]  # across the finger (the cylinder's axis)
+        contact = np.clip(2 * np.sqrt(2 * radius * depth), FSR_MIN_WIDTH_M, length)
+        area = contact * width
+        return force / (1.0 + force / (FSR_SATURATION_PA * area))
+
+    def sense(self) -> None:
+        """One control step of the FSR layer: the film's effective force, the divider's 8-bit
+        curve (blind below 20 g), the first-order low-pass (FSR_TAU_S)."""
+        force, depth = self.fsr_contacts()
+        eff = self.fsr_effective_force(force, depth)
+        raw = POT_COUNTS * eff / (eff + self._fsr_full / 9.0)
+        raw = np.where(eff < cog.FSR_THRESHOLD_N, 0.0, raw)
+        self._fsr_level += self._fsr_alpha * (raw - self._fsr_level)
+        self._fsr_force += self._fsr_alpha * (eff - self._fsr_force)
+
     def fsr_now(self) -> np.ndarray:
-        forces = self.hand.pad_forces()[self._fsr_idx]
-        return fsr_counts(forces, self._fsr_full)
+        """The FSRs' filtered 8-bit readings now (what the 6811's A/D converts)."""
+        return np.clip(np.rint(self._fsr_level), 0, POT_COUNTS).astype(np.int64)
 
     def read(self, rng: np.random.Generator | None = None) -> CogReading:
-        """The sensors now: FSRs and strips from the contacts, pots, currents."""
-        points = self.hand.contact_points()
-        forces = self.hand.pad_forces(points)
-        fsr_force = forces[self._fsr_idx]
-        if rng is not None:  # FSR noise of about 1 % of the force, before the threshold
-            fsr_force = np.maximum(0.0, fsr_force * (1.0 + 0.01 * rng.standard_normal(15)))
+        """The sensors now: FSRs (the filtered layer), strips from the contacts, pots,
+        currents."""
+        level = self._fsr_level
+        if rng is not None:  # FSR noise of about 1 % of the reading
+            level = np.maximum(0.0, level * (1.0 + 0.01 * rng.standard_normal(15)))
         return CogReading(
             pot=self.pot_counts(),
             current=self.motors.current_counts(self.hand.drive.tension),
-            fsr=fsr_counts(fsr_force, self._fsr_full),
-            strip=self.strip_positions(points),
-            force=fsr_force,
+            fsr=np.clip(np.rint(level), 0, POT_COUNTS).astype(np.int64),
+            strip=self.strip_positions(),
+            force=self._fsr_force.copy(),
         )
 
     def strip_positions(self, points=None) -> np.ndarray:
@@ -243,6 +323,7 @@ class CogScene:
         xyz = self.palm_to_world(palm_xyz)
         self.object = spec
         self.object_body = spawn(self.backend, spec, xyz)
+        self.reset_fsr()
         self.added_mass = 0.0
         if support:
             c = self.backend.client

@@ -13,6 +13,7 @@ from devrobot.cog_trials import (
     SAMPLE_PERIOD,
     SLIP_THRESHOLD_M,
     sensor_columns,
+    slip_label,
     slip_trial,
 )
 from devrobot.config import CogSessionConfig
@@ -27,22 +28,48 @@ from devrobot.pipeline.cog import (
 )
 
 
-def test_slip_label_comes_from_the_objects_displacement():
-    """The cup is grasped, settles, slips (load or loosened grip) and is caught: slip is
-    exactly 'moved more than 3 mm since the grip settled', and the trial has both kinds of
-    stretch."""
+def test_slip_label_is_the_object_moving_in_the_hand_now():
+    """The cup is grasped, settles, slips (load or loosened grip) and is caught: `slip` is
+    'moved more than SLIP_MOTION_M over the last 0.28 s' -- true while it moves, false once
+    caught and still -- and `object_disp_m` still holds the displacement since the grip
+    settled. The FSRs of the held grip read steadily (no contact chatter)."""
     tr = slip_trial("paper-cup", 0)
     assert np.allclose(np.diff(tr.time), SAMPLE_PERIOD)
-    disp = tr.columns["object_disp_m"]
     assert tr.slip.any() and (~tr.slip).sum() > 5
-    assert (disp[tr.slip] > SLIP_THRESHOLD_M).all()
-    settled = np.flatnonzero(tr.time >= 2.0)  # the grip settled 0.5 s after the support went
-    assert not (disp[settled][~tr.slip[settled]] > SLIP_THRESHOLD_M).any()
-    assert tr.info["slipped_at"] is not None
-    if tr.info["caught"]:  # a new non-slip stretch after the catch (the grip settled again)
-        first = int(np.flatnonzero(tr.slip)[0])
-        assert (~tr.slip[first:]).any()
+    assert tr.info["slipped_at"] is not None and tr.info["caught"]
+    disp = tr.columns["object_disp_m"]
+    # the samples where the hand saw the cup go (> 3 mm since the grip settled) and it was
+    # still moving: the label is on for them, and a slipping stretch is a few samples
+    first = int(np.flatnonzero(tr.slip)[0])
+    assert tr.time[first] >= tr.info["slipped_at"] - 0.3
+    run = first
+    while run < len(tr.slip) and tr.slip[run]:
+        run += 1
+    assert run - first >= 2  # the slip lasts beyond one sample
+    assert disp[run - 1] > SLIP_THRESHOLD_M
+    caught = run + int(np.flatnonzero(disp[run:] < 1.5e-3)[0])  # the grip settled again
+    assert not tr.slip[caught : caught + 3].any()  # caught: it no longer moves
     np.testing.assert_array_equal(tr.columns["slip"], tr.slip)
+    # held grip before the slip: every finger FSR that touches stays within a few counts of
+    # its neighbours (a chattering contact jumped 0 <-> 128 between samples)
+    held = (tr.time > 2.2) & (tr.time < tr.info["slipped_at"])
+    for c in [c for c in tr.columns if c.startswith("fsr:") and "palm" not in c]:
+        v = tr.columns[c][held].astype(int)
+        if v.max() > 20:
+            assert v.min() > 0, c
+            assert np.abs(np.diff(v)).max() < 25, (c, v.tolist())
+
+
+def test_slip_label_window_and_settling():
+    where = np.zeros((10, 3))
+    where[5:, 0] = np.arange(5) * 0.002  # moves 2 mm per sample from sample 5
+    where[8:, 0] = where[7, 0]  # caught at sample 7
+    epochs = np.array([0, 0, 1, 1, 1, 1, 1, 1, 1, 1])
+    label = slip_label(where, epochs)
+    assert label.tolist() == [False] * 6 + [True, True, True, False]
+    epochs[8:] = 2  # the grip settled again at sample 8: windows across it do not count
+    assert not slip_label(where, epochs)[8:].any()
+    assert not slip_label(where, np.zeros(10, int)).any()  # not settled yet: never a slip
 
 
 def test_grasp_trial_api_and_outcomes():

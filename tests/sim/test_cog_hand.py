@@ -113,3 +113,26 @@ def test_soft_object_longer_non_constant_phase_than_a_hard_one():
     assert dt_soft >= dt_hard + 3
     assert soft.columns["pot:middle"].max() > hard.columns["pot:middle"].max() + 5
     assert not soft.slip.any() and not hard.slip.any()  # held: nothing slips
+
+
+def test_fsr_film_reads_a_spread_load_higher_than_a_line_contact():
+    """The FSR layer: the same force over a squashed sponge's wide footprint reads more than
+    over a hard cylinder's line contact (the film saturates locally), never more than the
+    force itself; the low-pass settles to a held contact's reading within a sample."""
+    with CogScene() as s:
+        s.place_object("cog-4", (0.095, 0.0, 0.042))
+        force = np.full(15, 2.0)
+        line = s.fsr_effective_force(force, np.full(15, 2e-5))  # 0.02 mm: a hard object
+        spread = s.fsr_effective_force(force, np.full(15, 0.010))  # 10 mm into a sponge
+        assert (line[:14] < 0.6 * spread[:14]).all()  # the phalanges and the thumb
+        assert (spread <= force).all() and (line > 0).all() and line[14] > line[0]  # wide palm
+        a = s._fsr_alpha
+        assert 1 - (1 - a) ** 14 > 0.9  # 14 control steps = one 0.14 s sample
+
+
+def test_hard_object_reads_a_lower_max_force_than_a_spongy_one():
+    """Section 4.2.1: the squashed spongy object pushes over the whole FSR, the hard one
+    along a line: its 7-bit max force is clearly lower for the same curl."""
+    _, f_soft = curl_features(hardness_trial("cog-1", 0))
+    _, f_hard = curl_features(hardness_trial("cog-8", 0))
+    assert f_soft >= f_hard + 10
