@@ -153,7 +153,11 @@ class CogSession:
         start_run_folder(self.out_dir, self.config, "the same command")
         self.gt_dir.mkdir(exist_ok=True)
         from devrobot.cog_trials import (
-            SAMPLE_PERIOD, SLIP_MOTION_M, SLIP_THRESHOLD_M, SLIP_WINDOW_S, sensor_columns,
+            SAMPLE_PERIOD,
+            SLIP_MOTION_M,
+            SLIP_THRESHOLD_M,
+            SLIP_WINDOW_S,
+            sensor_columns,
         )  # fmt: skip
 
         atomic_write_json(self.gt_dir / META_FILE, {
