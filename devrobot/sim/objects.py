@@ -121,13 +121,20 @@ LIBRARY: dict[str, ObjectSpec] = {
 COG_LIBRARY: dict[str, ObjectSpec] = {}
 COG_DIAMETER, COG_HEIGHT = 0.050, 0.110
 COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto its core (mm)
-    "cog-1": (20.0, 14.0), "cog-2": (45.0, 12.0), "cog-3": (55.0, 12.0), "cog-4": (110.0, 10.0),
-    "cog-5": (250.0, 8.0), "cog-6": (300.0, 8.0), "cog-7": (800.0, 5.0), "cog-8": (40000.0, 0.0),
-    "cog-test-a": (50.0, 12.0), "cog-test-b": (120.0, 10.0), "cog-test-c": (270.0, 8.0),
+    # cog-1 is the thesis' very spongy object: a 14 mm foam layer over a core, blind to the FSR
+    # (< 20 g) until squashed, then pressing over the whole FSR. The others are solid elastomers
+    # to wood, spaced by log stiffness so that under the curl's ~1.5 N a phalanx sinks
+    # F / k = 5 .. 0.04 mm into them: the contact footprint (and so the FSR reading, see
+    # `devrobot.sim.cog_scene`) shrinks class by class. Held-out objects lie at/between their
+    # classes' training objects (chosen before any held-out result was seen).
+    "cog-1": (20.0, 14.0), "cog-2": (300.0, 0.0), "cog-3": (400.0, 0.0), "cog-4": (1200.0, 0.0),
+    "cog-5": (2500.0, 0.0), "cog-6": (3000.0, 0.0), "cog-7": (7000.0, 0.0),
+    "cog-8": (40000.0, 0.0),
+    "cog-test-a": (350.0, 0.0), "cog-test-b": (1300.0, 0.0), "cog-test-c": (2700.0, 0.0),
     "cog-test-d": (20000.0, 0.0),
 }  # fmt: skip
 for _name, (_k, _squash) in COG_COMPLIANCE.items():
-    _material = "foam" if _k < 200 else "rubber" if _k < 5000 else "wood"
+    _material = "foam" if _k < 200 else "rubber" if _k < 10000 else "wood"
     COG_LIBRARY[_name] = ObjectSpec(
         _name,
         "cylinder",

@@ -106,9 +106,10 @@ def test_compliance_classes_and_library():
 
 
 def test_soft_object_longer_non_constant_phase_than_a_hard_one():
-    """The hardness curl (3 s fold): the softer object lets the finger go on pressing in for
-    longer (eq. 4.6's non-constant dp/dt phase) and the finger travels further into it."""
-    soft, hard = hardness_trial("cog-2", 0), hardness_trial("cog-8", 0)
+    """The hardness curl (3 s fold): the foam object (cog-1, 14 mm of foam over a core) lets
+    the finger go on pressing in for longer (eq. 4.6's non-constant dp/dt phase) and the finger
+    travels further into it. (cog-2 was foam too before the ladder became solid elastomers.)"""
+    soft, hard = hardness_trial("cog-1", 0), hardness_trial("cog-8", 0)
     (dt_soft, _), (dt_hard, _) = curl_features(soft), curl_features(hard)
     assert dt_soft >= dt_hard + 3
     assert soft.columns["pot:middle"].max() > hard.columns["pot:middle"].max() + 5
