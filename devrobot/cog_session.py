@@ -31,7 +31,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -260,10 +259,21 @@ class CogSession:
                            "trials")  # fmt: skip
         try:
             if self.workers > 1 and len(todo) > 1:
-                with ProcessPoolExecutor(self.workers) as pool:
-                    for p, trace in zip(todo, pool.map(_run_plan, todo)):
-                        self._write_trial(p, trace, state)
-                        bar.update_to(p.trial + 1)
+                from devrobot.scale import make_executor
+                from devrobot.scale.mapping import map_calls
+
+                # chunks of a few trials per worker: each is written (and checkpointed) as soon
+                # as its chunk is back, so a killed run loses at most one chunk
+                chunk = 4 * self.workers
+                executor = make_executor(min(self.workers, len(todo)))
+                try:
+                    for k in range(0, len(todo), chunk):
+                        plans = todo[k : k + chunk]
+                        for p, trace in zip(plans, map_calls(_run_plan, plans, executor=executor)):
+                            self._write_trial(p, trace, state)
+                            bar.update_to(p.trial + 1)
+                finally:
+                    executor.close()
             else:
                 for p in todo:
                     self._write_trial(p, _run_plan(p), state)

@@ -158,3 +158,13 @@ def test_cli_records_a_hardness_curl_and_builds_its_dataset(tmp_path, capsys):
 def test_every_class_has_actions_that_succeed_and_actions_that_fail(obj):
     ok = [a for a in range(8) if (t := grasp_trial(obj, a, 0)).stable and not t.crushed]
     assert 0 < len(ok) < 8
+
+
+def test_two_workers_record_the_same_bytes_as_one(tmp_path):
+    """Trials run through devrobot.scale (two local processes) are written in order, the same
+    dumps as one process."""
+    config = CogSessionConfig(kind="grasp", objects=("cog-8",), trials=2, seed=3, action=4)
+    record_session(config, tmp_path / "one")
+    cog_session.CogSession(config, tmp_path / "two", workers=2).run()
+    for rel in ("cogHand_fsr_o/data.log", "groundtruth/samples.csv", "groundtruth/trials.jsonl"):
+        assert (tmp_path / "two" / rel).read_bytes() == (tmp_path / "one" / rel).read_bytes()
