@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import json
 import numbers
-import os
 import warnings
 from pathlib import Path
 from typing import Any
@@ -53,8 +52,8 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from devrobot.data.ecs_features import ECS_CLASSES, N_SECTIONS
-from devrobot.io.atomic import atomic_write_bytes, atomic_write_json, fsync_dir
-from devrobot.models.persist import ModelFileError, check_header
+from devrobot.io.atomic import atomic_write_bytes
+from devrobot.models.persist import ModelFileError, check_header, save_keras_atomic
 from devrobot.models.touch_filter import _keras, _quiet_tensorflow, sidecar_path
 from devrobot.progress import Progress, current
 
@@ -306,22 +305,8 @@ class ECSCNN(ClassifierMixin, BaseEstimator):
             "keras_version": _keras().__version__,
             "metadata": metadata or {},
         }
-        try:
-            json.dumps(header)
-        except TypeError as exc:
-            raise ModelFileError(f"{path}: parameters or metadata are not JSON: {exc}") from exc
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.keras")
-        try:
-            self.model_.save(tmp)
-            with open(tmp, "rb") as handle:
-                os.fsync(handle.fileno())
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-        atomic_write_json(sidecar_path(path), header)
+        save_keras_atomic(self.model_, path, header, sidecar_path(path))
         self.numpy_model().save(path.with_suffix(".npz"), metadata=metadata)
-        fsync_dir(path.parent)
         return path
 
     @classmethod

@@ -21,15 +21,16 @@ import importlib
 import io
 import json
 import numbers
+import os
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from devrobot.io.atomic import atomic_write_bytes
+from devrobot.io.atomic import atomic_write_bytes, atomic_write_json, fsync_dir
 
-__all__ = ["FORMAT_VERSION", "ModelFileError", "load_model", "save_model"]
+__all__ = ["FORMAT_VERSION", "ModelFileError", "load_model", "save_keras_atomic", "save_model"]
 
 FORMAT_NAME = "devrobot-model"
 FORMAT_VERSION = 1
@@ -171,3 +172,24 @@ def load_model(path, expected_class: type | None = None):
     if hasattr(estimator, "_restore_after_load"):
         estimator._restore_after_load()
     return estimator, header.get("metadata", {})
+
+
+def save_keras_atomic(model, path: Path, header: dict[str, Any], sidecar: Path) -> None:
+    """Write a Keras model to `path` (a `.keras` file) and its JSON `header` to `sidecar`,
+    each atomically (temp file, fsync, rename); ModelFileError if the header is not JSON."""
+    try:
+        json.dumps(header)
+    except TypeError as exc:
+        raise ModelFileError(f"{path}: parameters or metadata are not JSON: {exc}") from exc
+    # Keras insists on the .keras suffix, so the temp name keeps it
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.keras")
+    try:
+        model.save(tmp)
+        with open(tmp, "rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    atomic_write_json(sidecar, header)
+    fsync_dir(path.parent)

@@ -55,8 +55,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from devrobot.icub import SKIN_PARTS
-from devrobot.io.atomic import atomic_write_json, fsync_dir
-from devrobot.models.persist import ModelFileError, check_header
+from devrobot.models.persist import ModelFileError, check_header, save_keras_atomic
 from devrobot.progress import Progress, current
 
 __all__ = [
@@ -374,22 +373,7 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
             "keras_version": _keras().__version__,
             "metadata": metadata or {},
         }
-        try:
-            json.dumps(header)
-        except TypeError as exc:
-            raise ModelFileError(f"{path}: parameters or metadata are not JSON: {exc}") from exc
-        # Keras insists on the .keras suffix, so the temp name keeps it
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{_KERAS_SUFFIX}")
-        try:
-            self.model_.save(tmp)
-            with open(tmp, "rb") as handle:
-                os.fsync(handle.fileno())
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-        atomic_write_json(sidecar_path(path), header)
-        fsync_dir(path.parent)
+        save_keras_atomic(self.model_, path, header, sidecar_path(path))
         return path
 
     @classmethod

@@ -285,10 +285,15 @@ class GraspScene:
             forces=np.array([p[2] for p in points]),
         )
 
+    def _health_joints(self) -> list[int]:
+        """The joints `is_healthy` checks (the tendon-driven ones; a subclass may widen it)."""
+        return self.hand.tendon_joint_ids
+
     def is_healthy(self) -> str:
-        """'' when the physics is sane, else why not (NaN or a link faster than 20 m/s)."""
+        """'' when the physics is sane, else why not (NaN, a joint faster than 200 rad/s or the
+        object faster than 20 m/s)."""
         c = self.backend.client
-        states = c.getJointStates(self.hand.body, self.hand.tendon_joint_ids)
+        states = c.getJointStates(self.hand.body, self._health_joints())
         q = np.array([s[0] for s in states])
         dq = np.array([s[1] for s in states])
         if not (np.isfinite(q).all() and np.isfinite(dq).all()):

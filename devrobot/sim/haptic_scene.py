@@ -22,7 +22,7 @@ import numpy as np
 
 from devrobot.config import GRASP_PHYSICS, PhysicsConfig
 from devrobot.sim._bullet import pybullet
-from devrobot.sim.grasp_scene import MAX_LINK_SPEED, GraspScene, PlacedObject
+from devrobot.sim.grasp_scene import GraspScene, PlacedObject
 from devrobot.sim.hands.builder import hand_model
 from devrobot.sim.objects import ObjectSpec, object_spec, spawn
 
@@ -152,23 +152,9 @@ class HapticScene(GraspScene):
             return
         super()._match_object(state)
 
-    def is_healthy(self) -> str:
-        """'' when the physics is sane: every hand joint finite and slower than 200 rad/s
-        (m/s for the lift), the object finite and slower than 20 m/s."""
-        c = self.backend.client
-        states = c.getJointStates(self.hand.body, self._all_joints)
-        q = np.array([s[0] for s in states])
-        dq = np.array([s[1] for s in states])
-        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
-            return "non-finite joint state"
-        if np.abs(dq).max(initial=0.0) > 200.0:
-            return "joint faster than 200 rad/s"
-        pose = self.object_pose()
-        if pose is not None:
-            v, _ = c.getBaseVelocity(self.object.body)
-            if not np.isfinite(pose[0]).all() or np.linalg.norm(v) > MAX_LINK_SPEED:
-                return "object state exploded"
-        return ""
+    def _health_joints(self) -> list[int]:
+        """Every joint: the Lucs hand has only position servos (the lift's speed is in m/s)."""
+        return self._all_joints
 
     def joint_positions(self) -> np.ndarray:
         """The hand's 8 joints now in servo order: lift (m), wrist and fingers (deg)."""
