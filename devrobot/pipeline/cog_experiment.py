@@ -28,17 +28,17 @@ from __future__ import annotations
 import json
 import platform
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from devrobot import __version__
-from devrobot.config import CogHandConfig, from_dict, to_dict
+from devrobot.config import CogHandConfig
 from devrobot.io.atomic import atomic_write_json
 from devrobot.models.persist import save_model
 from devrobot.pipeline import cog_learning as cl
-from devrobot.pipeline.experiment import Progress, print_progress
+from devrobot.pipeline.experiment import Progress, claim_experiment_dir, print_progress
 from devrobot.scale.mapping import map_calls
 
 RESULT_KEYS = (
@@ -282,15 +282,7 @@ def run_cog_experiment(config: CogHandConfig, out, *, figures: bool = True,
                        backend: Backend | None = None) -> dict:  # fmt: skip
     """Every stage (resuming), results.json and the report; returns the results."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    saved = out / "config.json"
-    record_ = json.loads(json.dumps({"config": to_dict(config), "devrobot_version": __version__}))
-    if saved.exists():
-        old = from_dict(CogHandConfig, json.loads(saved.read_text())["config"], str(saved))
-        if replace(old, workers=config.workers) != config:
-            raise ValueError(f"{saved}: this directory holds another experiment; use another --out")
-    else:
-        atomic_write_json(saved, record_)
+    record_ = claim_experiment_dir(out, config)
     backend = backend or Backend.simulation()
     started = time.perf_counter()
     models = out / "models"

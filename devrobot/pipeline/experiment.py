@@ -214,6 +214,22 @@ def _run_seed_tasks(tasks, executor, out: Path, progress, name: str, close: bool
     return run
 
 
+def claim_experiment_dir(out: Path, config) -> dict:
+    """Make `out` this experiment's folder: write `config.json` (the config and the devrobot
+    version) or check that the one there holds the same config (the worker count aside: a
+    resumed run may use other workers); ValueError otherwise. Returns the JSON record."""
+    out.mkdir(parents=True, exist_ok=True)
+    saved = out / "config.json"
+    record = json.loads(json.dumps({"config": to_dict(config), "devrobot_version": __version__}))
+    if saved.exists():
+        old = from_dict(type(config), json.loads(saved.read_text())["config"], str(saved))
+        if replace(old, workers=config.workers) != config:
+            raise ValueError(f"{saved}: this directory holds another experiment; use another --out")
+    else:
+        atomic_write_json(saved, record)
+    return record
+
+
 def aggregate(per_seed: dict[int, dict]) -> dict[str, dict]:
     """key -> {"mean", "std" (population, ddof 0), "values"} over the seeds having the key."""
     keys = sorted({key for metrics in per_seed.values() for key in metrics})

@@ -27,17 +27,16 @@ from __future__ import annotations
 import json
 import platform
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from devrobot import __version__
-from devrobot.config import GraspExperimentConfig, Morphology, from_dict, to_dict
+from devrobot.config import GraspExperimentConfig, Morphology
 from devrobot.control.evolution import evolve
 from devrobot.control.genome import default_spec, spec_to_dict
 from devrobot.io.atomic import atomic_write_json
-from devrobot.pipeline.experiment import Progress, aggregate, print_progress
+from devrobot.pipeline.experiment import Progress, aggregate, claim_experiment_dir, print_progress
 from devrobot.pipeline.grasp import Trial, map_trials
 
 FIRING_KEYS = (
@@ -162,15 +161,7 @@ def run_grasp_experiment(
 ) -> dict:
     """Every stage (resuming), then results.json and the report; returns the results."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    saved = out / "config.json"
-    record = json.loads(json.dumps({"config": to_dict(config), "devrobot_version": __version__}))
-    if saved.exists():
-        old = from_dict(GraspExperimentConfig, json.loads(saved.read_text())["config"], str(saved))
-        if replace(old, workers=config.workers) != config:
-            raise ValueError(f"{saved}: this directory holds another experiment; use another --out")
-    else:
-        atomic_write_json(saved, record)
+    record = claim_experiment_dir(out, config)
     started = time.perf_counter()
     w = config.workers
     s = config.schedule

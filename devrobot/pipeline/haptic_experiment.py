@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from devrobot import __version__
-from devrobot.config import HapticExperimentConfig, TMPSOMChainSettings, from_dict, to_dict
+from devrobot.config import HapticExperimentConfig, TMPSOMChainSettings
 from devrobot.io.atomic import atomic_write_json, atomic_write_text
 from devrobot.models.haptic_chain import (
     Explorations,
@@ -55,7 +55,12 @@ from devrobot.models.haptic_chain import (
     separation_score,
 )
 from devrobot.models.tmpsom import normalize
-from devrobot.pipeline.experiment import aggregate, pin_threads, print_progress
+from devrobot.pipeline.experiment import (
+    aggregate,
+    claim_experiment_dir,
+    pin_threads,
+    print_progress,
+)
 from devrobot.scale.mapping import map_calls
 
 __all__ = [
@@ -329,16 +334,7 @@ def run_haptic_experiment(
     """Record (or reuse `datasets` = (train, heldout) dataset directories), train every
     variant x seed and the sweep, aggregate into results.json, write the report."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    saved = out / "config.json"
-    record = json.loads(json.dumps({"config": to_dict(config), "devrobot_version": __version__}))
-    if saved.exists():
-        old = from_dict(HapticExperimentConfig, json.loads(saved.read_text())["config"],
-                        str(saved))  # fmt: skip
-        if replace(old, workers=config.workers) != config:
-            raise ValueError(f"{saved}: this directory holds another experiment; use another --out")
-    else:
-        atomic_write_json(saved, record)
+    record = claim_experiment_dir(out, config)
     started = time.perf_counter()
     progress(f"experiment {config.name}: {len(config.objects)} objects x {config.explorations} "
              f"explorations (+{config.heldout_explorations} held out), variants "
