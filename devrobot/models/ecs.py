@@ -54,7 +54,7 @@ from threadpoolctl import threadpool_limits
 from devrobot.data.ecs_features import ECS_CLASSES, N_SECTIONS
 from devrobot.io.atomic import atomic_write_bytes
 from devrobot.models.persist import ModelFileError, check_header, save_keras_atomic
-from devrobot.models.touch_filter import _keras, _quiet_tensorflow, sidecar_path
+from devrobot.models.touch_filter import _keras, _quiet_tensorflow, load_keras_model, sidecar_path
 from devrobot.progress import Progress, current
 
 __all__ = [
@@ -332,14 +332,7 @@ class ECSCNN(ClassifierMixin, BaseEstimator):
             raise ModelFileError(f"{side}: invalid ECS CNN sidecar: {exc}") from exc
         if mean.shape != (N_SECTIONS, width) or scale.shape != mean.shape:
             raise ModelFileError(f"{side}: standardization is not 15x{width}")
-        keras = _keras()
-        try:
-            with _quiet_tensorflow():
-                model = keras.saving.load_model(path, compile=True, safe_mode=True)
-        except Exception as exc:  # Keras raises many types for damaged archives
-            raise ModelFileError(
-                f"{path}: cannot read ECS CNN ({type(exc).__name__}: {exc})"
-            ) from None
+        model = load_keras_model(path, "ECS CNN")
         shape = tuple(model.inputs[0].shape)[1:]
         if shape != (N_SECTIONS, width, 1):
             raise ModelFileError(

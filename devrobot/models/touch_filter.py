@@ -155,6 +155,17 @@ def _forward_stderr(read_end: int, out: int) -> None:
             pass
 
 
+def load_keras_model(path: Path, what: str):
+    """A `.keras` file loaded in Keras' safe mode (no code runs); ModelFileError naming the
+    file and `what` it should hold when the archive is damaged."""
+    keras = _keras()
+    try:
+        with _quiet_tensorflow():
+            return keras.saving.load_model(path, compile=True, safe_mode=True)
+    except Exception as exc:  # Keras raises many types for damaged archives
+        raise ModelFileError(f"{path}: cannot read {what} ({type(exc).__name__}: {exc})") from None
+
+
 def sidecar_path(path: str | os.PathLike[str]) -> Path:
     """The JSON sidecar beside a ``.keras`` file: ``filter.keras`` -> ``filter.keras.json``."""
     path = Path(path)
@@ -406,14 +417,7 @@ class TouchFilter(ClassifierMixin, BaseEstimator):
             raise ModelFileError(f"{side}: invalid touch filter sidecar: {exc}") from exc
         if classes.shape != (2,):
             raise ModelFileError(f"{side}: expected 2 classes, found {header['classes']!r}")
-        keras = _keras()
-        try:
-            with _quiet_tensorflow():
-                model = keras.saving.load_model(path, compile=True, safe_mode=True)
-        except Exception as exc:  # Keras raises many types for damaged archives
-            raise ModelFileError(
-                f"{path}: cannot read touch filter model ({type(exc).__name__}: {exc})"
-            ) from None
+        model = load_keras_model(path, "touch filter model")
         widths = [layer.units for layer in model.layers if hasattr(layer, "units")]
         input_shape = tuple(model.inputs[0].shape) if model.inputs else ()
         if widths != [*hidden, 1] or input_shape[-1:] != (n_features,):
