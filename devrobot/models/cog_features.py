@@ -7,7 +7,9 @@ Hardness (seed 002 §4.2.1, Figs. 4-5..4-7). One curl of one finger gives two nu
   constant rate C1; once the object is firmly held dp/dt = 0. In between, the object yields and
   dp/dt falls from C1 towards 0 (-C2 (t - t1) + C3): the longer this lasts, the softer the
   object. Only the closing part of the curl counts (up to the first sample at the curl's
-  largest reading; the hold and the straightening come after it).
+  largest reading; the hold and the straightening come after it), and only after the first FSR
+  contact, from the last sample at the constant rate on: a dip that recovers (the contact's
+  spring preload, the PID's start-up) is not the object yielding.
 * the maximum force: the largest reading of the finger's FSRs over the curl as a 7-bit number
   (the 8-bit reading shifted right once, "to eliminate small noise").
 
@@ -64,11 +66,15 @@ def curl_features(
 
     `pot`: (T,) potentiometer readings of the finger's motor, one per 0.14 s sample, 0..255,
     increasing as the finger closes. `force`: (T,) or (T, k) 8-bit readings of the finger's FSRs.
-    dp/dt is the difference of consecutive readings (counts per sample). The free-motion rate C1
-    is the fastest rate the closing phase holds over 3 samples (the median of 3); a
-    difference is "constant" when within `rate_tolerance` x C1 of C1 and "zero" when at most
-    `zero_tolerance` x C1 (at least 1 count); Δt counts the closing-phase differences that are
-    neither, from the first such one on (the object yields) to the last.
+    dp/dt is the difference of consecutive readings (counts per sample), over the closing part
+    of the curl (up to its largest reading). Only the part after the first FSR contact counts.
+    C1 is the fastest rate the finger holds after the contact over 3 samples (the median of 3);
+    a difference is "constant" when within `rate_tolerance` x C1 of C1 and "zero" when at most
+    `zero_tolerance` x C1 (at least 1 count). t1 is the last constant sample after the contact
+    and Δt counts the non-zero, non-constant samples from t1 on until the finger stops (the
+    object yields, -C2 (t - t1) + C3). A dip that recovers to C1 -- the motor loop lagging as
+    the distal joint's spring preload loads it right after the proximal phalanx touches, or the
+    PID's start-up -- lies before t1 and does not count; no contact gives Δt = 0.
     """
     pot = np.asarray(pot, dtype=float)
     force = np.asarray(force, dtype=float)
@@ -78,27 +84,28 @@ def curl_features(
         raise ValueError(f"force has {force.shape[0]} samples, pot {len(pot)}")
     max_force = int(seven_bit(force).max()) if force.size else 0
     closing = np.diff(pot[: int(np.argmax(pot)) + 1])
-    positive = closing[closing > 0]
-    if len(positive) == 0:
+    felt = force.reshape(len(pot), -1).max(axis=1) > 0 if force.size else np.zeros(len(pot), bool)
+    touched = np.flatnonzero(felt[: len(closing)])
+    if len(touched) == 0:
         return 0, max_force
-    if len(closing) >= 3:  # C1 of eq. 4.6: the fastest rate held over 3 samples (not the
-        # PID's start-up, which accelerates towards it)
-        rate = float(np.max(np.median(np.lib.stride_tricks.sliding_window_view(closing, 3), 1)))
+    after = closing[int(touched[0]) :]  # dp/dt from the first contact's sample on
+    if len(after) >= 3:  # C1 of eq. 4.6: the fastest rate held over 3 samples
+        rate = float(np.max(np.median(np.lib.stride_tricks.sliding_window_view(after, 3), 1)))
     else:
-        rate = float(np.max(closing))
+        rate = float(np.max(after))
     if rate <= 0:
         return 0, max_force
-    constant = np.abs(closing - rate) <= rate_tolerance * rate
-    zero = np.abs(closing) <= max(1.0, zero_tolerance * rate)
-    yielding = np.flatnonzero(~constant & ~zero)
-    first_move = np.flatnonzero(constant)
-    if len(yielding) == 0:
-        return 0, max_force
-    if len(first_move):  # before the finger has moved freely nothing yields
-        yielding = yielding[yielding > first_move[0]]
-    if len(yielding) == 0:
-        return 0, max_force
-    return int(yielding[-1] - yielding[0] + 1), max_force
+    constant = np.abs(after - rate) <= rate_tolerance * rate
+    zero = np.abs(after) <= max(1.0, zero_tolerance * rate)
+    # "the object and the finger are in contact, but the object's compliancy is letting the
+    # finger continue to move" (seed 002 §4.2.1): from the last constant-rate sample to the stop
+    start = int(np.flatnonzero(constant)[-1]) + 1 if constant.any() else 0
+    count = 0
+    for k in range(start, len(after)):
+        if zero[k]:
+            break
+        count += 1
+    return count, max_force
 
 
 def slip_inputs(sensors8, step: int = SLIP_STEP) -> np.ndarray:
