@@ -4,12 +4,10 @@ Hardness (seed 002 §4.2.1, Figs. 4-5..4-7). One curl of one finger gives two nu
 
 * ``Δt``: the duration of the non-constant phase of dp/dt (eq. 4.6), in units of one sensor
   sample (0.14 s). While the finger moves freely the potentiometer reading p(t) rises at a
-  constant rate C1; once the object is firmly held dp/dt = 0. In between, the object yields and
-  dp/dt falls from C1 towards 0 (-C2 (t - t1) + C3): the longer this lasts, the softer the
-  object. Only the closing part of the curl counts (up to the first sample at the curl's
-  largest reading; the hold and the straightening come after it), and only after the first FSR
-  contact, from the last sample at the constant rate on: a dip that recovers (the contact's
-  spring preload, the PID's start-up) is not the object yielding.
+  constant rate C1; once the object is firmly held dp/dt = 0. In between, the finger touches
+  the object and its compliance lets the finger go on moving: the longer this lasts, the softer
+  the object. Δt counts the samples from the first FSR contact until dp/dt reaches 0, over the
+  closing part of the curl only (up to the first sample at its largest reading).
 * the maximum force: the largest reading of the finger's FSRs over the curl as a 7-bit number
   (the 8-bit reading shifted right once, "to eliminate small noise").
 
@@ -59,22 +57,19 @@ def quantize(reading7) -> np.ndarray:
     )
 
 
-def curl_features(
-    pot, force, *, rate_tolerance: float = 0.25, zero_tolerance: float = 0.1
-) -> tuple[int, int]:
+def curl_features(pot, force, *, zero_tolerance: float = 0.1) -> tuple[int, int]:
     """(Δt in samples of 0.14 s, maximum force 7-bit) of one curl (seed §4.2.1, eq. 4.6).
 
     `pot`: (T,) potentiometer readings of the finger's motor, one per 0.14 s sample, 0..255,
     increasing as the finger closes. `force`: (T,) or (T, k) 8-bit readings of the finger's FSRs.
     dp/dt is the difference of consecutive readings (counts per sample), over the closing part
-    of the curl (up to its largest reading). Only the part after the first FSR contact counts.
-    C1 is the fastest rate the finger holds after the contact over 3 samples (the median of 3);
-    a difference is "constant" when within `rate_tolerance` x C1 of C1 and "zero" when at most
-    `zero_tolerance` x C1 (at least 1 count). t1 is the last constant sample after the contact
-    and Δt counts the non-zero, non-constant samples from t1 on until the finger stops (the
-    object yields, -C2 (t - t1) + C3). A dip that recovers to C1 -- the motor loop lagging as
-    the distal joint's spring preload loads it right after the proximal phalanx touches, or the
-    PID's start-up -- lies before t1 and does not count; no contact gives Δt = 0.
+    of the curl (up to its largest reading). C1 is the fastest rate the closing holds over 3
+    samples (the median of 3); a difference is "zero" when at most `zero_tolerance` x C1 (at
+    least 1 count). Δt counts the samples from the first FSR contact on while the finger still
+    moves (dp/dt not zero), up to the first zero one: the finger stops when the object is firmly
+    held. It is a count, not a span between "non-constant" samples, so the dip in dp/dt right
+    after the proximal phalanx touches (the distal joint's spring preload lags the motor loop)
+    and the PID's start-up (before any contact) do not change it; no contact gives Δt = 0.
     """
     pot = np.asarray(pot, dtype=float)
     force = np.asarray(force, dtype=float)
@@ -84,28 +79,20 @@ def curl_features(
         raise ValueError(f"force has {force.shape[0]} samples, pot {len(pot)}")
     max_force = int(seven_bit(force).max()) if force.size else 0
     closing = np.diff(pot[: int(np.argmax(pot)) + 1])
+    if len(closing) == 0:
+        return 0, max_force
+    if len(closing) >= 3:  # C1 of eq. 4.6: the fastest rate held over 3 samples
+        rate = float(np.max(np.median(np.lib.stride_tricks.sliding_window_view(closing, 3), 1)))
+    else:
+        rate = float(np.max(closing))
     felt = force.reshape(len(pot), -1).max(axis=1) > 0 if force.size else np.zeros(len(pot), bool)
     touched = np.flatnonzero(felt[: len(closing)])
-    if len(touched) == 0:
+    if rate <= 0 or len(touched) == 0:
         return 0, max_force
-    after = closing[int(touched[0]) :]  # dp/dt from the first contact's sample on
-    if len(after) >= 3:  # C1 of eq. 4.6: the fastest rate held over 3 samples
-        rate = float(np.max(np.median(np.lib.stride_tricks.sliding_window_view(after, 3), 1)))
-    else:
-        rate = float(np.max(after))
-    if rate <= 0:
-        return 0, max_force
-    constant = np.abs(after - rate) <= rate_tolerance * rate
-    zero = np.abs(after) <= max(1.0, zero_tolerance * rate)
     # "the object and the finger are in contact, but the object's compliancy is letting the
-    # finger continue to move" (seed 002 §4.2.1): from the last constant-rate sample to the stop
-    start = int(np.flatnonzero(constant)[-1]) + 1 if constant.any() else 0
-    count = 0
-    for k in range(start, len(after)):
-        if zero[k]:
-            break
-        count += 1
-    return count, max_force
+    # finger continue to move" (seed 002 §4.2.1): the moving samples after the first contact
+    moving = closing[int(touched[0]) :] > max(1.0, zero_tolerance * rate)
+    return (int(np.argmin(moving)) if not moving.all() else len(moving)), max_force
 
 
 def slip_inputs(sensors8, step: int = SLIP_STEP) -> np.ndarray:

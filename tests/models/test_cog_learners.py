@@ -46,36 +46,42 @@ def _touch(pot, at: int) -> np.ndarray:
     return force
 
 
-def test_delta_t_counts_the_non_constant_samples_of_dp_dt():
-    pot = _curl(6, [7, 5, 3, 2], 6)  # four samples of yielding (4 x 0.14 s)
+def test_delta_t_counts_the_moving_samples_after_the_contact():
+    pot = _curl(6, [7, 5, 3, 2], 6)  # 6 free samples, 4 yielding, then held
     force = np.zeros((len(pot), 2))
-    force[3:, 1] = 201  # 8-bit -> 7-bit 100; contact 3 samples before the yielding
-    assert curl_features(pot, force) == (4, 100)
-    hard = _curl(6, [], 8)  # stops at once: no yielding phase
-    assert curl_features(hard, _touch(hard, 3))[0] == 0
+    force[4:, 1] = 201  # 8-bit -> 7-bit 100; contact at sample 4
+    assert curl_features(pot, force) == (6, 100)  # dp[4], dp[5] free + 4 yielding
+    hard = _curl(6, [], 8)  # stops at once at contact: no yielding phase
+    assert curl_features(hard, _touch(hard, 6))[0] == 0
     soft = _curl(4, [8, 7, 6, 5, 4, 3, 2, 2], 4)
-    assert curl_features(soft, _touch(soft, 1))[0] == 7  # 8 is within 25 % of 10
+    assert curl_features(soft, _touch(soft, 4))[0] == 8
     # no FSR contact: nothing yields (the object never pushed back)
     assert curl_features(soft, np.zeros((len(soft), 2)))[0] == 0
 
 
 def test_delta_t_ignores_the_start_up_and_the_contact_dip():
-    """The PID's start-up (accelerating to C1) and the dip right after the proximal phalanx
-    touches (the distal spring preload lags the motor loop; dp/dt recovers to C1) are not the
-    object yielding: only the fall from the last constant-rate sample to the stop counts."""
+    """The PID's start-up (accelerating to C1, before the contact) and the dip right after the
+    proximal phalanx touches (the distal spring preload lags the motor loop; dp/dt recovers)
+    leave Δt as it is: only how long the finger goes on moving after the contact counts. (The
+    span between the first and the last non-constant sample flipped with the dip.)"""
     start = [2, 3, 4, 7, 9, 11, 12, 12]  # start-up, then free curl at 12 counts/sample
-    dip = [8, 7]  # contact at sample 8: the motor loop lags ...
-    distal = [9, 10, 10, 10, 10, 10]  # ... and recovers: the distal joint curls at C1 = 10
-    hard = np.concatenate([[0], np.cumsum(start + dip + distal + [0] * 6 + [-10] * 5)])
-    assert curl_features(hard, _touch(hard, 8))[0] == 0
-    soft = np.concatenate([[0], np.cumsum(start + dip + distal + [7, 5, 3] + [0] * 6)])
-    assert curl_features(soft, _touch(soft, 8))[0] == 3  # 7, 5, 3: the object yields
+    distal = [9, 10, 10, 10, 10, 10]  # after the contact at sample 8: the distal joint curls
+
+    def curl(after: list[int]) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(start + after + [0] * 6 + [-10] * 5)])
+
+    plain = curl([10, 10] + distal)
+    for dip in ([8, 7], [5, 3], [10, 7]):
+        hard = curl(dip + distal)
+        assert curl_features(hard, _touch(hard, 8))[0] == curl_features(plain, _touch(plain, 8))[0]
+    assert curl_features(plain, _touch(plain, 8))[0] == 8
+    soft = curl([8, 7] + distal + [7, 5, 3])  # the object yields 3 samples more
+    assert curl_features(soft, _touch(soft, 8))[0] == 11
     # a partial last sample (the finger stops within a 0.14 s sample) is one sample at most
-    stop = np.concatenate([[0], np.cumsum(start + dip + distal + [4] + [0] * 6)])
-    assert curl_features(stop, _touch(stop, 8))[0] == 1
-    # the same soft curl with a deeper contact dip: still 3
-    deep = np.concatenate([[0], np.cumsum(start + [5, 3, 6] + distal + [7, 5, 3] + [0] * 6)])
-    assert curl_features(deep, _touch(deep, 8))[0] == 3
+    stop = curl([8, 7] + distal + [4])
+    assert curl_features(stop, _touch(stop, 8))[0] == 9
+    no_startup = np.concatenate([[0], np.cumsum([12] * 8 + [8, 7] + distal + [0] * 6)])
+    assert curl_features(no_startup, _touch(no_startup, 8))[0] == 8
 
 
 def test_slip_inputs_pair_readings_0_28_s_apart():
