@@ -357,26 +357,11 @@ def run_trial(kind: str, object: str, seed: int, *, finger: str = "middle",
 
 
 def curl_features(trace: CogTrace, finger: str = "middle") -> tuple[int, int]:
-    """The two numbers of a hardness curl (section 4.2.1): the duration of the non-constant
-    dp/dt phase in units of 0.14 s and the largest FSR reading of the finger as a 7-bit number
-    (8-bit >> 1). Phase: from the first sample the finger's FSRs feel the object until the
-    finger stops (dp <= 0), the samples whose dp differs from the free-curl rate (median dp of
-    the 4 samples before the contact) by more than 1.5 counts; (0, force) without contact."""
-    pot = trace.columns[f"pot:{finger}"].astype(float)
-    fsr = np.max([trace.columns[c] for c in trace.columns
-                  if c.startswith(f"fsr:{finger}_")], axis=0)  # fmt: skip
-    force = int(fsr.max()) >> 1
-    fold = trace.time <= FOLD_S + HOLD_FOLD_S + 1e-9
-    touched = np.flatnonzero((fsr > 0) & fold)
-    if len(touched) == 0:
-        return 0, force
-    dp = np.diff(pot)
-    first = int(touched[0])
-    free = float(np.median(dp[max(0, first - 4) : first])) if first > 0 else float(dp[0])
-    count = 0
-    for k in range(first, int(fold.sum()) - 1):
-        if dp[k] <= 0:
-            break
-        if abs(dp[k] - free) > 1.5:
-            count += 1
-    return count, force
+    """The two numbers of a hardness curl (section 4.2.1) from an in-memory trace: Δt in units
+    of 0.14 s and the finger's largest FSR reading as 7 bits, by the learners' own rule
+    (`devrobot.models.cog_features.curl_features`)."""
+    from devrobot.models.cog_features import curl_features as features
+
+    fsr = np.stack([trace.columns[c] for c in trace.columns
+                    if c.startswith(f"fsr:{finger}_")], axis=1)  # fmt: skip
+    return features(trace.columns[f"pot:{finger}"], fsr)
