@@ -17,7 +17,10 @@ pytestmark = pytest.mark.physics
 @pytest.fixture(scope="module")
 def result():
     before = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    out = run_sim_bench(sim_seconds=2.0, samples=50, skin_reads=50)
+    # the quick sizes (one run, short CLI babbles) shrunk further: a smoke test, not a measurement
+    out = run_sim_bench(
+        quick=True, sim_seconds=2.0, samples=50, skin_reads=50, cli_samples=(200, 600)
+    )
     if before is not None:
         assert os.sched_getaffinity(0) == before, "run_sim_bench must restore the CPU affinity"
     return out
