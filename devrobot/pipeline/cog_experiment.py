@@ -26,19 +26,22 @@ slip.npz, object_classes.json, rpn.json), stages/*.json, results.json, report.md
 from __future__ import annotations
 
 import json
-import platform
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from devrobot import __version__
 from devrobot.config import CogHandConfig
 from devrobot.io.atomic import atomic_write_json
 from devrobot.models.persist import save_model
 from devrobot.pipeline import cog_learning as cl
-from devrobot.pipeline.experiment import Progress, claim_experiment_dir, print_progress
+from devrobot.pipeline.experiment import (
+    Progress,
+    claim_experiment_dir,
+    print_progress,
+    software_versions,
+)
 from devrobot.scale.mapping import map_calls
 
 RESULT_KEYS = (
@@ -327,12 +330,7 @@ def run_cog_experiment(config: CogHandConfig, out, *, figures: bool = True,
             "slip": {"unit": "trial", **slip["trials"]},
             "grasp": "learning and test grasps on disjoint seeds",
         },  # fmt: skip
-        "software": {
-            "devrobot": __version__,
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "machine": platform.machine(),
-        },  # fmt: skip
+        "software": software_versions(),
         "wall_s": time.perf_counter() - started,
     }
     atomic_write_json(out / "results.json", results)

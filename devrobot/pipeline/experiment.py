@@ -214,6 +214,12 @@ def _run_seed_tasks(tasks, executor, out: Path, progress, name: str, close: bool
     return run
 
 
+def software_versions() -> dict[str, str]:
+    """The `software` record of an experiment's results.json."""
+    return {"devrobot": __version__, "python": platform.python_version(),
+            "numpy": np.__version__, "machine": platform.machine()}  # fmt: skip
+
+
 def claim_experiment_dir(out: Path, config) -> dict:
     """Make `out` this experiment's folder: write `config.json` (the config and the devrobot
     version) or check that the one there holds the same config (the worker count aside: a
@@ -336,12 +342,7 @@ def run_experiment(
         "metrics": metrics,
         "targets": check_targets(metrics),
         "thesis": THESIS,
-        "software": {
-            "devrobot": __version__,
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "machine": platform.machine(),
-        },
+        "software": software_versions(),
         # the seeds' own wall times (also those computed by an earlier, resumed invocation)
         "seconds_seeds": float(sum(m.get("seconds.seed", 0.0) for m in per_seed.values())),
         "wall_s": time.perf_counter() - started,  # this invocation, before the report

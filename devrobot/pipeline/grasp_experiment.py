@@ -25,18 +25,22 @@ the stage's objects. Layout::
 from __future__ import annotations
 
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
-from devrobot import __version__
 from devrobot.config import GraspExperimentConfig, Morphology
 from devrobot.control.evolution import evolve
 from devrobot.control.genome import default_spec, spec_to_dict
 from devrobot.io.atomic import atomic_write_json
-from devrobot.pipeline.experiment import Progress, aggregate, claim_experiment_dir, print_progress
+from devrobot.pipeline.experiment import (
+    Progress,
+    aggregate,
+    claim_experiment_dir,
+    print_progress,
+    software_versions,
+)
 from devrobot.pipeline.grasp import Trial, map_trials
 
 FIRING_KEYS = (
@@ -257,12 +261,7 @@ def run_grasp_experiment(
             },
         },
         "targets": _targets(metrics),
-        "software": {
-            "devrobot": __version__,
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "machine": platform.machine(),
-        },  # fmt: skip
+        "software": software_versions(),
         "wall_s": time.perf_counter() - started,
     }
     atomic_write_json(out / "results.json", results)

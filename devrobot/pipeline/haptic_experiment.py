@@ -34,7 +34,6 @@ reused (the recording itself resumes per `explore`).
 from __future__ import annotations
 
 import json
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -42,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 
-from devrobot import __version__
 from devrobot.config import HapticExperimentConfig, TMPSOMChainSettings
 from devrobot.io.atomic import atomic_write_json, atomic_write_text
 from devrobot.models.haptic_chain import (
@@ -60,6 +58,7 @@ from devrobot.pipeline.experiment import (
     claim_experiment_dir,
     pin_threads,
     print_progress,
+    software_versions,
 )
 from devrobot.scale.mapping import map_calls
 
@@ -390,12 +389,7 @@ def run_haptic_experiment(
             "heldout": f"heldout_seed {config.heldout_seed} (other poses, never trained)",
             "paper_protocol": "tested on its 30 training explorations",
         },  # fmt: skip
-        "software": {
-            "devrobot": __version__,
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "machine": platform.machine(),
-        },  # fmt: skip
+        "software": software_versions(),
         "record_s": record_s,
         "models_s": models_s,
         "wall_s": time.perf_counter() - started,
