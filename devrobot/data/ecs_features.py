@@ -61,6 +61,7 @@ __all__ = [
     "SWF_SLICE",
     "TAXEL_PITCH_MM",
     "ECSFeatures",
+    "LiveFeatures",
     "algorithm1",
     "as_sections",
     "class_indices",
@@ -274,3 +275,103 @@ def recording_features(
     filtered, contact, baseline = algorithm1(raw, samples=samples, t1=t1, t2=t2, window=window)
     frames = sectionwise_features(filtered) if swf else filtered
     return ECSFeatures(frames=frames, contact=contact, baseline=baseline, first_frame=samples)
+
+
+class LiveFeatures:
+    """Algorithm 1 + SWF one frame at a time (the live loops: the closed-loop grasp of eq. 6,
+    handover, ball hit), equal to ``recording_features`` on the same frames (tested).
+
+    ``feed(raw)`` takes one raw (285,) or (15, 19) frame: during the first `samples` frames
+    it collects the initialization window and returns None; from then on it returns the
+    frame's (15, 33) features (15 x 19 without `swf`) and keeps ``filtered`` (15, 19: the
+    filtered signals, SA-II gated, counts), ``contact`` (15,) and ``baseline`` X̄ (15, 19).
+    ``reset()`` starts a new initialization (the handover's pre-ECS phase re-baselines on the
+    held object). ``state()`` / ``load_state`` round-trip through JSON.
+
+    The arithmetic is the batch code's, operation for operation: the moving average is the
+    difference of running sums (``filter_signals``' cumsum), the SWF come from
+    ``sectionwise_features`` on this frame and the previous one.
+    """
+
+    def __init__(
+        self,
+        *,
+        swf: bool = True,
+        samples: int = BASELINE_SAMPLES,
+        t1: float = DEFAULT_T1,
+        t2: float = DEFAULT_T2,
+        window: int = MOVING_AVERAGE,
+    ) -> None:
+        if samples < 3 or window < 1:
+            raise ValueError(f"samples must be >= 3 and window >= 1, got {samples}, {window}")
+        self.swf, self.samples, self.t1, self.t2, self.window = swf, samples, t1, t2, window
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: the next `samples` frames initialize the baseline anew."""
+        self._init: list[np.ndarray] = []
+        self.baseline: np.ndarray | None = None
+        self._sum = np.zeros((N_SECTIONS, N_RAW))
+        self._sums: list[np.ndarray] = []  # the last `window` running sums, oldest first
+        self._previous: np.ndarray | None = None  # the last frame's filtered signals
+        self.filtered: np.ndarray | None = None
+        self.contact: np.ndarray | None = None
+        self.frames = 0  # main-loop frames fed since the baseline
+
+    @property
+    def ready(self) -> bool:
+        """True once the baseline is in (feed returns features)."""
+        return self.baseline is not None
+
+    def feed(self, raw) -> np.ndarray | None:
+        frame = as_sections(np.asarray(raw).reshape(1, -1), "live")[0]
+        if self.baseline is None:
+            self._init.append(frame)
+            if len(self._init) == self.samples:
+                self.baseline = initial_baseline(np.stack(self._init), self.samples)
+                self._init = []
+            return None
+        # Algorithm 1: ĝ = g_raw - X̄, then g̃ = Σ g⁶ / 6 as running-sum differences
+        self._sum = self._sum + (frame - self.baseline)
+        self._sums.append(self._sum)
+        filtered = self._sum.copy()
+        if len(self._sums) > self.window:
+            filtered -= self._sums.pop(0)
+        filtered /= self.window
+        fa_sum = filtered[None, :, :N_TAXELS].sum(axis=-1)[0]  # eq. 1
+        sa_norm = np.sqrt((filtered[None, :, N_TAXELS:] ** 2).sum(axis=-1))[0]  # eq. 2
+        contact = (np.abs(fa_sum) >= self.t1) | (sa_norm >= self.t2)
+        filtered[:, N_TAXELS:] *= contact[:, None]
+        self.filtered, self.contact = filtered, contact
+        self.frames += 1
+        if not self.swf:
+            self._previous = filtered
+            return filtered.copy()
+        pair = filtered[None] if self._previous is None else np.stack([self._previous, filtered])
+        self._previous = filtered
+        return sectionwise_features(pair)[-1]
+
+    # -- checkpoints ----------------------------------------------------------------------------
+    def state(self) -> dict:
+        def rows(a):
+            return None if a is None else a.tolist()
+
+        return {
+            "init": [f.tolist() for f in self._init], "baseline": rows(self.baseline),
+            "sum": self._sum.tolist(), "sums": [s.tolist() for s in self._sums],
+            "previous": rows(self._previous), "filtered": rows(self.filtered),
+            "contact": rows(self.contact), "frames": self.frames,
+        }  # fmt: skip
+
+    def load_state(self, state: dict) -> None:
+        def array(v, dtype=np.float64):
+            return None if v is None else np.asarray(v, dtype=dtype)
+
+        self._init = [np.asarray(f, dtype=np.float64) for f in state["init"]]
+        self.baseline = array(state["baseline"])
+        self._sum = np.asarray(state["sum"], dtype=np.float64)
+        self._sums = [np.asarray(s, dtype=np.float64) for s in state["sums"]]
+        self._previous = array(state["previous"])
+        self.filtered = array(state["filtered"])
+        self.contact = array(state["contact"], bool)
+        self.frames = int(state["frames"])

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from devrobot.sim.body_model import to_urdf
 from devrobot.sim.hands.cog import build_cog
+from devrobot.sim.hands.gtac import build_gtac
 from devrobot.sim.hands.lucs import build_lucs
 from devrobot.sim.hands.model import HandModel
 from devrobot.sim.hands.tendon13 import build_tendon13
@@ -18,6 +19,7 @@ from devrobot.sim.hands.tendon13 import build_tendon13
 HANDS: dict[str, Callable[[], HandModel]] = {"tendon13": build_tendon13}
 HANDS["lucs"] = build_lucs  # the Lucs Haptic Hand II (seed 000; Hands, part 3)
 HANDS["cog"] = build_cog  # Hands, part 4: Cog's hand (seed 002)
+HANDS["gtac"] = build_gtac  # Hands, part 2: the GTac-like hand (seed 003)
 URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
 
 

@@ -1,0 +1,200 @@
+"""The 15 GTac units of the GTac-like hand, read from PyBullet's contacts (seed 003; SPEC 2.2, 2.4).
+
+One unit per finger section (`devrobot.sim.hands.gtac`, frame order k = 3 f + s), each a 4 x 4
+grid of piezoresistive taxels at 2.5 mm pitch (FA-I, normal force) around the centre of the
+section's palmar face and a Hall sensor under it (SA-II, 3-axis gross force: x, y shear, z
+normal), in the unit's frame (x along the phalanx towards the tip, y across, z out of the face).
+
+Per physics step, vectorized over the hand's contact points (numpy, one `getLinkStates` call):
+  - a point presses a unit when it lies on the unit's face (within its length and width plus
+    `FACE_MARGIN_M`, at most `FACE_DEPTH_M` from the face plane) on the unit's link; its force
+    on the unit F = N n + f1 d1 + f2 d2 (normal force and the two lateral friction forces of
+    the point, N, turned into the unit frame). The pressing force is -F_z (N, >= 0).
+  - FA-I: PyBullet gives a convex contact only 1-2 points, so every point's pressing force is
+    spread over the 16 taxels by the elastomer cover's footprint, a Gaussian of
+    `FOOTPRINT_SIGMA_M` around the point (weights normalized to 1: the force is conserved;
+    as `HandModel.pad_spread_m` does for pads); taxel counts = baseline + `FA_GAIN` x force.
+  - SA-II: the summed force of the unit's points (x, y shear from the friction forces, z the
+    pressing normal force) x `SA_GAIN` + baseline + a magnetic offset that follows the unit's
+    orientation: D_k (R_k^T e) counts, e the unit vector of a fixed stray field in the world
+    and D_k a random (3, 3) matrix of the unit scaled to spectral norm `DRIFT_COUNTS`, so
+    turning a unit shifts its SA-II by at most 2 x DRIFT_COUNTS = 20 counts (vector norm)
+    even without contact: the disturbance Algorithm 1's contact gate removes (< T2 = 25).
+  - counts: + Gaussian noise (`FA_NOISE`, `SA_NOISE` counts, from the scene's sensor
+    Generator), rounded to integers, FA-I clipped to 0..`FA_MAX` (12-bit ADC), SA-II to
+    +-`SA_MAX` (16-bit signed).
+
+Units and scales (raw counts, the paper's "digital form"): FA-I `FA_GAIN` = 200 counts/N of
+taxel force, so a section pressed with 1 N reads SR = 200 above its baseline; SA-II `SA_GAIN`
+= 100 counts/N. A firm grasp (0.5-2 N per section) puts SR in the hundreds: eq. 6's
+a dBz + (1 - a) SR = 0.3 x 100 F + 0.7 x 200 F = 170 F, so a finger with two sections at
+~1 N passes T_g = 100 (averaged over its 3 sections); ecs_features' T1 = 60 (0.3 N) and
+T2 = 25 (0.25 N) detect a touch well above the noise (after the 6-frame moving average: SR
+~1.2 counts sd, |dB| ~0.5); a tactile event (|d| > 20 counts per frame) is a change of 0.1 N
+of a section's force (FA) or 0.2 N (SA) within 1/150 s.
+
+Calibration (baselines, drift matrices) comes from its own seed (`GTacSkin(seed=...)`), the
+same for every scene built with it, so a session rebuilt from a checkpoint reads the same
+sensors; per-frame noise comes from the Generator passed to `read`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devrobot.sim.hands.gtac import section_frames
+from devrobot.sim.hands.hand import Hand, quaternion_matrices
+
+N_UNITS = 15
+GRID = 4
+TAXEL_PITCH_M = 0.0025
+N_TAXELS = GRID * GRID
+N_SIGNALS = N_TAXELS + 3  # 19 per unit
+RAW_PER_FRAME = N_UNITS * N_SIGNALS  # 285
+
+FA_GAIN = 200.0  # counts per N of taxel normal force
+SA_GAIN = 100.0  # counts per N of the unit's gross force (each axis)
+FA_NOISE = 1.5  # counts (1 sd) per taxel
+SA_NOISE = 1.0  # counts (1 sd) per axis
+FA_MAX = 4095  # 12-bit
+SA_MAX = 32767  # 16-bit signed
+FA_BASELINE = (60.0, 220.0)  # counts: each taxel's unloaded reading, uniform in this range
+SA_BASELINE_SD = 400.0  # counts: the Hall sensor's static field at rest (per axis)
+DRIFT_COUNTS = 10.0  # counts: spectral norm of a unit's stray-field coupling D_k
+STRAY_FIELD = np.array([0.35, -0.55, -0.76]) / np.linalg.norm([0.35, -0.55, -0.76])
+FOOTPRINT_SIGMA_M = 0.0025  # m: the elastomer cover's spread (one taxel pitch)
+FACE_MARGIN_M = 0.002  # m: a point this far beyond a face's edge still presses it
+FACE_DEPTH_M = 0.004  # m: points within this distance of the face plane press it
+
+
+def taxel_positions() -> np.ndarray:
+    """(16, 2) taxel centres (m) in the unit frame, row-major: row r (1..4) along y, column c
+    (1..4) along x (the ``ecs_features`` order: x_e uses columns, y_e rows)."""
+    offsets = (np.arange(GRID) - (GRID - 1) / 2) * TAXEL_PITCH_M
+    rows, cols = np.meshgrid(offsets, offsets, indexing="ij")
+    return np.stack([cols.ravel(), rows.ravel()], axis=1)
+
+
+@dataclass
+class SkinReading:
+    """One frame of the 15 units: raw counts (285,) int64 in the frame-contract order, and the
+    noiseless physical values behind them: taxel forces (15, 16) N, unit forces (15, 3) N
+    (x, y shear, z pressing) and the magnetic offsets (15, 3) counts."""
+
+    counts: np.ndarray
+    taxel_force: np.ndarray
+    unit_force: np.ndarray
+    offset: np.ndarray
+
+
+class GTacSkin:
+    """The 15 GTac units of `hand` (a `Hand` of the GTac model); `seed` fixes the calibration."""
+
+    def __init__(self, hand: Hand, seed: int = 0) -> None:
+        self.hand = hand
+        frames = section_frames()
+        names = [f.name for f in frames]
+        pads = [p.name for p in hand.model.pads]
+        if names != pads:
+            raise ValueError(f"hand {hand.model.name!r} has pads {pads}; GTac units are {names}")
+        self.unit_link = np.array([hand.link_index[f.link] for f in frames], dtype=np.int64)
+        if len(set(self.unit_link.tolist())) != N_UNITS:
+            raise ValueError("every GTac unit needs a link of its own")
+        self._unit_of_link = {int(k): u for u, k in enumerate(self.unit_link)}
+        self.origin = np.array([f.origin for f in frames])  # (15, 3) m, link frame
+        self.rotation = np.array([f.rotation for f in frames], dtype=float)  # unit -> link
+        self.half = np.array([[f.half_length, f.half_width] for f in frames])
+        self.taxels = taxel_positions()
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 3_0_0_3]))
+        self.fa_baseline = rng.uniform(*FA_BASELINE, size=(N_UNITS, N_TAXELS))
+        self.sa_baseline = rng.normal(0.0, SA_BASELINE_SD, size=(N_UNITS, 3))
+        coupling = rng.normal(size=(N_UNITS, 3, 3))
+        coupling /= np.linalg.norm(coupling, ord=2, axis=(1, 2))[:, None, None]
+        self.drift = DRIFT_COUNTS * coupling
+        self._links = sorted(set(self.unit_link.tolist()))
+
+    # -- geometry -------------------------------------------------------------------------------
+    def unit_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World origins (15, 3) m and rotations (15, 3, 3) (unit -> world) of the 15 units."""
+        c = self.hand.backend.client
+        states = c.getLinkStates(self.hand.body, self.unit_link.tolist())
+        link_pos = np.array([s[4] for s in states])
+        link_rot = quaternion_matrices(np.array([s[5] for s in states]))
+        origin = link_pos + np.einsum("kij,kj->ki", link_rot, self.origin)
+        return origin, link_rot @ self.rotation
+
+    def offsets(self, unit_rot: np.ndarray) -> np.ndarray:
+        """(15, 3) SA-II magnetic offsets (counts) of units with rotations (15, 3, 3)."""
+        field = np.einsum("kji,j->ki", unit_rot, STRAY_FIELD)  # R_k^T e
+        return np.einsum("kij,kj->ki", self.drift, field)
+
+    # -- reading --------------------------------------------------------------------------------
+    def contact_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The hand's contact points now: link (n,), world position on the hand (n, 3) m, force
+        on the hand (n, 3) N (normal + both lateral friction forces). Self-contacts count on
+        both links (the force reversed on the second)."""
+        c = self.hand.backend.client
+        body = self.hand.body
+        points = c.getContactPoints(bodyA=body)
+        if not points:
+            return np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3))
+        links, where, force = [], [], []
+        for p in points:
+            f = np.multiply(p[7], p[9]) + np.multiply(p[11], p[10]) + np.multiply(p[13], p[12])
+            links.append(p[3])
+            where.append(p[5])
+            force.append(f)
+            if p[2] == body:
+                links.append(p[4])
+                where.append(p[6])
+                force.append(-f)
+        return np.array(links, np.int64), np.array(where), np.array(force)
+
+    def physical(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Noiseless (taxel forces (15, 16) N, unit forces (15, 3) N, unit rotations)."""
+        links, where, force = self.contact_arrays()
+        origin, rot = self.unit_poses()
+        taxel_force = np.zeros((N_UNITS, N_TAXELS))
+        unit_force = np.zeros((N_UNITS, 3))
+        if links.size:
+            unit = np.array([self._unit_of_link.get(int(k), -1) for k in links])
+            keep = unit >= 0
+            if keep.any():
+                unit, where, force = unit[keep], where[keep], force[keep]
+                # world -> unit frame: local = R_k^T (p - o_k), forces likewise
+                local = np.einsum("nji,nj->ni", rot[unit], where - origin[unit])
+                f_unit = np.einsum("nji,nj->ni", rot[unit], force)
+                half = self.half[unit]
+                on_face = (
+                    (np.abs(local[:, 0]) <= half[:, 0] + FACE_MARGIN_M)
+                    & (np.abs(local[:, 1]) <= half[:, 1] + FACE_MARGIN_M)
+                    & (np.abs(local[:, 2]) <= FACE_DEPTH_M)
+                )
+                if on_face.any():
+                    unit, local, f_unit = unit[on_face], local[on_face], f_unit[on_face]
+                    # the sensor's reading of the object's push: x, y shear, z pressing (+)
+                    sensed = f_unit * np.array([1.0, 1.0, -1.0])
+                    np.add.at(unit_force, unit, sensed)
+                    pressing = np.maximum(sensed[:, 2], 0.0)
+                    d2 = ((local[:, None, :2] - self.taxels[None]) ** 2).sum(axis=2)  # (n, 16)
+                    d2 -= d2.min(axis=1, keepdims=True)  # the nearest taxel weighs 1
+                    weight = np.exp(d2 * (-0.5 / FOOTPRINT_SIGMA_M**2))
+                    weight /= weight.sum(axis=1, keepdims=True)  # force conserved
+                    np.add.at(taxel_force, unit, weight * pressing[:, None])
+        return taxel_force, unit_force, rot
+
+    def read(self, rng: np.random.Generator | None) -> SkinReading:
+        """One frame of raw counts now (noise from `rng`; None: noiseless, still rounded)."""
+        taxel_force, unit_force, rot = self.physical()
+        offset = self.offsets(rot)
+        fa = self.fa_baseline + FA_GAIN * taxel_force
+        sa = self.sa_baseline + SA_GAIN * unit_force + offset
+        if rng is not None:
+            fa = fa + rng.normal(0.0, FA_NOISE, fa.shape)
+            sa = sa + rng.normal(0.0, SA_NOISE, sa.shape)
+        counts = np.empty((N_UNITS, N_SIGNALS), dtype=np.int64)
+        counts[:, :N_TAXELS] = np.clip(np.rint(fa), 0, FA_MAX)
+        counts[:, N_TAXELS:] = np.clip(np.rint(sa), -SA_MAX, SA_MAX)
+        return SkinReading(counts.reshape(-1), taxel_force, unit_force, offset)
