@@ -1277,7 +1277,61 @@ def build_parser() -> argparse.ArgumentParser:
     _command(what, "cog", cmd_bench, "Cog's hand real-time factor", parents=(flags,))
     _add_cog(sub)
     _add_cog_learners(sub)  # after the hand's `cog` group, which it joins
+    _command(what, "ecs", cmd_bench_ecs, "GTac hand: ECS recording real-time factor, CNN "
+             "single-frame inference", parents=(flags,))  # fmt: skip
+    _add_ecs(sub)
     return parser
+
+
+# --- Hands, part 2: the GTac-like hand's ECS recordings (issue 11; seed 003) -------------------
+def cmd_ecs_record(args: argparse.Namespace) -> int:
+    """Record ECS sessions of the GTac hand (one per grasp gesture), resumable."""
+    from devrobot.pipeline.ecs_record import timed_record
+
+    try:
+        _, line = timed_record(Path(args.out), gestures=args.gestures,
+                               samples_per_class=args.samples_per_class, seed=args.seed,
+                               workers=args.workers, progress=not args.no_progress)  # fmt: skip
+    except ValueError as exc:
+        raise ConfigError(f"ecs record: {exc}") from None
+    print(line)
+    return 0
+
+
+def cmd_bench_ecs(args: argparse.Namespace) -> int:
+    from devrobot.bench.ecs import format_ecs_bench, run_ecs_bench
+
+    result = run_ecs_bench(quick=args.quick)
+    print(json.dumps(result, indent=2, sort_keys=True) if args.json else format_ecs_bench(result))
+    return 0
+
+
+def _add_ecs(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
+    """`devrobot ecs ...`: the GTac hand's extrinsic-contact-state recordings. Returns the
+    actions subparser (the live loops' commands join it)."""
+    group = _command(sub, "ecs", None, "the GTac-like hand: extrinsic contact states (seed 003)")
+    actions = _actions(group, "action")
+    rec = _command(
+        actions, "record", cmd_ecs_record, "record the 9 ECS stimuli on the grasped bar",
+        "One session per grasp gesture (OUT/gesture-<g>): 2 s of the open hand (Algorithm 1's "
+        "baseline), the closed-loop grasp of eq. 6 on the bar (102 mm, r 40 mm, 26.2 g), 1 s of "
+        "settling once the fixture lets go, then stimulus trials at the top of the bar (forward, "
+        "backward, left, right, none, pull, push, twist cw / ccw; randomized magnitude, onset, "
+        "hold, release; rests between), --samples-per-class frames of each class. Dumps: "
+        "/gtacHand/skin:o (285 raw counts at 150 Hz) and /gtacHand/motors_state:o (6 motors), "
+        "ground truth with the applied wrench and trial labels. Running it again on the same "
+        "--out resumes it. `devrobot dataset build OUT --kind ecs` reads it.",
+        parents=(_NO_PROGRESS,),
+        epilog="example:\n  devrobot ecs record --gestures 4 --samples-per-class 6500 --seed 1 "
+               "--out runs/ecs1 --workers 2",
+    )  # fmt: skip
+    rec.add_argument("--gestures", type=int, default=4, help="grasp gestures 0..G-1 (<= 4)")
+    rec.add_argument("--samples-per-class", type=int, default=6500,
+                     help="trial frames per class and gesture (the paper: 6500)")  # fmt: skip
+    rec.add_argument("--seed", type=int, default=1, help="seed of the recording")
+    rec.add_argument("--out", required=True, help="output folder")
+    rec.add_argument("--workers", type=int, default=1, help="processes recording sessions")
+    return actions
 
 
 def _add_cog(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:

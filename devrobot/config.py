@@ -1257,3 +1257,66 @@ class CogHandConfig:
 
 
 __all__ += ["CogHandConfig", "CompetitiveSettings", "RPNSettings", "SlipNetSettings"]
+
+
+# --- Hands, part 2: the GTac-like hand and its ECS recordings (issue 11; seed 003) -------------
+ECS_PHYSICS = PhysicsConfig(physics_dt=1.0 / 300.0, solver_iterations=20)
+"""Physics of the ECS scene: 300 Hz (the GTac-Hand senses every 2nd step, 150 Hz)."""
+ECS_FRAME_S = 1.0 / 150.0  # s: one GTac frame = one control step
+
+
+@dataclass(frozen=True)
+class EcsSessionConfig:
+    """One ECS recording (`devrobot.ecs_session.EcsSession`): the GTac hand grasps the bar with
+    grasp `gesture` (0..3, `devrobot.control.ecs_grasp.GESTURES`) after `rest_s` of the open
+    hand (>= 2 s: Algorithm 1's 300-frame baseline), holds it `settle_s` once the fixture has
+    let go, then receives the 9 stimuli, `samples_per_class` trial frames per class
+    (`devrobot.control.ecs_stimuli.schedule`, drawn from `seed`). The skin and motor ports
+    publish every `control_dt` = 1/150 s exactly; stamps: `epoch_offset` (s), `float_style`.
+    `max_grasp_s`: the grasp's time limit (it goes on to the stimuli with whatever holds)."""
+
+    hand: str = "gtac"
+    gesture: int = 0
+    samples_per_class: int = 6500
+    seed: int = 1
+    rest_s: float = 2.0
+    settle_s: float = 1.0
+    max_grasp_s: float = 4.0
+    control_dt: float = ECS_FRAME_S
+    max_duration: float = 36000.0
+    flush_interval: float = 10.0
+    snapshot_interval: float = 1.0
+    physics: PhysicsConfig = ECS_PHYSICS
+    epoch_offset: float = 1_700_000_000.0
+    float_style: str = "repr"
+
+    def __post_init__(self) -> None:
+        if self.hand != "gtac":
+            raise ConfigError(f"ECS sessions run the GTac hand ('gtac'), not {self.hand!r}")
+        if not 0 <= self.gesture <= 3:
+            raise ConfigError(f"gesture must be 0..3 (the 4 grasp gestures), got {self.gesture}")
+        if self.samples_per_class < 3:
+            raise ConfigError(f"samples_per_class must be >= 3, got {self.samples_per_class}")
+        if self.seed < 0:
+            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        if self.rest_s < 2.0 - 1e-9:
+            raise ConfigError(f"rest_s must be >= 2 s (the 300-frame baseline), got {self.rest_s}")
+        if self.settle_s < 0 or self.max_grasp_s <= 0 or self.max_duration <= 0:
+            raise ConfigError("settle_s must be >= 0, max_grasp_s and max_duration > 0")
+        if abs(self.control_dt - ECS_FRAME_S) > 1e-12:
+            raise ConfigError(f"control_dt must be 1/150 s (one GTac frame), got {self.control_dt}")
+        _check_control_dt(self.control_dt, self.physics.physics_dt)
+        if self.flush_interval <= 0 or self.snapshot_interval <= 0:
+            raise ConfigError("flush_interval and snapshot_interval must be > 0")
+        _check_dump_stamps("tx", self.float_style)
+
+    @property
+    def ports(self) -> HandPortsConfig:
+        """How the dumps are stamped (tx), for the recording machinery."""
+        frame = StreamTiming(self.control_dt, self.control_dt)
+        return HandPortsConfig(bend=frame, pressure=frame, motors=frame,
+                               epoch_offset=self.epoch_offset, stamp="tx",
+                               float_style=self.float_style)  # fmt: skip
+
+
+__all__ += ["ECS_FRAME_S", "ECS_PHYSICS", "EcsSessionConfig"]

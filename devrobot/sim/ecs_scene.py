@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from devrobot.config import PhysicsConfig
+from devrobot.config import ECS_FRAME_S, ECS_PHYSICS, PhysicsConfig
 from devrobot.sim._bullet import pybullet
 from devrobot.sim.grasp_scene import GraspScene, PlacedObject
 from devrobot.sim.gtac_skin import GTacSkin, SkinReading
@@ -38,9 +38,7 @@ from devrobot.sim.hands.builder import hand_model
 from devrobot.sim.objects import ObjectSpec, object_spec, spawn
 
 HAND = "gtac"
-ECS_PHYSICS = PhysicsConfig(physics_dt=1.0 / 300.0, solver_iterations=20)
-"""300 Hz (the GTac-Hand senses every 2nd step at 150 Hz), 20 solver iterations."""
-ECS_CONTROL_DT = 1.0 / 150.0
+ECS_CONTROL_DT = ECS_FRAME_S  # s: 1/150 (ECS_PHYSICS: 300 Hz, 20 solver iterations)
 FIXTURE_FORCE = 50.0  # N: the fixture holds the object against far more than a grasp pushes
 BAR = "gtac-bar"
 # a cylinder in the hand: its axis (the object's z) along hand y
@@ -81,11 +79,16 @@ class EcsScene(GraspScene):
         self.stimulus_torque = np.zeros(3)
         self._skin: tuple[int, SkinReading] | None = None
         self._all_joints = list(self.hand.joint_index.values())
+        # the palm is fixed to the mount: its frame never moves
+        self._palm = self.hand.palm_pose()
+        self._palm_quat = self.backend.client.getLinkState(
+            self.hand.body, self.hand.link_index[self.model.palm_link]
+        )[5]
 
     # -- frames ---------------------------------------------------------------------------------
     def hand_frame(self) -> tuple[np.ndarray, np.ndarray]:
         """World origin (m) and rotation (3, 3, hand -> world) of the hand (palm) frame."""
-        return self.hand.palm_pose()
+        return self._palm
 
     def object_in_hand(self) -> np.ndarray | None:
         """The object's centre (m) and quaternion (x, y, z, w) in the hand frame, or None."""
@@ -109,11 +112,8 @@ class EcsScene(GraspScene):
             quaternion = CYLINDER_IN_HAND if spec.shape == "cylinder" else (0.0, 0.0, 0.0, 1.0)
         quaternion = tuple(map(float, quaternion))
         origin, rot = self.hand_frame()
-        palm_quat = self.backend.client.getLinkState(
-            self.hand.body, self.hand.link_index[self.model.palm_link]
-        )[5]
         world_xyz = origin + rot @ np.asarray(xyz)
-        world_quat = _quat_mul(palm_quat, quaternion)
+        world_quat = _quat_mul(self._palm_quat, quaternion)
         body = spawn(self.backend, spec, world_xyz, tuple(world_quat))
         self.object = PlacedObject(spec, body, self.time)
         self.object_xyz, self.object_quat = xyz, quaternion

@@ -67,6 +67,8 @@ STRAY_FIELD = np.array([0.35, -0.55, -0.76]) / np.linalg.norm([0.35, -0.55, -0.7
 FOOTPRINT_SIGMA_M = 0.0025  # m: the elastomer cover's spread (one taxel pitch)
 FACE_MARGIN_M = 0.002  # m: a point this far beyond a face's edge still presses it
 FACE_DEPTH_M = 0.004  # m: points within this distance of the face plane press it
+_SENSED = np.array([1.0, 1.0, -1.0])  # force on the unit -> (x shear, y shear, z pressing)
+_UNITS = np.arange(N_UNITS)
 
 
 def taxel_positions() -> np.ndarray:
@@ -107,50 +109,54 @@ class GTacSkin:
         self.rotation = np.array([f.rotation for f in frames], dtype=float)  # unit -> link
         self.half = np.array([[f.half_length, f.half_width] for f in frames])
         self.taxels = taxel_positions()
+        self._unit_links = self.unit_link.tolist()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 3_0_0_3]))
         self.fa_baseline = rng.uniform(*FA_BASELINE, size=(N_UNITS, N_TAXELS))
         self.sa_baseline = rng.normal(0.0, SA_BASELINE_SD, size=(N_UNITS, 3))
         coupling = rng.normal(size=(N_UNITS, 3, 3))
         coupling /= np.linalg.norm(coupling, ord=2, axis=(1, 2))[:, None, None]
         self.drift = DRIFT_COUNTS * coupling
-        self._links = sorted(set(self.unit_link.tolist()))
+        # link index + 1 (the base is -1) -> unit, -1 for links without a unit
+        self._unit_lookup = np.full(max(hand.link_index.values()) + 2, -1, dtype=np.int64)
+        self._unit_lookup[self.unit_link + 1] = np.arange(N_UNITS)
 
     # -- geometry -------------------------------------------------------------------------------
     def unit_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """World origins (15, 3) m and rotations (15, 3, 3) (unit -> world) of the 15 units."""
         c = self.hand.backend.client
-        states = c.getLinkStates(self.hand.body, self.unit_link.tolist())
+        states = c.getLinkStates(self.hand.body, self._unit_links)
         link_pos = np.array([s[4] for s in states])
         link_rot = quaternion_matrices(np.array([s[5] for s in states]))
-        origin = link_pos + np.einsum("kij,kj->ki", link_rot, self.origin)
+        origin = link_pos + np.matmul(link_rot, self.origin[:, :, None])[:, :, 0]
         return origin, link_rot @ self.rotation
 
     def offsets(self, unit_rot: np.ndarray) -> np.ndarray:
         """(15, 3) SA-II magnetic offsets (counts) of units with rotations (15, 3, 3)."""
-        field = np.einsum("kji,j->ki", unit_rot, STRAY_FIELD)  # R_k^T e
-        return np.einsum("kij,kj->ki", self.drift, field)
+        field = STRAY_FIELD @ unit_rot  # (15, 3): R_k^T e
+        return np.matmul(self.drift, field[:, :, None])[:, :, 0]
 
     # -- reading --------------------------------------------------------------------------------
     def contact_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The hand's contact points now: link (n,), world position on the hand (n, 3) m, force
         on the hand (n, 3) N (normal + both lateral friction forces). Self-contacts count on
         both links (the force reversed on the second)."""
-        c = self.hand.backend.client
         body = self.hand.body
-        points = c.getContactPoints(bodyA=body)
+        points = self.hand.backend.client.getContactPoints(bodyA=body)
         if not points:
             return np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3))
-        links, where, force = [], [], []
-        for p in points:
-            f = np.multiply(p[7], p[9]) + np.multiply(p[11], p[10]) + np.multiply(p[13], p[12])
-            links.append(p[3])
-            where.append(p[5])
-            force.append(f)
-            if p[2] == body:
-                links.append(p[4])
-                where.append(p[6])
-                force.append(-f)
-        return np.array(links, np.int64), np.array(where), np.array(force)
+        # columns of getContactPoints: 2 bodyB, 3 linkA, 4 linkB, 5 posA, 6 posB, 7 normal on
+        # B (from B to A), 9 normal force, 10/11 lateral friction 1 and its direction, 12/13
+        links = np.array([p[3] for p in points], np.int64)
+        where = np.array([p[5] for p in points])
+        scalars = np.array([(p[9], p[10], p[12]) for p in points])  # (n, 3) N
+        dirs = np.array([(p[7], p[11], p[13]) for p in points])  # (n, 3, 3)
+        force = np.matmul(scalars[:, None, :], dirs)[:, 0]  # N n + f1 d1 + f2 d2
+        own = np.array([p[2] == body for p in points])
+        if own.any():  # a self-contact presses both links
+            links = np.concatenate([links, [p[4] for p, o in zip(points, own) if o]])
+            where = np.concatenate([where, [p[6] for p, o in zip(points, own) if o]])
+            force = np.concatenate([force, -force[own]])
+        return links, where, force
 
     def physical(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Noiseless (taxel forces (15, 16) N, unit forces (15, 3) N, unit rotations)."""
@@ -158,31 +164,35 @@ class GTacSkin:
         origin, rot = self.unit_poses()
         taxel_force = np.zeros((N_UNITS, N_TAXELS))
         unit_force = np.zeros((N_UNITS, 3))
-        if links.size:
-            unit = np.array([self._unit_of_link.get(int(k), -1) for k in links])
-            keep = unit >= 0
-            if keep.any():
-                unit, where, force = unit[keep], where[keep], force[keep]
-                # world -> unit frame: local = R_k^T (p - o_k), forces likewise
-                local = np.einsum("nji,nj->ni", rot[unit], where - origin[unit])
-                f_unit = np.einsum("nji,nj->ni", rot[unit], force)
-                half = self.half[unit]
-                on_face = (
-                    (np.abs(local[:, 0]) <= half[:, 0] + FACE_MARGIN_M)
-                    & (np.abs(local[:, 1]) <= half[:, 1] + FACE_MARGIN_M)
-                    & (np.abs(local[:, 2]) <= FACE_DEPTH_M)
-                )
-                if on_face.any():
-                    unit, local, f_unit = unit[on_face], local[on_face], f_unit[on_face]
-                    # the sensor's reading of the object's push: x, y shear, z pressing (+)
-                    sensed = f_unit * np.array([1.0, 1.0, -1.0])
-                    np.add.at(unit_force, unit, sensed)
-                    pressing = np.maximum(sensed[:, 2], 0.0)
-                    d2 = ((local[:, None, :2] - self.taxels[None]) ** 2).sum(axis=2)  # (n, 16)
-                    d2 -= d2.min(axis=1, keepdims=True)  # the nearest taxel weighs 1
-                    weight = np.exp(d2 * (-0.5 / FOOTPRINT_SIGMA_M**2))
-                    weight /= weight.sum(axis=1, keepdims=True)  # force conserved
-                    np.add.at(taxel_force, unit, weight * pressing[:, None])
+        if not links.size:
+            return taxel_force, unit_force, rot
+        unit = self._unit_lookup[np.clip(links + 1, 0, len(self._unit_lookup) - 1)]
+        keep = unit >= 0
+        if not keep.any():
+            return taxel_force, unit_force, rot
+        unit, where, force = unit[keep], where[keep], force[keep]
+        r = rot[unit]  # (n, 3, 3) unit -> world
+        # world -> unit frame: local = R_k^T (p - o_k), forces likewise (row vector @ R)
+        local = np.matmul((where - origin[unit])[:, None, :], r)[:, 0]
+        f_unit = np.matmul(force[:, None, :], r)[:, 0]
+        half = self.half[unit]
+        on_face = (
+            (np.abs(local[:, 0]) <= half[:, 0] + FACE_MARGIN_M)
+            & (np.abs(local[:, 1]) <= half[:, 1] + FACE_MARGIN_M)
+            & (np.abs(local[:, 2]) <= FACE_DEPTH_M)
+        )
+        if not on_face.any():
+            return taxel_force, unit_force, rot
+        unit, local, f_unit = unit[on_face], local[on_face], f_unit[on_face]
+        sensed = f_unit * _SENSED  # the object's push on the sensor: x, y shear, z pressing (+)
+        onehot = (unit[:, None] == _UNITS).astype(float)  # (n, 15)
+        unit_force = onehot.T @ sensed
+        pressing = np.maximum(sensed[:, 2], 0.0)
+        d2 = ((local[:, None, :2] - self.taxels[None]) ** 2).sum(axis=2)  # (n, 16) m^2
+        d2 -= d2.min(axis=1, keepdims=True)  # the nearest taxel weighs 1
+        weight = np.exp(d2 * (-0.5 / FOOTPRINT_SIGMA_M**2))
+        weight *= (pressing / weight.sum(axis=1))[:, None]  # each point's force, conserved
+        taxel_force = onehot.T @ weight
         return taxel_force, unit_force, rot
 
     def read(self, rng: np.random.Generator | None) -> SkinReading:
