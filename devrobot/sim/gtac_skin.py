@@ -47,6 +47,13 @@ import numpy as np
 from devrobot.sim.hands.gtac import section_frames
 from devrobot.sim.hands.hand import Hand, quaternion_matrices
 
+try:  # the per-frame kernel; `GTacSkin.physical_numpy` gives the same numbers (tested)
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
+
 N_UNITS = 15
 GRID = 4
 TAXEL_PITCH_M = 0.0025
@@ -159,7 +166,22 @@ class GTacSkin:
         return links, where, force
 
     def physical(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Noiseless (taxel forces (15, 16) N, unit forces (15, 3) N, unit rotations)."""
+        """Noiseless (taxel forces (15, 16) N, unit forces (15, 3) N, unit rotations (15, 3,
+        3) unit -> world): `physical_numpy`'s numbers from one compiled call."""
+        if not HAVE_NUMBA:
+            return self.physical_numpy()
+        links, where, force = self.contact_arrays()
+        states = self.hand.backend.client.getLinkStates(self.hand.body, self._unit_links)
+        link_pos = np.array([s[4] for s in states])
+        link_quat = np.array([s[5] for s in states])
+        return _skin_kernel(
+            links, where, force, link_pos, link_quat, self._unit_lookup, self.origin,
+            self.rotation, self.half, self.taxels, FACE_MARGIN_M, FACE_DEPTH_M,
+            0.5 / FOOTPRINT_SIGMA_M**2,
+        )  # fmt: skip
+
+    def physical_numpy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`physical` in numpy (the reference the compiled kernel is tested against)."""
         links, where, force = self.contact_arrays()
         origin, rot = self.unit_poses()
         taxel_force = np.zeros((N_UNITS, N_TAXELS))
@@ -208,3 +230,70 @@ class GTacSkin:
         counts[:, :N_TAXELS] = np.clip(np.rint(fa), 0, FA_MAX)
         counts[:, N_TAXELS:] = np.clip(np.rint(sa), -SA_MAX, SA_MAX)
         return SkinReading(counts.reshape(-1), taxel_force, unit_force, offset)
+
+
+if HAVE_NUMBA:
+
+    @njit(cache=True, nogil=True)
+    def _skin_kernel(links, where, force, link_pos, link_quat, lookup, origin, rotation, half,
+                     taxels, margin, depth, inv_2s2):  # fmt: skip
+        """`GTacSkin.physical_numpy` point by point: unit frames from the links' poses, each
+        contact point on a unit's face into that unit's force and taxel footprint."""
+        n_units = origin.shape[0]
+        rot = np.empty((n_units, 3, 3))
+        org = np.empty((n_units, 3))
+        link_rot = np.empty((3, 3))
+        for k in range(n_units):
+            x, y, z, w = link_quat[k, 0], link_quat[k, 1], link_quat[k, 2], link_quat[k, 3]
+            link_rot[0, 0] = 1 - 2 * (y * y + z * z)
+            link_rot[0, 1] = 2 * (x * y - z * w)
+            link_rot[0, 2] = 2 * (x * z + y * w)
+            link_rot[1, 0] = 2 * (x * y + z * w)
+            link_rot[1, 1] = 1 - 2 * (x * x + z * z)
+            link_rot[1, 2] = 2 * (y * z - x * w)
+            link_rot[2, 0] = 2 * (x * z - y * w)
+            link_rot[2, 1] = 2 * (y * z + x * w)
+            link_rot[2, 2] = 1 - 2 * (x * x + y * y)
+            for i in range(3):
+                org[k, i] = link_pos[k, i]
+                for j in range(3):
+                    org[k, i] += link_rot[i, j] * origin[k, j]
+                    total = 0.0
+                    for m in range(3):
+                        total += link_rot[i, m] * rotation[k, m, j]
+                    rot[k, i, j] = total
+        taxel_force = np.zeros((n_units, taxels.shape[0]))
+        unit_force = np.zeros((n_units, 3))
+        local = np.empty(3)
+        f = np.empty(3)
+        d2 = np.empty(taxels.shape[0])
+        for p in range(links.shape[0]):
+            slot = links[p] + 1
+            if slot < 0 or slot >= lookup.shape[0] or lookup[slot] < 0:
+                continue
+            u = lookup[slot]
+            for j in range(3):  # R_u^T (p - o_u) and R_u^T F
+                local[j] = 0.0
+                f[j] = 0.0
+                for m in range(3):
+                    local[j] += (where[p, m] - org[u, m]) * rot[u, m, j]
+                    f[j] += force[p, m] * rot[u, m, j]
+            if (abs(local[0]) > half[u, 0] + margin or abs(local[1]) > half[u, 1] + margin
+                    or abs(local[2]) > depth):  # fmt: skip
+                continue
+            unit_force[u, 0] += f[0]
+            unit_force[u, 1] += f[1]
+            unit_force[u, 2] -= f[2]  # pressing is +
+            pressing = max(-f[2], 0.0)
+            low = np.inf
+            for t in range(taxels.shape[0]):
+                dx, dy = local[0] - taxels[t, 0], local[1] - taxels[t, 1]
+                d2[t] = dx * dx + dy * dy
+                low = min(low, d2[t])
+            total = 0.0
+            for t in range(taxels.shape[0]):
+                d2[t] = np.exp(-(d2[t] - low) * inv_2s2)
+                total += d2[t]
+            for t in range(taxels.shape[0]):
+                taxel_force[u, t] += pressing * d2[t] / total
+        return taxel_force, unit_force, rot

@@ -153,3 +153,15 @@ def test_the_closed_loop_grasp_holds_the_bar(gesture):
         assert np.linalg.norm(s.object_in_hand()[:3] - held) < 0.02
         assert s.fingers_on_object() >= 3
         assert s.hand.servo_targets_deg()["index"] == targets["index"]
+
+
+def test_the_compiled_skin_equals_the_numpy_reference():
+    with EcsScene(sensor_rng=np.random.default_rng(2)) as s:
+        s.place_object("gtac-bar")
+        run_grasp(s, 0)
+        s.advance(5)
+        fast = s.skin.physical()
+        slow = s.skin.physical_numpy()
+        assert fast[0].sum() > 1.0  # the grasp presses the units
+        for a, b in zip(fast, slow):
+            np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)  # float32-ish quaternions
