@@ -10,6 +10,10 @@ The hand frame (= the palm frame, every stimulus and pose below is in it): x fro
 to the knuckles (along the fingers), y across the palm towards the thumb (the held bar's axis,
 world up), z the palm normal (out of the palm, towards a held object).
 
+The bar (`sim/objects.py` "gtac-bar", SPEC 2.5: hollow, 102 mm, outer radius 40 mm, 2 mm wall,
+26.2 g) collides as a solid cylinder with the hollow bar's mass and thin-shell inertia: the hand
+only ever touches its outer surface.
+
 API (what the ECS session and the live loops call):
   - `place_object(spec, xyz=None, quaternion=None, fixture=True)`: any `sim/objects.py` spec
     (or name) at a pose in the hand frame (default: the bar's place in the open hand,

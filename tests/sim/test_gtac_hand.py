@@ -165,3 +165,18 @@ def test_the_compiled_skin_equals_the_numpy_reference():
         assert fast[0].sum() > 1.0  # the grasp presses the units
         for a, b in zip(fast, slow):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)  # float32-ish quaternions
+
+
+def test_any_object_goes_in_at_a_pose_in_the_hand_frame():
+    with EcsScene() as s:
+        s.place_object("egg", xyz=(0.07, 0.01, 0.040), fixture=True)
+        pose = s.object_in_hand()
+        np.testing.assert_allclose(pose[:3], (0.07, 0.01, 0.040), atol=1e-6)
+        s.advance(30)  # the fixture holds it against gravity
+        np.testing.assert_allclose(s.object_in_hand()[:3], (0.07, 0.01, 0.040), atol=1e-3)
+        s.place_object("gtac-bar")  # replaces it; a cylinder's axis along hand y (the bar up)
+        top = s.object_top()
+        origin, rot = s.hand_frame()
+        top_in_hand = rot.T @ (top - origin)
+        np.testing.assert_allclose(top_in_hand, np.add(gtac.BAR_CENTRE, (0, 0.051, 0)), atol=1e-6)
+        assert rot[2, 1] > 0.99  # hand y is world up
