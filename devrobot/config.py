@@ -723,6 +723,12 @@ class TMPSOMChainSettings:
     `iterations` training grasps (the paper's 5000); the SOM: `som_samples` online updates
     (1000) drawn from the training explorations' STM outputs, over `som_epochs` epochs of
     the SOM's own schedule; `stm_normalize`: the STM sum scaled to unit length first.
+    What a map passes on (issue 12; devrobot.models.haptic_chain module doc): `pool_axis`
+    "a" flattens a map's output with its rows (the axis over its input a) as the fast
+    index, so the next arbor pools those and keeps the newly added input's axis ("b":
+    row-major, the first order, which smeared the finger-joint code); `softmax` names the
+    variant(s) whose output is passed on as the softmax of its z-scores over the map at
+    temperature `softmax_tau` (the paper's suggestion for the additive variant).
     """
 
     variant: str = "multiplicative"
@@ -733,6 +739,9 @@ class TMPSOMChainSettings:
     lift_units: int = 5
     joint_units: int = 4
     arbor_sigma: float = 0.5
+    pool_axis: str = "a"
+    softmax: str = "additive"
+    softmax_tau: float = 1.0
     alpha_start: float = 0.3
     alpha_end: float = 0.01
     neighbourhood_start: float = 0.0
@@ -769,6 +778,15 @@ class TMPSOMChainSettings:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.neighbourhood_start < 0:
             raise ConfigError("neighbourhood_start must be >= 0 (0: max(rows, cols) / 4)")
+        if self.pool_axis not in ("a", "b"):
+            raise ConfigError(f"pool_axis must be 'a' or 'b', got {self.pool_axis!r}")
+        if self.softmax not in ("none", "additive", "multiplicative", "both"):
+            raise ConfigError(
+                f"softmax must be 'none', 'additive', 'multiplicative' or 'both', got "
+                f"{self.softmax!r}"
+            )
+        if not self.softmax_tau > 0:
+            raise ConfigError(f"softmax_tau must be > 0, got {self.softmax_tau!r}")
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,25 @@ Per grasp (one row of a haptic dataset, `devrobot.pipeline.haptic`):
 STM: map3's activity summed over the grasps of an exploration (one 1058-vector per
 exploration). SOM: `devrobot.models.SOM` 15 x 15 (225 neurons) on the STM vectors.
 
+What a map passes on (the paper leaves both open; issue 12):
+
+- Order of a map's 2-D output as the next map's input vector a. The next map's arbor
+  (eq. 3) pools neighbouring elements of a (about 2 for map3: 90 inputs over 46 rows), so
+  the flattening decides which neurons are pooled. `pool_axis` "a" (default): the rows, the
+  axis that spreads over the map's own input a (the earlier, already integrated one: wrist +
+  lift for map1, map1 for map2), are the fast index, so the next arbor pools neighbouring
+  rows of one column and keeps the axis of the modality the map added (input b: the hand
+  configuration for map2) at full resolution; "b": row-major, which pools neighbouring
+  columns and smears the finger-joint code (on the training explorations, leave-one-out
+  1-NN by object of map2's arbor-pooled output fell from 0.90 to 0.63 with "b", 0.90 with
+  "a"; the STM 0.83 -> 1.00 multiplicative).
+- `softmax` / `softmax_tau`: the activity the additive variant passes on (to the next map
+  and to the STM) is the softmax of its z-scores over the map (seed 000 section 7 names
+  softmax activity as a possible improvement of the additive variant). A sum of two partial
+  sums varies by a few per cent around its mean, so the finger-joint part of it was lost
+  under the pressures' larger variation; exp(s_a + s_b) = exp(s_a) exp(s_b) restores a
+  conjunctive (product-like) code. The multiplicative variant passes its activity as it is.
+
 Input codes (the paper says only "vectors that represent the configuration"): a real value v
 (wrist angle in deg, lift in m, each finger joint in deg) becomes a population code of
 `units` Gaussian tuning curves r_k = exp(-(v - c_k)^2 / 2 w^2), centres c_k evenly spaced over
@@ -61,7 +80,8 @@ __all__ = [
 
 CHAIN_FILE = "chain.json"
 CHAIN_FORMAT = "devrobot-tmpsom-chain"
-CHAIN_VERSION = 1
+CHAIN_VERSION = 2
+OLD_SETTINGS = {1: {"pool_axis": "b", "softmax": "none"}}  # what version-1 chains did
 MAP_NAMES = ("map1", "map2", "map3")
 Progress = Callable[[int, int], None]
 
@@ -261,8 +281,8 @@ class HapticChain:
                 queue = list(by_exploration[int(rngs["order"].integers(len(data)))][::-1])
             g = queue.pop()
             x1 = m1.step(wrist[g], lift[g])
-            x2 = m2.step(x1.ravel(), hand[g])
-            m3.step(x2.ravel(), pressure[g])
+            x2 = m2.step(self._as_input(x1), hand[g])
+            m3.step(self._as_input(x2), pressure[g])
             if progress is not None and ((t + 1) % tick == 0 or t + 1 == s.iterations):
                 progress(t + 1, s.iterations)
         self.train_seconds["maps"] = time.perf_counter() - started
@@ -296,13 +316,43 @@ class HapticChain:
             raise ValueError("the haptic chain is not trained (fit it or load a model directory)")
 
     def grasp_activity(self, data: Explorations) -> np.ndarray:
-        """(G, map3 neurons): map3's activity for every grasp (the maps' weights fixed)."""
+        """(G, map3 neurons): what map3 passes to the STM for every grasp (its activity, or
+        its softmax: `_passed`; the maps' weights fixed)."""
+        x3 = self._passed(self.map_outputs(data)[2])
+        return x3.reshape(x3.shape[0], -1)
+
+    def map_outputs(self, data: Explorations) -> list[np.ndarray]:
+        """[(G, rows, cols) activity x (eq. 1 / 2) of map1, map2, map3] for every grasp (the
+        maps' weights fixed), each map fed what the previous one passes on."""
         if self.code is None or not self.maps:
             raise ValueError("the haptic chain is not trained")
         wrist, lift, hand, pressure = self.code.encode(data, self.settings)
-        x1 = self.maps[0].transform(wrist, lift)
-        x2 = self.maps[1].transform(x1, hand)
-        return self.maps[2].transform(x2, pressure)
+        x1 = self.maps[0].activity(wrist, lift)
+        x2 = self.maps[1].activity(self._as_input(x1), hand)
+        return [x1, x2, self.maps[2].activity(self._as_input(x2), pressure)]
+
+    def _passed(self, x: np.ndarray) -> np.ndarray:
+        """The (..., rows, cols) activity a map passes on (to the next map, the STM): x itself,
+        or, for the variant(s) `settings.softmax` names, the softmax over the map of its
+        z-scores at temperature tau = `settings.softmax_tau` (module doc):
+        p_ij = exp(z_ij / tau) / sum_kl exp(z_kl / tau), z = (x - mean x) / std x."""
+        tau = float(self.settings.softmax_tau)
+        if self.settings.softmax not in ("both", self.settings.variant):
+            return x
+        flat = x.reshape(*x.shape[:-2], -1)
+        z = (flat - flat.mean(-1, keepdims=True)) / (flat.std(-1, keepdims=True) + 1e-12)
+        e = np.exp((z - z.max(-1, keepdims=True)) / tau)
+        return (e / e.sum(-1, keepdims=True)).reshape(x.shape)
+
+    def _as_input(self, x: np.ndarray) -> np.ndarray:
+        """A map's (..., rows, cols) activity as the next map's input a (..., rows * cols),
+        in the order of `settings.pool_axis` (module doc): "a" puts the rows (the axis of the
+        map's input a) as the fast index, so the next map's arbor pools neighbouring rows of
+        one column; "b" the cols (row-major, the original order)."""
+        x = self._passed(x)
+        if self.settings.pool_axis == "a":
+            x = np.swapaxes(x, -1, -2)
+        return np.ascontiguousarray(x).reshape(*x.shape[:-2], -1)
 
     def stm(self, data: Explorations) -> np.ndarray:
         """(E, map3 neurons): the STM, map3's activity summed over each exploration's grasps."""
@@ -359,10 +409,13 @@ class HapticChain:
             raise ModelFileError(f"{path}: cannot read: {exc}") from None
         if not isinstance(header, dict) or header.get("format") != CHAIN_FORMAT:
             raise ModelFileError(f"{path}: not a T-MPSOM chain file")
-        if header.get("format_version") != CHAIN_VERSION:
+        version = header.get("format_version")
+        if version in OLD_SETTINGS and isinstance(header.get("settings"), dict):
+            header["settings"] = {**OLD_SETTINGS[version], **header["settings"]}
+        elif version != CHAIN_VERSION:
             raise ModelFileError(
-                f"{path}: chain format version {header.get('format_version')!r}, this devrobot "
-                f"reads {CHAIN_VERSION}"
+                f"{path}: chain format version {version!r}, this devrobot reads "
+                f"{sorted({*OLD_SETTINGS, CHAIN_VERSION})}"
             )
         try:
             settings = from_dict(TMPSOMChainSettings, header["settings"], str(path), ("settings",))

@@ -155,10 +155,9 @@ def stage_scores(chain: HapticChain, data: Explorations) -> dict[str, float]:
     """Where the object information goes: leave-one-out 1-NN accuracy (by object) of the
     exploration sums of each stage's per-grasp vector, each sum scaled to unit length (the
     STM = `map3`), and of the SOM winners' map coordinates (`som`)."""
-    wrist, lift, hand, pressure = chain.code.encode(data, chain.settings)
-    x1 = chain.maps[0].transform(wrist, lift)
-    x2 = chain.maps[1].transform(x1, hand)
-    x3 = chain.maps[2].transform(x2, pressure)
+    _, _, hand, pressure = chain.code.encode(data, chain.settings)
+    x1, x2, _ = (x.reshape(x.shape[0], -1) for x in chain.map_outputs(data))
+    x3 = chain.grasp_activity(data)  # what the STM sums (after the softmax, if any)
     out = {name: _loo_nearest(normalize(_sums(v, data)), data.objects)
            for name, v in (("hand_code", hand), ("pressure", pressure), ("map1", x1),
                            ("map2", x2), ("map3", x3))}  # fmt: skip

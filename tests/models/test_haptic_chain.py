@@ -21,7 +21,7 @@ from devrobot.models.haptic_chain import (
 )
 from devrobot.models.persist import ModelFileError
 from devrobot.models.som import SOM
-from devrobot.models.tmpsom import TMPSOM
+from devrobot.models.tmpsom import TMPSOM, arbor
 from devrobot.pipeline.haptic_synthetic import synthetic_frame
 
 
@@ -129,3 +129,64 @@ def test_separation_scores_on_hand_made_maps():
     new = np.array([[0, 1], [0, 3], [0, 2], [8, 8]], dtype=float)
     assert classify_by_region(ref, ["a", "b", "b", "c"], new).tolist() == ["a", "b", "b", "c"]
     assert classify_by_region(ref, ["a", "b", "a", "c"], new[2:3]).tolist() == ["a"]
+
+
+# --- what a map passes on (issue 12) ------------------------------------------------------------
+def test_pool_axis_orders_a_maps_output_for_the_next_arbor():
+    x = np.arange(6.0).reshape(2, 3)  # 2 rows (over input a) x 3 cols (over input b)
+    by_a = HapticChain(replace(TMPSOMChainSettings(), pool_axis="a", softmax="none"))
+    by_b = HapticChain(replace(TMPSOMChainSettings(), pool_axis="b", softmax="none"))
+    assert by_a._as_input(x).tolist() == [0, 3, 1, 4, 2, 5]  # rows are the fast index
+    assert by_b._as_input(x).tolist() == [0, 1, 2, 3, 4, 5]  # row-major
+    batch = np.stack([x, 10 * x])
+    assert by_a._as_input(batch).tolist() == [[0, 3, 1, 4, 2, 5], [0, 30, 10, 40, 20, 50]]
+
+
+def test_pooling_along_the_earlier_input_keeps_the_added_modality():
+    # a map output u (x) v: the rows (input a) uniform, the cols (the added input b) carry
+    # the difference between two grasps; the next map's arbor pools ~2 neighbouring inputs
+    u = np.ones(4)
+    v1, v2 = np.array([1.0, 0, 1, 0]), np.array([0, 1.0, 0, 1])
+    pool = arbor(8, 16, 0.5)  # 8 rows over 16 inputs, as map3's 46 over map2's 90
+
+    def pooled_cosine(axis):
+        chain = HapticChain(replace(TMPSOMChainSettings(), pool_axis=axis, softmax="none"))
+        p1, p2 = (pool @ chain._as_input(np.outer(u, v)) for v in (v1, v2))
+        return float(p1 @ p2 / np.linalg.norm(p1) / np.linalg.norm(p2))
+
+    assert pooled_cosine("b") > 0.9  # row-major: the arbor averages neighbouring columns
+    assert pooled_cosine("a") < 0.3  # rows fast: the columns stay apart
+
+
+def test_softmax_of_the_additive_variant_by_hand():
+    x = np.array([[0.0, 1.0], [2.0, 3.0]])
+    # z = (x - 1.5) / sqrt(1.25) = -1.342, -0.447, 0.447, 1.342; exp: 0.2614 0.6394 1.5639
+    # 3.8254, sum 6.2901
+    expected = np.array([[0.04156, 0.10165], [0.24863, 0.60816]])
+    add = HapticChain(replace(TMPSOMChainSettings(), variant="additive", softmax_tau=1.0))
+    np.testing.assert_allclose(add._passed(x), expected, rtol=1e-3)
+    assert add._passed(np.stack([x, x + 5])).sum(axis=(1, 2)) == pytest.approx([1, 1])
+    hot = HapticChain(replace(TMPSOMChainSettings(), variant="additive", softmax_tau=0.5))
+    assert hot._passed(x)[1, 1] / hot._passed(x)[1, 0] == pytest.approx(
+        np.exp(1 / np.sqrt(1.25) / 0.5)
+    )
+    mul = HapticChain(replace(TMPSOMChainSettings(), variant="multiplicative"))
+    assert mul._passed(x) is x  # softmax "additive": the product is passed as it is
+    both = HapticChain(replace(TMPSOMChainSettings(), variant="multiplicative", softmax="both"))
+    np.testing.assert_allclose(both._passed(x), expected, rtol=1e-3)
+
+
+def test_a_version_1_model_directory_loads_with_its_own_order(chain, data, tmp_path):
+    import json
+
+    directory = chain.save(tmp_path / "old")
+    header = json.loads((directory / "chain.json").read_text())
+    header["format_version"] = 1
+    del header["settings"]["pool_axis"], header["settings"]["softmax"]
+    (directory / "chain.json").write_text(json.dumps(header))
+    old = HapticChain.load(directory)
+    assert (old.settings.pool_axis, old.settings.softmax) == ("b", "none")
+    header["format_version"] = 7
+    (directory / "chain.json").write_text(json.dumps(header))
+    with pytest.raises(ModelFileError, match=r"chain.json: chain format version 7, .*\[1, 2\]"):
+        HapticChain.load(directory)
