@@ -741,7 +741,7 @@ class TMPSOMChainSettings:
     arbor_sigma: float = 0.5
     pool_axis: str = "a"
     softmax: str = "additive"
-    softmax_tau: float = 1.0
+    softmax_tau: float = 0.5
     alpha_start: float = 0.3
     alpha_end: float = 0.01
     neighbourhood_start: float = 0.0

@@ -154,13 +154,18 @@ def raw_features(data: Explorations) -> np.ndarray:
 def stage_scores(chain: HapticChain, data: Explorations) -> dict[str, float]:
     """Where the object information goes: leave-one-out 1-NN accuracy (by object) of the
     exploration sums of each stage's per-grasp vector, each sum scaled to unit length (the
-    STM = `map3`), and of the SOM winners' map coordinates (`som`)."""
+    STM = `map3`; `map2_pooled`: map2's output through map3's row arbor, the part of it
+    map3 can see), and of the SOM winners' map coordinates (`som`)."""
     _, _, hand, pressure = chain.code.encode(data, chain.settings)
-    x1, x2, _ = (x.reshape(x.shape[0], -1) for x in chain.map_outputs(data))
+    outputs = chain.map_outputs(data)
+    x1, x2 = (x.reshape(x.shape[0], -1) for x in outputs[:2])
+    # map2's output as map3's arbor sees it: sum_m A(i, m) a_m over map3's rows (eq. 3)
+    pooled = normalize(chain._as_input(outputs[1])) @ chain.maps[2]._arbor_a.T
     x3 = chain.grasp_activity(data)  # what the STM sums (after the softmax, if any)
     out = {name: _loo_nearest(normalize(_sums(v, data)), data.objects)
            for name, v in (("hand_code", hand), ("pressure", pressure), ("map1", x1),
-                           ("map2", x2), ("map3", x3))}  # fmt: skip
+                           ("map2", x2), ("map2_pooled", pooled),
+                           ("map3", x3))}  # fmt: skip
     out["som"] = float(np.mean(loo_placed(chain.winners(data), data.objects)))
     return out
 
@@ -317,8 +322,8 @@ def _run_job(args: tuple) -> dict:
 SCORES = ("shapes_separated", "objects_separated", "separation_score", "shape_separation_score",
           "loo_accuracy", "heldout_accuracy", "heldout_shape_accuracy", "ms_per_iteration",
           "baseline_loo_accuracy", "baseline_heldout_accuracy",
-          *(f"stage_loo.{k}" for k in ("hand_code", "pressure", "map1", "map2", "map3",
-                                       "som")))  # fmt: skip
+          *(f"stage_loo.{k}" for k in ("hand_code", "pressure", "map1", "map2",
+                                       "map2_pooled", "map3", "som")))  # fmt: skip
 
 
 def run_haptic_experiment(
@@ -498,7 +503,7 @@ def write_report(config: HapticExperimentConfig, out: Path, results: dict, by_ke
         f"{_ms(m.get(f'{v0}.baseline_loo_accuracy'))} | "
         f"{_ms(m.get(f'{v0}.baseline_heldout_accuracy'))} | | | |"
     )
-    stages = ("hand_code", "pressure", "map1", "map2", "map3", "som")
+    stages = ("hand_code", "pressure", "map1", "map2", "map2_pooled", "map3", "som")
     stage_rows = ["| variant | " + " | ".join(stages) + " |",
                   "| --- |" + " --- |" * len(stages)]  # fmt: skip
     for v in config.variants:
@@ -548,7 +553,8 @@ def write_report(config: HapticExperimentConfig, out: Path, results: dict, by_ke
         "## Where the object information goes", "",
         "Leave-one-out 1-NN accuracy by object of each exploration's summed (unit-length) "
         "per-grasp vector at each stage: the hand code (6 joints x population code), the 45 "
-        "pressures, the outputs of map1, map2, map3 (= the STM), and the SOM winners.", "",
+        "pressures, the outputs of map1, map2, map2's output pooled by map3's row arbor, "
+        "map3 (= the STM), and the SOM winners.", "",
         *stage_rows, "",
         "## Fig. 5", "", link(fig5), "", link(held_fig) if held_fig else "", "",
         "## The additive variant with more neurons (the paper's open question)", "",
