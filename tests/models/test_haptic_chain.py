@@ -172,7 +172,9 @@ def test_softmax_of_the_additive_variant_by_hand():
     )
     mul = HapticChain(replace(TMPSOMChainSettings(), variant="multiplicative"))
     assert mul._passed(x) is x  # softmax "additive": the product is passed as it is
-    both = HapticChain(replace(TMPSOMChainSettings(), variant="multiplicative", softmax="both"))
+    both = HapticChain(
+        replace(TMPSOMChainSettings(), variant="multiplicative", softmax="both", softmax_tau=1.0)
+    )
     np.testing.assert_allclose(both._passed(x), expected, rtol=1e-3)
 
 
