@@ -48,7 +48,10 @@ SETTLE_S = 0.5  # s after that the grip has settled (a soft object sinks into it
 HOLD_S = 2.0  # s of the grasp trial's hold test
 HOLD_TOLERANCE_M = 0.010  # m: a grasp that let the object move more failed
 FOLD_S, HOLD_FOLD_S, STRAIGHTEN_S = 3.0, 2.0, 3.0  # the hardness curl (section 4.2.1)
-HARDNESS_DUTY = 0.5  # PWM duty limit of the curling finger: it presses, it does not squeeze
+HARDNESS_DUTY = 1.0  # PWM duty limit of the curling finger: it folds at the motor's full
+# strength (stall: 20 N of cable, about 2 N per phalanx), slowly (the PID loop below): at half
+# strength the finger sank under 1 mm into every object but the sponge, and Δt and the max
+# force hardly told the classes apart
 # the hardness program's soft PID loop: the finger gives way to what it presses (a stiff loop
 # drives through a compliant object at the ramp's pace and hides its compliance)
 HARDNESS_GAINS = PIDGains(gain=0.005, integral_time=1.0, derivative_time=0.01, integral_limit=0.15)
@@ -219,7 +222,7 @@ def hardness_trial(
     object: str, seed: int, finger: str = "middle", duty: float | None = None
 ) -> CogTrace:
     """Curl `finger` around `object` (3 s fold, 2 s hold, 3 s straighten), object held; the
-    motor's duty cycle limited to `duty` (default `HARDNESS_DUTY`): a gentle touch."""
+    motor's duty cycle limited to `duty` (default `HARDNESS_DUTY`)."""
     if finger not in cog.FINGERS:
         raise ValueError(f"finger must be one of {cog.FINGERS}, got {finger!r}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, 14_001]))

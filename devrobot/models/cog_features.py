@@ -23,6 +23,7 @@ import numpy as np
 __all__ = [
     "SAMPLE_S",
     "SLIP_STEP",
+    "ZERO_TOLERANCE",
     "curl_features",
     "input_difference",
     "quantize",
@@ -32,6 +33,8 @@ __all__ = [
 
 SAMPLE_S = 0.14  # s between two sensor samples of the 6811 (the unit of Δt)
 SLIP_STEP = 2  # samples between the two time steps of the slip inputs (0.28 s)
+ZERO_TOLERANCE = 0.25  # a dp/dt of at most this share of C1 is "zero": the stalled motor's
+# creep (1-2 counts per sample while its PID duty and the cable tension rise) is not motion
 _BIN_EDGES = np.array([1, 21, 41, 61, 81])  # eq. 4.15: lower edges of the bins 1..5
 
 
@@ -57,7 +60,7 @@ def quantize(reading7) -> np.ndarray:
     )
 
 
-def curl_features(pot, force, *, zero_tolerance: float = 0.1) -> tuple[int, int]:
+def curl_features(pot, force, *, zero_tolerance: float = ZERO_TOLERANCE) -> tuple[int, int]:
     """(Δt in samples of 0.14 s, maximum force 7-bit) of one curl (seed §4.2.1, eq. 4.6).
 
     `pot`: (T,) potentiometer readings of the finger's motor, one per 0.14 s sample, 0..255,

@@ -120,26 +120,33 @@ LIBRARY: dict[str, ObjectSpec] = {
 # classes). Their own library: they are made for Cog's hand, not for lying on an open palm.
 COG_LIBRARY: dict[str, ObjectSpec] = {}
 COG_DIAMETER, COG_HEIGHT = 0.050, 0.110
-COG_COMPLIANCE = {  # shell contact stiffness N/m and how far it squashes onto its core (mm)
-    # cog-1 is the thesis' very spongy object: a 14 mm foam layer over a core, blind to the FSR
-    # (< 20 g) until squashed, then pressing over the whole FSR. The others are solid elastomers
-    # to wood, spaced by log stiffness so that under the curl's ~1.5 N a phalanx sinks
-    # F / k = 5 .. 0.04 mm into them: the contact footprint (and so the FSR reading, see
-    # `devrobot.sim.cog_scene`) shrinks class by class. Held-out objects lie at/between their
-    # classes' training objects (chosen before any held-out result was seen).
-    "cog-1": (20.0, 14.0), "cog-2": (300.0, 0.0), "cog-3": (400.0, 0.0), "cog-4": (1200.0, 0.0),
-    "cog-5": (2500.0, 0.0), "cog-6": (3000.0, 0.0), "cog-7": (7000.0, 0.0),
-    "cog-8": (40000.0, 0.0),
-    "cog-test-a": (350.0, 0.0), "cog-test-b": (1300.0, 0.0), "cog-test-c": (2700.0, 0.0),
-    "cog-test-d": (20000.0, 0.0),
+COG_COMPLIANCE = {  # (shell contact stiffness N/m, shell depth over a rigid core mm (0: none),
+    # mass kg, material). cog-1 is the thesis' very spongy object: 14 mm of very soft foam
+    # over a core, blind to the FSR (< 20 g) until squashed onto the core, then pressing over
+    # the whole FSR (a Δt like a hard object's, a higher force: section 4.2.1). The others
+    # soften from wood to soft foam rubber so that under the curl's stall force (about 2 N per
+    # phalanx) the finger sinks from 0.04 mm up to about 10 mm into them (Bullet's contact
+    # stiffness is about 3x the nominal one), spaced in log stiffness: the soft ones
+    # (classes 1-2) let the finger go on moving after the contact (Δt, eq. 4.6), the harder
+    # ones (3-5) are told apart by the FSR footprint (the max force). The soft ones have a core
+    # (foam over a rigid insert): a firm grasp's 10-30 N cannot push a finger through them.
+    # Masses and materials (friction) are the earlier ladder's, so grasp outcomes still follow
+    # mass and crush force. Held-out objects lie between their classes' training objects by
+    # a fixed rule (the log-mean of a class's two training objects, or 10 % stiffer than a
+    # class's sole one; test-d half cog-8's), fixed before any held-out result was seen.
+    "cog-1": (5.0, 14.0, 0.03, "foam"), "cog-2": (30.0, 12.0, 0.054, "rubber"),
+    "cog-3": (40.0, 12.0, 0.056, "rubber"), "cog-4": (150.0, 8.0, 0.066, "rubber"),
+    "cog-5": (1000.0, 6.0, 0.072, "rubber"), "cog-6": (1500.0, 6.0, 0.074, "rubber"),
+    "cog-7": (5000.0, 0.0, 0.081, "rubber"), "cog-8": (40000.0, 0.0, 0.096, "wood"),
+    "cog-test-a": (35.0, 12.0, 0.055, "rubber"), "cog-test-b": (165.0, 8.0, 0.067, "rubber"),
+    "cog-test-c": (1200.0, 6.0, 0.073, "rubber"), "cog-test-d": (20000.0, 0.0, 0.090, "wood"),
 }  # fmt: skip
-for _name, (_k, _squash) in COG_COMPLIANCE.items():
-    _material = "foam" if _k < 200 else "rubber" if _k < 10000 else "wood"
+for _name, (_k, _squash, _mass, _material) in COG_COMPLIANCE.items():
     COG_LIBRARY[_name] = ObjectSpec(
         _name,
         "cylinder",
         (COG_DIAMETER, COG_HEIGHT),
-        round(0.03 + 0.02 * math.log10(_k / 20), 3),
+        _mass,
         _material,
         contact_stiffness=_k,
         contact_damping=round(2.0 * math.sqrt(_k * 0.02), 3),

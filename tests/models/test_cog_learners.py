@@ -47,16 +47,30 @@ def _touch(pot, at: int) -> np.ndarray:
 
 
 def test_delta_t_counts_the_moving_samples_after_the_contact():
-    pot = _curl(6, [7, 5, 3, 2], 6)  # 6 free samples, 4 yielding, then held
+    pot = _curl(6, [7, 5, 4, 3], 6)  # 6 free samples, 4 yielding, then held
     force = np.zeros((len(pot), 2))
     force[4:, 1] = 201  # 8-bit -> 7-bit 100; contact at sample 4
     assert curl_features(pot, force) == (6, 100)  # dp[4], dp[5] free + 4 yielding
     hard = _curl(6, [], 8)  # stops at once at contact: no yielding phase
     assert curl_features(hard, _touch(hard, 6))[0] == 0
-    soft = _curl(4, [8, 7, 6, 5, 4, 3, 2, 2], 4)
+    soft = _curl(4, [8, 7, 6, 5, 4, 3, 3, 3], 4)
     assert curl_features(soft, _touch(soft, 4))[0] == 8
     # no FSR contact: nothing yields (the object never pushed back)
     assert curl_features(soft, np.zeros((len(soft), 2)))[0] == 0
+
+
+def test_delta_t_ignores_the_stalled_motors_creep():
+    """After the finger stops, the stalled motor creeps 1-2 counts per sample while its PID
+    duty and the cable tension rise: at most ZERO_TOLERANCE x C1 is not motion (Δt would
+    otherwise grow with how long the creep lasts, not with the object's compliance)."""
+    from devrobot.models.cog_features import ZERO_TOLERANCE
+
+    assert 0.2 <= ZERO_TOLERANCE <= 0.3
+    held = _curl(6, [7, 5], 8)
+    creep = _curl(6, [7, 5, 2, 2, 1, 2, 1, 2], 0)
+    touch = _touch(held, 6)
+    assert curl_features(creep, _touch(creep, 6))[0] == curl_features(held, touch)[0] == 2
+    assert curl_features(creep, _touch(creep, 6), zero_tolerance=0.1)[0] == 4  # 1 count
 
 
 def test_delta_t_ignores_the_start_up_and_the_contact_dip():
@@ -71,11 +85,11 @@ def test_delta_t_ignores_the_start_up_and_the_contact_dip():
         return np.concatenate([[0], np.cumsum(start + after + [0] * 6 + [-10] * 5)])
 
     plain = curl([10, 10] + distal)
-    for dip in ([8, 7], [5, 3], [10, 7]):
+    for dip in ([8, 7], [5, 4], [10, 7]):  # a dip to at most ZERO_TOLERANCE x C1 is a stop
         hard = curl(dip + distal)
         assert curl_features(hard, _touch(hard, 8))[0] == curl_features(plain, _touch(plain, 8))[0]
     assert curl_features(plain, _touch(plain, 8))[0] == 8
-    soft = curl([8, 7] + distal + [7, 5, 3])  # the object yields 3 samples more
+    soft = curl([8, 7] + distal + [7, 5, 4])  # the object yields 3 samples more
     assert curl_features(soft, _touch(soft, 8))[0] == 11
     # a partial last sample (the finger stops within a 0.14 s sample) is one sample at most
     stop = curl([8, 7] + distal + [4])

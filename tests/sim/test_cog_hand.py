@@ -4,6 +4,7 @@ sequence of section 3.1.1, the FSRs' 20 g threshold, strips (eq. 3.21), complian
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from devrobot.cog_trials import curl_features, hardness_trial
 from devrobot.sim.cog_scene import COG_OBJECTS, CogScene, compliance_class, fsr_counts
@@ -105,15 +106,34 @@ def test_compliance_classes_and_library():
     assert set(COG_OBJECTS) == set(COG_LIBRARY)
 
 
-def test_soft_object_longer_non_constant_phase_than_a_hard_one():
-    """The hardness curl (3 s fold): the foam object (cog-1, 14 mm of foam over a core) lets
-    the finger go on pressing in for longer (eq. 4.6's non-constant dp/dt phase) and the finger
-    travels further into it. (cog-2 was foam too before the ladder became solid elastomers.)"""
-    soft, hard = hardness_trial("cog-1", 0), hardness_trial("cog-8", 0)
-    (dt_soft, _), (dt_hard, _) = curl_features(soft), curl_features(hard)
-    assert dt_soft >= dt_hard + 3
-    assert soft.columns["pot:middle"].max() > hard.columns["pot:middle"].max() + 5
-    assert not soft.slip.any() and not hard.slip.any()  # held: nothing slips
+@pytest.fixture(scope="module")
+def curls() -> dict:
+    """One hardness curl (3 s fold at full motor strength, object held) per class probe."""
+    return {name: hardness_trial(name, 0) for name in ("cog-1", "cog-2", "cog-4", "cog-8")}
+
+
+def test_travel_after_contact_grows_with_compliance(curls):
+    """Section 4.2.1: the object's compliance lets the finger go on moving after the contact
+    (eq. 4.6's non-constant phase): the finger's final pot reading, and so its travel after
+    the contact, falls monotonically from the soft foam rubber (cog-2) through the medium one
+    (cog-4) to wood (cog-8), and the soft one keeps moving for longer (Δt)."""
+    pot = {n: int(t.columns["pot:middle"].max()) for n, t in curls.items()}
+    assert pot["cog-2"] >= pot["cog-4"] + 5 and pot["cog-4"] >= pot["cog-8"] + 3
+    (dt_soft, _), (dt_hard, _) = curl_features(curls["cog-2"]), curl_features(curls["cog-8"])
+    assert dt_soft >= dt_hard + 2
+    assert not any(t.slip.any() for t in curls.values())  # held: nothing slips
+
+
+def test_spongy_object_reads_like_a_hard_one_in_dt_but_with_more_force(curls):
+    """Section 4.2.1: the FSRs are blind below 20 g, so the very spongy object (cog-1) is felt
+    only once squashed onto its core -- its Δt is no longer than a hard object's -- while the
+    squashed sponge pushes over the whole FSR and the hard one along a line: a clearly higher
+    7-bit max force."""
+    dt_sponge, f_sponge = curl_features(curls["cog-1"])
+    dt_hard, f_hard = curl_features(curls["cog-8"])
+    assert dt_sponge <= dt_hard
+    assert f_sponge >= f_hard + 15
+    assert curls["cog-1"].columns["pot:middle"].max() > curls["cog-8"].columns["pot:middle"].max()
 
 
 def test_fsr_film_reads_a_spread_load_higher_than_a_line_contact():
@@ -129,11 +149,3 @@ def test_fsr_film_reads_a_spread_load_higher_than_a_line_contact():
         assert (spread <= force).all() and (line > 0).all() and line[14] > line[0]  # wide palm
         a = s._fsr_alpha
         assert 1 - (1 - a) ** 14 > 0.9  # 14 control steps = one 0.14 s sample
-
-
-def test_hard_object_reads_a_lower_max_force_than_a_spongy_one():
-    """Section 4.2.1: the squashed spongy object pushes over the whole FSR, the hard one
-    along a line: its 7-bit max force is clearly lower for the same curl."""
-    _, f_soft = curl_features(hardness_trial("cog-1", 0))
-    _, f_hard = curl_features(hardness_trial("cog-8", 0))
-    assert f_soft >= f_hard + 10
