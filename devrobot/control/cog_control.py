@@ -174,7 +174,12 @@ class ReflexConfig:
     curl_high: int = 60  # ... up to this
     curl_stop: int = 30  # a finger curls until its FSR reading reaches this (the thesis)
     curl_rate: float = 120.0  # counts/s the curling target advances
-    release_level: int = 200  # an FSR reading above this is intolerable (about 8 N)
+    release_level: int = 140  # an FSR reading (8-bit) above this is intolerable. On the FSR film
+    # (`devrobot.sim.cog_scene`: 255 F_e / (F_e + 2.2 N), F_e = F / (1 + F / (20 kPa x A))) it
+    # takes about 4 N pressed over a whole FSR (A = 20 x 25 mm) or 6 N over half of one (a
+    # squashed soft object); a hard object's line contact (F_e <= about 1.5 N) stays below it,
+    # and so does the full-strength hardness curl on the sponge (about 122). 200 needed about
+    # 38 N on a whole FSR (unreachable for the fingers)
     release_step: float = 6.0  # counts the finger's target backs off per control step
 
 

@@ -84,7 +84,8 @@ def test_releasing_reflex_moves_the_finger_away_from_an_intolerable_force():
     the finger's FSR passes the release level and the finger backs away (its pot falls). The
     FSR film reads a hard object's line contact lower than a spread load (`cog_scene`'s film
     model): the level here is what the pushed hard object reaches (about 4 N of contact
-    force), not the default 200 (about 8 N over the whole FSR; a line contact cannot reach it)."""
+    force), below the default 140 (about 4 N over a whole FSR; a line contact stays below)."""
+    assert ReflexConfig().release_level == 140
     with CogScene(reflexes=Reflexes()) as s:
         s.reflexes.config = ReflexConfig(curl_high=0, release_level=100)  # no curling here
         xyz = np.array([0.055, 0.0, 0.035])  # on the palmar side of the raised proximal
