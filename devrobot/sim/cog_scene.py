@@ -143,6 +143,7 @@ class CogScene:
         self._fsr_centre = np.array([pads[n].centre for n in cog.FSR_NAMES], float)
         self._fsr_half = np.array([pads[n].half_extents for n in cog.FSR_NAMES], float)
         self._fsr_margin = np.array([pads[n].margin for n in cog.FSR_NAMES], float)
+        self._fsr_reach = self._fsr_half + self._fsr_margin[:, None]  # contact box half sizes (m)
         self._fsr_alpha = 1.0 - math.exp(-control_dt / FSR_TAU_S)  # first-order low-pass
         self._fsr_level = np.zeros(len(cog.FSR_NAMES))  # filtered reading, counts (float)
         self._fsr_force = np.zeros(len(cog.FSR_NAMES))  # filtered effective force, N
@@ -219,33 +220,39 @@ class CogScene:
 
     def fsr_contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """(normal force N, deepest penetration m) on each FSR (cog.FSR_NAMES order) from the
-        hand's contacts with the object now (instantaneous, one physics step)."""
-        force = np.zeros(len(cog.FSR_NAMES))
-        depth = np.zeros(len(cog.FSR_NAMES))
+        hand's contacts with the object now (instantaneous, one physics step).
+
+        Vectorized over the contact points and the 15 FSRs (one `getLinkStates` call for the
+        touched links): it runs every control step and the per-link, per-FSR Python loops cost
+        more than the physics step itself."""
+        n = len(cog.FSR_NAMES)
         if self.object_body is None:
-            return force, depth
+            return np.zeros(n), np.zeros(n)
         c = self.backend.client
         pts = c.getContactPoints(bodyA=self.hand.body, bodyB=self.object_body)
         if not pts:
-            return force, depth
+            return np.zeros(n), np.zeros(n)
         links = np.array([p[3] for p in pts])
+        touched = np.intersect1d(links, self._fsr_link)
+        if not touched.size:
+            return np.zeros(n), np.zeros(n)
         where = np.array([p[5] for p in pts])
         normal = np.array([p[9] for p in pts])
         pen = np.maximum(0.0, -np.array([p[8] for p in pts]))
-        for link in set(links.tolist()) & set(self._fsr_link.tolist()):
-            if link < 0:
-                pos, orn = c.getBasePositionAndOrientation(self.hand.body)
-            else:
-                pos, orn = c.getLinkState(self.hand.body, link)[4:6]
+        poses = [c.getBasePositionAndOrientation(self.hand.body)] if touched[0] < 0 else []
+        rest = touched[touched >= 0].tolist()
+        poses += [state[4:6] for state in c.getLinkStates(self.hand.body, rest)] if rest else []
+        local = np.zeros_like(where)
+        for link, (pos, orn) in zip(touched.tolist(), poses):
             rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
             mine = links == link
-            local = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
-            for k in np.flatnonzero(self._fsr_link == link):
-                half = self._fsr_half[k] + self._fsr_margin[k]
-                inside = (np.abs(local - self._fsr_centre[k]) <= half).all(axis=1)
-                if inside.any():
-                    force[k] = normal[mine][inside].sum()
-                    depth[k] = pen[mine][inside].max()
+            local[mine] = (where[mine] - np.asarray(pos)) @ rot  # world -> link frame
+        # on[p, k]: contact point p lies on FSR k (its link, inside its box + margin)
+        on = (links[:, None] == self._fsr_link[None, :]) & (
+            np.abs(local[:, None, :] - self._fsr_centre[None]) <= self._fsr_reach[None]
+        ).all(axis=2)
+        force = np.where(on, normal[:, None], 0.0).sum(axis=0)
+        depth = np.where(on, pen[:, None], 0.0).max(axis=0)
         return force, depth
 
     def fsr_effective_force(self, force: np.ndarray, depth: np.ndarray) -> np.ndarray:
