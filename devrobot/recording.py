@@ -74,6 +74,34 @@ def read_run_folder(out_dir: Path) -> tuple[dict, dict]:
     return saved, checkpoint
 
 
+def check_same_session(run: Path, config: Any, what: str) -> None:
+    """A folder that already holds a session (its config.json) must hold this `config`;
+    FileExistsError naming the folder and `what` it holds otherwise (another seed, object or
+    settings: the caller chooses another --out)."""
+    saved = run / CONFIG_FILE
+    if not saved.exists():
+        return
+    theirs = json.loads(saved.read_text()).get("config")
+    if theirs != json.loads(json.dumps(to_dict(config))):
+        raise FileExistsError(
+            f"{run} holds another {what} (its config.json differs from this call's: "
+            "other seed or settings); choose another --out"
+        )
+
+
+def run_or_resume(session_class: Any, config: Any, run: Path, **kwargs: Any) -> dict[str, Any]:
+    """Record one session of `session_class` in `run`: a finished one is kept (its
+    summary.json returned), a killed one resumed from its checkpoint, else a new one run;
+    the summary as a dict. `kwargs` go to the constructor / `resume` (e.g. progress)."""
+    if (run / SUMMARY_FILE).exists():
+        return json.loads((run / SUMMARY_FILE).read_text())
+    if (run / CHECKPOINT_FILE).exists():
+        session = session_class.resume(run, **kwargs)
+    else:
+        session = session_class(config, run, **kwargs)
+    return session.run().__dict__
+
+
 def next_multiple(now: float, interval: float) -> float:
     """The first whole multiple of `interval` (s) after `now` (s), with 1e-9 s of slack: the
     time the next snapshot or checkpoint is due."""

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from devrobot.config import EcsSessionConfig, to_dict
+from devrobot.config import EcsSessionConfig
+from devrobot.recording import check_same_session, run_or_resume
 
 __all__ = ["record", "record_summary", "session_seed"]
 
@@ -45,30 +46,12 @@ def _plan(out: Path, gestures: int, samples_per_class: int, seed: int,
     ]
 
 
-def _check_existing(config: EcsSessionConfig, run: Path) -> None:
-    saved = run / "config.json"
-    if not saved.exists():
-        return
-    theirs = json.loads(saved.read_text()).get("config")
-    if theirs != json.loads(json.dumps(to_dict(config))):
-        raise FileExistsError(
-            f"{run} holds another ECS recording (its config.json differs from this call's: "
-            "other seed, samples per class or settings); choose another --out"
-        )
-
-
 def _record_one(job: tuple[EcsSessionConfig, Path], progress: bool = False) -> dict[str, Any]:
-    """Record (or resume, or keep) one session; its summary as a dict."""
+    """Record (or resume, or keep) one session; its summary as a dict (a module-level
+    function: `map_calls` ships it to worker processes)."""
     from devrobot.ecs_session import EcsSession
 
-    config, run = job
-    if (run / "summary.json").exists():
-        return json.loads((run / "summary.json").read_text())
-    if (run / "checkpoint.json").exists():
-        session = EcsSession.resume(run, progress=progress)
-    else:
-        session = EcsSession(config, run, progress=progress)
-    return session.run().__dict__
+    return run_or_resume(EcsSession, *job, progress=progress)
 
 
 def record(
@@ -94,7 +77,7 @@ def record(
     out = Path(out)
     jobs = _plan(out, gestures, samples_per_class, seed, config or EcsSessionConfig())
     for job_config, run in jobs:
-        _check_existing(job_config, run)
+        check_same_session(run, job_config, "ECS recording")
     out.mkdir(parents=True, exist_ok=True)
     if workers == 1:  # in this process: each session's own bar (simulated seconds)
         for job in jobs:

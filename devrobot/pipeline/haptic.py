@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from devrobot.config import HapticSessionConfig, to_dict
+from devrobot.config import HapticSessionConfig
+from devrobot.recording import check_same_session, run_or_resume
 
 HAPTIC_KIND = "haptic"
 SHAPE_NAMES = {"sphere": "sphere", "box": "block", "cylinder": "cylinder"}
@@ -73,30 +74,11 @@ def _plan(objects: Sequence[str], explorations: int, seed: int, out: Path,
 
 
 def _record_one(job: tuple[HapticSessionConfig, Path]) -> dict[str, Any]:
-    """Record (or resume, or keep) one exploration; its summary as a dict."""
+    """Record (or resume, or keep) one session; its summary as a dict (a module-level
+    function: `map_calls` ships it to worker processes)."""
     from devrobot.haptic_session import HapticSession
 
-    config, run = job
-    if (run / "summary.json").exists():
-        return json.loads((run / "summary.json").read_text())
-    if (run / "checkpoint.json").exists():
-        session = HapticSession.resume(run)
-    else:
-        session = HapticSession(config, run)
-    return session.run().__dict__
-
-
-def _check_existing(config: HapticSessionConfig, run: Path) -> None:
-    """A folder that already holds a session must hold this one (same config)."""
-    saved = run / "config.json"
-    if not saved.exists():
-        return
-    theirs = json.loads(saved.read_text()).get("config")
-    if theirs != json.loads(json.dumps(to_dict(config))):
-        raise FileExistsError(
-            f"{run} holds another exploration (its config.json differs from this call's: "
-            "other seed, object or settings); choose another --out"
-        )
+    return run_or_resume(HapticSession, *job)
 
 
 def explore(
@@ -126,7 +108,7 @@ def explore(
     out = Path(out)
     jobs = _plan(objects, explorations, seed, out, config or HapticSessionConfig())
     for job_config, run in jobs:
-        _check_existing(job_config, run)
+        check_same_session(run, job_config, "exploration")
     out.mkdir(parents=True, exist_ok=True)
     if workers == 1:
         bar = None

@@ -44,6 +44,7 @@ from devrobot.sim.hands.model import (
     Tendon,
     TendonRoute,
 )
+from devrobot.sim.hands.tendon import size_spring_damping
 
 NAME = "cog"
 INCH = 0.0254
@@ -199,24 +200,12 @@ def build_cog() -> HandModel:
         pressure_counts=PRESSURE_COUNTS, noise=SensorNoise(pressure_counts=0.6, bend_deg=0.0),
         open_servo_deg={s.name: MOTOR_RANGE_DEG[0] for s in servos},  # pot 0: cables slack
     )  # fmt: skip
-    _size_damping(model)
+    size_spring_damping(model, DAMPING_SHARE, DESIGN_DT)
     return model
 
 
 def _motor(name: str, stall: float = STALL_TORQUE) -> Servo:
     return Servo(name, "tendon", MOTOR_RANGE_DEG, NO_LOAD_SPEED_DEG_S, stall, SPOOL_RADIUS)
-
-
-def _size_damping(model: HandModel) -> None:
-    """Joint damping = DAMPING_SHARE of the explicit-damping bound I_eff / dt at DESIGN_DT."""
-    from devrobot.sim.hands.tendon import effective_inertias
-
-    names = [s.joint for s in model.springs]
-    inertia = effective_inertias(model, names)
-    model.springs = [
-        JointSpring(s.joint, s.stiffness, DAMPING_SHARE * i / DESIGN_DT, s.rest_deg)
-        for s, i in zip(model.springs, inertia)
-    ]
 
 
 FSR_NAMES = tuple(

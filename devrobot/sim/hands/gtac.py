@@ -62,6 +62,7 @@ from devrobot.sim.hands.model import (
     Tendon,
     TendonRoute,
 )
+from devrobot.sim.hands.tendon import size_spring_damping
 
 NAME = "gtac"
 PALM_LENGTH = 0.095  # x, wrist to knuckles (m)
@@ -250,7 +251,7 @@ def build_gtac() -> HandModel:
         noise=SensorNoise(pressure_counts=0.0, bend_deg=0.0),
         open_servo_deg={s.name: 0.0 for s in servos},
     )  # fmt: skip
-    _size_damping(model)
+    size_spring_damping(model, DAMPING_SHARE, DESIGN_DT)
     return model
 
 
@@ -262,18 +263,6 @@ def section_frames() -> list[SectionFrame]:
 def section_rotations() -> np.ndarray:
     """(15, 3, 3) unit -> link rotations (columns: the unit's x, y, z in its link frame)."""
     return np.array([np.array(f.rotation, dtype=float) for f in section_frames()])
-
-
-def _size_damping(model: HandModel) -> None:
-    """Joint damping = DAMPING_SHARE of the explicit-damping bound I_eff / dt at DESIGN_DT."""
-    from devrobot.sim.hands.tendon import effective_inertias
-
-    names = [s.joint for s in model.springs]
-    inertia = effective_inertias(model, names)
-    model.springs = [
-        JointSpring(s.joint, s.stiffness, DAMPING_SHARE * i / DESIGN_DT, s.rest_deg)
-        for s, i in zip(model.springs, inertia)
-    ]
 
 
 def coupling_margin(model: HandModel | None = None) -> float:

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from devrobot.sim.body_model import joint_transform, link_inertia
-from devrobot.sim.hands.model import HandModel
+from devrobot.sim.hands.model import HandModel, JointSpring
 
 try:  # the per-step kernel; the numpy functions below give the same numbers (tested)
     from numba import njit
@@ -176,6 +176,18 @@ def effective_inertias(model: HandModel, joints: list[str]) -> np.ndarray:
     """1 / (M^-1)_jj (kg m^2): the inertia a torque on joint j alone meets when the other
     joints are free to move (smaller than the subtree inertia of a distal joint)."""
     return 1.0 / np.diag(np.linalg.inv(mass_matrix(model, joints)))
+
+
+def size_spring_damping(model: HandModel, share: float, design_dt: float) -> None:
+    """Set every joint spring's damping to `share` of the explicit-damping stability bound
+    I_eff / dt (N m s/rad) at the physics step `design_dt` (s): b dt / I < 1 (SPEC 2.4), with
+    I_eff the effective inertia of each joint with the others free (`effective_inertias`)."""
+    names = [s.joint for s in model.springs]
+    inertia = effective_inertias(model, names)
+    model.springs = [
+        JointSpring(s.joint, s.stiffness, share * i / design_dt, s.rest_deg)
+        for s, i in zip(model.springs, inertia)
+    ]
 
 
 def check_stability(model: HandModel, arrays: TendonArrays, physics_dt: float) -> None:

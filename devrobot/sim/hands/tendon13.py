@@ -33,6 +33,7 @@ from devrobot.sim.hands.model import (
     Tendon,
     TendonRoute,
 )
+from devrobot.sim.hands.tendon import size_spring_damping
 
 NAME = "tendon13"
 PALM_LENGTH = 0.090  # x, wrist to knuckles (m)
@@ -215,7 +216,7 @@ def build_tendon13() -> HandModel:
         bends=bends, fingers=fingers, port_prefix="/tendonHand", open_servo_deg=open_pose,
         palm_centre=(PALM_LENGTH / 2, 0.0, PALM_HALF_THICKNESS),
     )  # fmt: skip
-    _size_damping(model)
+    size_spring_damping(model, DAMPING_SHARE, DESIGN_DT)
     return model
 
 
@@ -239,16 +240,3 @@ def _pad(name: str, link: str, length: float) -> PressurePad:
     """A pad over the palmar (+z) face of a phalanx of `length` (m)."""
     return PressurePad(name, link, (length / 2, 0.0, PHALANX_HALF_THICKNESS),
                        (length / 2 - 0.002, PHALANX_HALF_WIDTH, 0.003))  # fmt: skip
-
-
-def _size_damping(model: HandModel) -> None:
-    """Joint damping = DAMPING_SHARE of the explicit-damping bound I_eff / dt at DESIGN_DT
-    (I_eff: the effective inertia of each joint with the others free)."""
-    from devrobot.sim.hands.tendon import effective_inertias  # tendon imports model only
-
-    names = [s.joint for s in model.springs]
-    inertia = effective_inertias(model, names)
-    model.springs = [
-        JointSpring(s.joint, s.stiffness, DAMPING_SHARE * i / DESIGN_DT, s.rest_deg)
-        for s, i in zip(model.springs, inertia)
-    ]
