@@ -454,8 +454,9 @@ class Shuttlecock:
                                           rgbaColor=[1, 1, 1, 1])  # fmt: skip
         self.body = client.createMultiBody(SHUTTLE_MASS_KG, sphere, visual, start.tolist())
         r = SHUTTLE_RADIUS_M
-        client.changeDynamics(self.body, -1, localInertiaDiagonal=[0.4 * SHUTTLE_MASS_KG * r * r] * 3,
-                              restitution=0.3, lateralFriction=0.3, linearDamping=0.0,
+        inertia = [0.4 * SHUTTLE_MASS_KG * r * r] * 3
+        client.changeDynamics(self.body, -1, localInertiaDiagonal=inertia, restitution=0.3,
+                              lateralFriction=0.3, linearDamping=0.0,
                               angularDamping=0.0)  # fmt: skip
         string = (self.pivot - start).tolist()  # the pivot in the shuttle's frame (no rotation)
         self.string = client.createConstraint(self.body, -1, -1, -1, pybullet.JOINT_POINT2POINT,
