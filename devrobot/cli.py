@@ -45,7 +45,9 @@ EXAMPLES = """\
   devrobot experiment run experiments/haptic_tmpsom.toml  # T-MPSOM haptic recognition, Fig. 5
   devrobot bench sim|parse|som|hand [--json] [--quick]
   devrobot babble --sessions 8 --workers 2 --seed 1 --out runs/big   # 8 seeded sessions
-  devrobot sweep experiments/bal_sweep.toml --workers 2   # or --ray auto"""
+  devrobot sweep experiments/bal_sweep.toml --workers 2   # or --ray auto
+  devrobot ecs handover --model models/ecs-cnn --object egg --trials 20   # live ECS loops
+  devrobot ecs ballhit --model models/ecs-cnn --trials 6"""
 
 DESCRIPTION = (
     "Developmental robotics in PyBullet: an iCub-like torso with per-chip skin babbles and "
@@ -1280,6 +1282,7 @@ def build_parser() -> argparse.ArgumentParser:
     _command(what, "ecs", cmd_bench_ecs, "GTac hand: ECS recording real-time factor, CNN "
              "single-frame inference", parents=(flags,))  # fmt: skip
     _add_ecs(sub)
+    _add_ecs_live(sub)  # after `ecs record`, whose `ecs` group it joins
     return parser
 
 
@@ -1332,6 +1335,71 @@ def _add_ecs(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
     rec.add_argument("--out", required=True, help="output folder")
     rec.add_argument("--workers", type=int, default=1, help="processes recording sessions")
     return actions
+
+
+# --- ECS live loops (issue 11, Hands part 2: ecs-live): devrobot ecs handover | ballhit ---------
+def cmd_ecs_live(args: argparse.Namespace) -> int:
+    """The 4-phase loop live with the trained CNN: egg handover or ball-hit recognition."""
+    from devrobot.pipeline import ecs_live
+
+    for flag, value in (("--trials", args.trials), ("--workers", args.workers)):
+        _positive(value, flag)
+    progress = not args.no_progress
+    if args.action == "handover":
+        options = ecs_live.HandoverOptions(object=args.object, gesture=args.gesture)
+        result = ecs_live.run_handover(args.model, trials=args.trials, seed=args.seed,
+                                       workers=args.workers, progress=progress,
+                                       options=options)  # fmt: skip
+        line = ecs_live.handover_summary(result)
+    else:
+        _positive(args.hits, "--hits")
+        options = ecs_live.BallhitOptions(gesture=args.gesture)
+        result = ecs_live.run_ballhit(args.model, trials=args.trials, hits_per_trial=args.hits,
+                                      seed=args.seed, workers=args.workers, progress=progress,
+                                      options=options)  # fmt: skip
+        line = ecs_live.ballhit_summary(result)
+    if args.out:
+        line += f" -> {ecs_live.write_live_result(result, args.out)}"
+    print(line)
+    return 0
+
+
+def _add_ecs_live(sub: argparse._SubParsersAction) -> None:
+    """`devrobot ecs handover|ballhit` (joins the `ecs` group of `ecs record` if it is there)."""
+    group = sub.choices.get("ecs")
+    if group is None:
+        group = _command(sub, "ecs", None, "the GTac-like hand's ECS (seed 003)")
+        actions = _actions(group, "action")
+    else:
+        actions = next(a for a in group._actions if isinstance(a, argparse._SubParsersAction))
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--model", required=True, help="the trained CNN: a `devrobot train ecs "
+                        "--model cnn` folder (its cnn.npz / model.npz / one .npz) or the .npz")
+    common.add_argument("--seed", type=int, default=1, help="seed of the trials")
+    common.add_argument("--workers", type=int, default=1, help="trials in parallel processes")
+    common.add_argument("--gesture", type=int, help="grasp gesture (default: the task's own)")
+    common.add_argument("--out", help="write <task>.json and figures/ here")
+    ho = _command(actions, "handover", cmd_ecs_live, "hand an egg over to a person, live",
+                  "Each trial: rest, the closed-loop grasp (eq. 6) of the egg, pre-ECS "
+                  "baseline, then the CNN identifies the ECS every 150 Hz cycle while a "
+                  "person (a kinematic holder: random delay, direction, speed) takes the egg; "
+                  "the hand opens when pull or push persists 10 cycles after 'none'. Success: "
+                  "released, the egg in the holder, never dropped, peak grasp force under the "
+                  "crush limit.", parents=(common, _NO_PROGRESS),
+                  epilog="example:\n  devrobot ecs handover --model models/ecs-cnn --object egg "
+                         "--trials 20")  # fmt: skip
+    ho.add_argument("--object", default="egg", help="object handed over (default: egg)")
+    ho.add_argument("--trials", type=int, default=20, help="handovers")
+    bh = _command(actions, "ballhit", cmd_ecs_live, "recognize shuttle hits on a held racket",
+                  "Each trial: the racket (43 mm handle) grasped, pre-ECS baseline, then "
+                  "--hits shuttle releases (5.2 g, 0.52 m pendulum from 45 deg) on the left or "
+                  "right half of the head in shuffled order; the first ECS after 'none' names "
+                  "the hit (twist CW -> left, CCW -> right), 1 s ignored after each.",
+                  parents=(common, _NO_PROGRESS),
+                  epilog="example:\n  devrobot ecs ballhit --model models/ecs-cnn --trials 6"
+                  )  # fmt: skip
+    bh.add_argument("--trials", type=int, default=6, help="trials")
+    bh.add_argument("--hits", type=int, default=10, help="hits per trial")
 
 
 def _add_cog(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
