@@ -130,11 +130,10 @@ def trial_seed(seed: int, task: str, k: int) -> int:
 @dataclass(frozen=True)
 class LiveOptions:
     """What both tasks share: the grasp `gesture` (index into ``ecs_grasp.GESTURES``; None: the
-    task's own), `rest_s` of the open hand before the grasp, `grasp_timeout_s`, `settle_s`
-    after it, `skin_seed` (the skin's calibration: the recordings' hand)."""
+    task's own), `grasp_timeout_s` (after the 2 s rest), `settle_s` after the grasp,
+    `skin_seed` (the skin's calibration: the recordings' hand)."""
 
     gesture: int | None = None
-    rest_s: float = BASELINE_SAMPLES / FRAME_RATE_HZ
     grasp_timeout_s: float = 6.0
     settle_s: float = 0.5
     skin_seed: int = 0
@@ -176,7 +175,7 @@ class _LiveClassifier:
 
     def feed(self, raw: np.ndarray) -> tuple[int, int] | None:
         """The frame's (class index, tactile events) once the baseline is in, else None."""
-        frame = self.live.push(raw)
+        frame = self.live.feed(raw)
         if frame is None:
             return None
         events = int(np.count_nonzero(frame[:, EVENTS])) if self.swf else 0
@@ -204,7 +203,16 @@ class _Rig:
         self.t0 = 0.0
 
     def start_grasp(self) -> None:
-        self.grasp = self._grasp_module.ClosedLoopGrasp(self.scene, self.gesture)
+        self.grasp = self._grasp_module.EcsGrasp(self.gesture)
+        self._abduction = self.scene.hand.servo_names.index("thumb_abduction")
+
+    def grasp_step(self, raw: np.ndarray) -> bool:
+        """One cycle of the closed-loop grasp on this frame; True once it is done."""
+        angle = float(self.scene.hand.servo_angles_deg()[self._abduction])
+        targets = self.grasp.update(raw, angle)
+        if targets:
+            self.scene.hand.set_servo_targets(targets)
+        return bool(self.grasp.done)
 
     def cycle(self) -> np.ndarray:
         """One control cycle (2 physics steps, the task callbacks before each): the frame."""
@@ -228,13 +236,13 @@ class _Rig:
 
 
 def _grasp_phase(rig: _Rig, loop: ControlLoop, options: LiveOptions, trace: dict) -> int:
-    """Rest, then the closed-loop grasp until done (or the timeout); returns the cycles."""
-    rest = int(round(options.rest_s * FRAME_RATE_HZ))
-    limit = rest + int(round(options.grasp_timeout_s * FRAME_RATE_HZ))
+    """Rest (the grasp filter's 300-frame baseline of the open hand), then the closed-loop
+    grasp until the thumb stops (or the timeout); returns the cycles."""
+    limit = BASELINE_SAMPLES + int(round(options.grasp_timeout_s * FRAME_RATE_HZ))
     rig.start_grasp()
     for cycle in range(limit):
         raw = rig.cycle()
-        done = bool(rig.grasp.step(raw))
+        done = rig.grasp_step(raw)
         loop.step(grasp_done=done)
         trace["events"].append(0)
         if done:
@@ -299,10 +307,11 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
     try:
         scene = rig.scene
         spec = ecs_tasks.EGG if options.object == "egg" else options.object
-        scene.place_object(spec, xyz=_egg_place(), fixture=True)
+        scene.place_object(spec, xyz=EGG_PLACE, fixture=True)
         egg = scene.object.body
         monitor = ecs_tasks.EggMonitor(rig.client, egg, scene.hand.body)
-        rig.per_physics.append(lambda t: monitor.sample())
+        person: list = []  # the holder once it is there
+        rig.per_physics.append(lambda t: monitor.sample(person[0] if person else None))
         try:
             record["grasp_s"] = _grasp_phase(rig, loop, options, trace) * CYCLE_S
         except _TrialFailed as exc:
@@ -318,6 +327,7 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
         record["plan"] = asdict(plan)
         t_identify = scene.time
         holder = ecs_tasks.Holder(rig.client, egg, plan)
+        person.append(holder)
         rig.per_physics.append(lambda t: holder.update(t - t_identify))
         released_at = None
         end = None
@@ -349,24 +359,22 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
     return record
 
 
-_PULL_AXIS_HAND = np.array([0.0, 1.0, 0.0])
-"""The pull of the stimuli: along the held object's axis out of the hand (hand +y, its top)."""
+_PULL_AXIS_HAND = np.array([0.0, -1.0, 0.0])
+"""The person's pull: along the held object's axis (hand y, the axis of the stimuli's pull and
+push), downwards: the egg is taken from below, where the open ring and little fingers leave
+it free (above it the thumb closes over it)."""
+EGG_PLACE = (0.090, 0.022, 0.012 + 0.0225 + 0.001)
+"""The egg's centre in the open hand (hand frame, m): where the bar's axis is, 18 mm towards
+the thumb (so that the thumb, at y = 36 mm, closes on it), 1 mm off the palm."""
 
 
 def _default_gesture(task: str) -> int:
+    """The task's grasp: the egg between thumb, index and middle ("tripod": the paper's egg
+    grasp closes the index, then the thumb), the racket in the whole hand ("power")."""
     from devrobot.control import ecs_grasp
 
-    names = [getattr(g, "name", str(g)) for g in ecs_grasp.GESTURES]
-    return 0 if task == "ballhit" or not names else 0
-
-
-def _egg_place() -> tuple[float, float, float]:
-    """The egg's centre in the open hand (hand frame, m): where the bar's axis is, on the palm."""
-    from devrobot.sim.ecs_tasks import EGG
-    from devrobot.sim.hands import gtac
-
-    x, y, _ = gtac.BAR_CENTRE
-    return (x, y, gtac.PALM_HALF_THICKNESS + EGG.size[0] / 2 + 0.001)
+    names = [g.name for g in ecs_grasp.GESTURES]
+    return names.index("tripod" if task == "handover" else "power")
 
 
 def _shift(value: float | None, origin: float) -> float | None:

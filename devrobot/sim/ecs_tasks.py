@@ -108,7 +108,9 @@ class HolderPlan:
     """One person's way of taking the egg: wait `delay_s` (s, from the start of the task
     phase), come in along `approach` (unit, world: the direction it moves in) at
     `approach_speed` (m/s) from `start_gap` (m) away, hold on `grip_s` (s), then pull along
-    `pull` (unit, world) at `pull_speed` (m/s) for `pull_distance` (m)."""
+    `pull` (unit, world) at `pull_speed` (m/s) for `pull_distance` (m), with at most
+    `pull_force` (N) beyond carrying its own and the egg's weight: a person pulls gently and
+    waits for the hand to let go (against a hand that holds on the pull stalls)."""
 
     delay_s: float
     approach: tuple[float, float, float]
@@ -116,13 +118,14 @@ class HolderPlan:
     grip_s: float
     pull: tuple[float, float, float]
     pull_speed: float
+    pull_force: float = 3.0
     pull_distance: float = 0.15
     start_gap: float = 0.08
 
 
 def draw_holder_plan(rng: np.random.Generator, pull_axis, *, delay_s=(0.5, 2.0),
-                     cone_deg: float = PULL_CONE_DEG) -> HolderPlan:  # fmt: skip
-    """A randomized plan around `pull_axis` (world): delay, speeds, directions."""
+                     cone_deg: float = PULL_CONE_DEG, pull_force=(1.5, 4.0)) -> HolderPlan:  # fmt: skip
+    """A randomized plan around `pull_axis` (world): delay, speeds, directions, force."""
     pull = _random_in_cone(rng, pull_axis, cone_deg)
     approach = -_random_in_cone(rng, pull_axis, cone_deg)  # comes in from the pull side
     return HolderPlan(
@@ -132,24 +135,26 @@ def draw_holder_plan(rng: np.random.Generator, pull_axis, *, delay_s=(0.5, 2.0),
         grip_s=float(rng.uniform(0.15, 0.4)),
         pull=tuple(float(v) for v in pull),
         pull_speed=float(rng.uniform(0.05, 0.15)),
+        pull_force=float(rng.uniform(*pull_force)),
     )
 
 
 class Holder:
-    """The person's hand: a 70 x 70 x 20 mm box of 0.3 kg that a world constraint (at most
-    `drive_force` N) moves along the plan; it takes the egg with a fixed constraint of at most
-    `grip_force` N the first physics step it touches it.
+    """The person's fingers: a 30 x 30 x 20 mm box of 0.1 kg that a world constraint moves
+    along the plan (at most the weight of the box and the egg plus the plan's `pull_force`,
+    N); it takes the egg with a fixed constraint of at most `grip_force` N (a firm pinch) the
+    first physics step it touches it.
 
     ``update(t)`` once per physics step (`t`: s since the task phase started) before stepping.
     ``stage``: "waiting", "approach", "grip", "pull", "hold"; ``attached`` once it has the egg;
     ``pull_started`` (s) when the pull began (None before).
     """
 
-    HALF = (0.035, 0.035, 0.010)
-    MASS = 0.3
+    HALF = (0.015, 0.015, 0.010)
+    MASS = 0.1
 
     def __init__(self, client, egg_body: int, plan: HolderPlan, *, grip_force: float = 20.0,
-                 drive_force: float = 60.0) -> None:  # fmt: skip
+                 gravity: float = 9.81) -> None:  # fmt: skip
         self.client = client
         self.egg = egg_body
         self.plan = plan
@@ -157,9 +162,9 @@ class Holder:
         egg_xyz = np.asarray(client.getBasePositionAndOrientation(egg_body)[0])
         self.approach = _unit(plan.approach)
         self.pull = _unit(plan.pull)
-        reach = EGG.size[0] / 2 + self.HALF[2]
+        self.reach = EGG.size[0] / 2 + self.HALF[2]  # m: box centre to egg centre, touching
         # the box's face normal along the approach, starting start_gap clear of the egg
-        self.start = egg_xyz - self.approach * (reach + plan.start_gap)
+        self.start = egg_xyz - self.approach * (self.reach + plan.start_gap)
         self.orientation = _face_along(self.approach)
         box = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=list(self.HALF))
         visual = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=list(self.HALF),
@@ -170,7 +175,7 @@ class Holder:
         self.drive = client.createConstraint(self.body, -1, -1, -1, pybullet.JOINT_FIXED,
                                              [0, 0, 0], [0, 0, 0], self.start.tolist(),
                                              childFrameOrientation=self.orientation)  # fmt: skip
-        self.drive_force = float(drive_force)
+        self.drive_force = (self.MASS + EGG.mass) * gravity + float(plan.pull_force)
         client.changeConstraint(self.drive, maxForce=self.drive_force)
         self.target = self.start.copy()
         self.stage = "waiting"
@@ -234,7 +239,7 @@ class Holder:
 
     def holds_egg(self) -> bool:
         """The egg is attached and within 10 mm of where the grip fixed it."""
-        return self.attached and self.egg_offset() <= EGG.size[0] / 2 + self.HALF[2] + 0.01
+        return self.attached and self.egg_offset() <= self.reach + 0.01
 
 
 def _face_along(direction) -> list[float]:
@@ -265,28 +270,34 @@ def _quaternion(rot: np.ndarray) -> list[float]:
 
 
 class EggMonitor:
-    """What decides a handover: lowest egg height (m, world z), peak grasp force (N: the
-    largest summed normal force on one hand link, over the physics steps it was sampled) and
-    the egg's height when the grasp began (``start_z``)."""
+    """What decides a handover: the peak grasp force (N: the largest summed normal force on
+    one hand link, over the physics steps sampled) and whether the egg fell: its lowest height
+    (m, world z) while no holder had it (``lowest_free_z``) against its height once grasped
+    (``start_z``; set it when the grasp holds), or it slipped from the holder's pinch."""
 
     def __init__(self, client, egg_body: int, hand_body: int) -> None:
         self.client = client
         self.egg = egg_body
         self.hand = hand_body
         self.start_z = float(client.getBasePositionAndOrientation(egg_body)[0][2])
-        self.lowest_z = self.start_z
+        self.lowest_free_z = self.start_z
+        self.slipped_from_holder = False
         self.peak_force = 0.0
 
-    def sample(self) -> None:
+    def sample(self, holder: Holder | None = None) -> None:
+        """Once per physics step; `holder`: the person, if one is there."""
         z = float(self.client.getBasePositionAndOrientation(self.egg)[0][2])
-        self.lowest_z = min(self.lowest_z, z)
+        if holder is None or not holder.attached:
+            self.lowest_free_z = min(self.lowest_free_z, z)
+        elif holder.egg_offset() > holder.reach + DROP_BELOW_M:
+            self.slipped_from_holder = True
         forces = contact_force_by_link(self.client, self.hand, self.egg)
         if forces:
             self.peak_force = max(self.peak_force, max(forces.values()))
 
     @property
     def dropped(self) -> bool:
-        return self.lowest_z < self.start_z - DROP_BELOW_M
+        return self.lowest_free_z < self.start_z - DROP_BELOW_M or self.slipped_from_holder
 
     @property
     def crushed(self) -> bool:
