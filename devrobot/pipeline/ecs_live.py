@@ -537,6 +537,8 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
         classifier = _LiveClassifier(cnn)
         _pre_ecs(rig, loop, classifier, trace)
         t_identify = scene.time
+        for hit in hits:  # on the trial's clock, as the impacts
+            hit["release_s"] += t_identify
         shuttles: list[tuple[int, Any]] = []
         pending = list(enumerate(plan))
         last = plan[-1].release_s + 1.5

@@ -123,8 +123,10 @@ class HolderPlan:
     start_gap: float = 0.08
 
 
-def draw_holder_plan(rng: np.random.Generator, pull_axis, *, delay_s=(0.5, 2.0),
-                     cone_deg: float = PULL_CONE_DEG, pull_force=(1.5, 4.0)) -> HolderPlan:  # fmt: skip
+def draw_holder_plan(
+    rng: np.random.Generator, pull_axis, *, delay_s=(0.5, 2.0),
+    cone_deg: float = PULL_CONE_DEG, pull_force=(1.5, 4.0),
+) -> HolderPlan:  # fmt: skip
     """A randomized plan around `pull_axis` (world): delay, speeds, directions, force."""
     pull = _random_in_cone(rng, pull_axis, cone_deg)
     approach = -_random_in_cone(rng, pull_axis, cone_deg)  # comes in from the pull side
