@@ -131,9 +131,12 @@ def trial_seed(seed: int, task: str, k: int) -> int:
 class LiveOptions:
     """What both tasks share: the grasp `gesture` (index into ``ecs_grasp.GESTURES``; None: the
     task's own), `grasp_timeout_s` (after the 2 s rest), `settle_s` after the grasp,
-    `skin_seed` (the skin's calibration: the recordings' hand)."""
+    `skin_seed` (the skin's calibration: the recordings' hand), `baseline`: "held" (SPEC 6.7's
+    pre-ECS phase: Algorithm 1 re-initialized on the settled grasp) or "open" (the open hand's
+    first 300 frames, as a recording's dataset computes them): it must be the model's."""
 
     gesture: int | None = None
+    baseline: str = "held"
     grasp_timeout_s: float = 6.0
     settle_s: float = 0.5
     skin_seed: int = 0
@@ -235,13 +238,16 @@ class _Rig:
         self.scene.close()
 
 
-def _grasp_phase(rig: _Rig, loop: ControlLoop, options: LiveOptions, trace: dict) -> int:
+def _grasp_phase(rig: _Rig, loop: ControlLoop, options: LiveOptions, trace: dict,
+                 classifier: _LiveClassifier) -> int:  # fmt: skip
     """Rest (the grasp filter's 300-frame baseline of the open hand), then the closed-loop
     grasp until the thumb stops (or the timeout); returns the cycles."""
     limit = BASELINE_SAMPLES + int(round(options.grasp_timeout_s * FRAME_RATE_HZ))
     rig.start_grasp()
     for cycle in range(limit):
         raw = rig.cycle()
+        if options.baseline == "open":
+            classifier.feed(raw)  # its baseline: the open hand's first 300 frames
         done = rig.grasp_step(raw)
         loop.step(grasp_done=done)
         trace["events"].append(0)
@@ -255,10 +261,13 @@ class _TrialFailed(Exception):
     pass
 
 
-def _pre_ecs(rig: _Rig, loop: ControlLoop, classifier: _LiveClassifier, trace: dict) -> None:
+def _pre_ecs(rig: _Rig, loop: ControlLoop, classifier: _LiveClassifier, trace: dict,
+            options: LiveOptions) -> None:  # fmt: skip
     while loop.phase == "pre_ecs":
         raw = rig.cycle()
-        if loop.baselining:
+        if options.baseline == "open":
+            classifier.feed(raw)  # keeps its moving average and SWF history current
+        elif loop.baselining:
             if classifier.feed(raw) is not None:
                 raise RuntimeError("the live filter left its baseline before the loop did")
         loop.step()
@@ -312,13 +321,13 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
         monitor = ecs_tasks.EggMonitor(rig.client, egg, scene.hand.body)
         person: list = []  # the holder once it is there
         rig.per_physics.append(lambda t: monitor.sample(person[0] if person else None))
+        classifier = _LiveClassifier(cnn)
         try:
-            record["grasp_s"] = _grasp_phase(rig, loop, options, trace) * CYCLE_S
+            record["grasp_s"] = _grasp_phase(rig, loop, options, trace, classifier) * CYCLE_S
         except _TrialFailed as exc:
             return _handover_failed(record, str(exc), monitor, trace, loop, started)
         monitor.start_z = float(rig.client.getBasePositionAndOrientation(egg)[0][2])
-        classifier = _LiveClassifier(cnn)
-        _pre_ecs(rig, loop, classifier, trace)
+        _pre_ecs(rig, loop, classifier, trace, options)
         # phase 3 + 4, with the person coming for the egg
         origin, rot = scene.hand_frame()
         plan = ecs_tasks.draw_holder_plan(rig.rngs["world"], rot @ _PULL_AXIS_HAND,
@@ -527,15 +536,15 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
     try:
         scene = rig.scene
         racket = _place_racket(scene)
+        classifier = _LiveClassifier(cnn)
         try:
-            record["grasp_s"] = _grasp_phase(rig, loop, options, trace) * CYCLE_S
+            record["grasp_s"] = _grasp_phase(rig, loop, options, trace, classifier) * CYCLE_S
         except _TrialFailed as exc:
             record.update({"hits": hits, "spurious": 0, "reason": str(exc)})
             record["wall_s"] = time.perf_counter() - started
             record["trace"] = _finish_trace(trace, loop)
             return record
-        classifier = _LiveClassifier(cnn)
-        _pre_ecs(rig, loop, classifier, trace)
+        _pre_ecs(rig, loop, classifier, trace, options)
         t_identify = scene.time
         for hit in hits:  # on the trial's clock, as the impacts
             hit["release_s"] += t_identify
@@ -716,7 +725,7 @@ def _options_dict(options) -> dict:
 
 
 def _map(fn, jobs, workers: int, progress: bool, task: str, line) -> list[dict]:
-    from devrobot.scale import map_calls
+    from devrobot.scale.mapping import map_calls
 
     say = (
         (lambda text: print(text, file=__import__("sys").stderr, flush=True)) if progress else None
