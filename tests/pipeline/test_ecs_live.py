@@ -62,10 +62,12 @@ def test_match_hits_one_recognition_per_impact():
     def at(t, ecs, side):
         return Hit(int(round(t / cycle)) - identify, ecs, side)
 
-    recognized = [at(1.0, "twist_cw", "left"),  # before any impact: spurious
-                  at(2.03, "twist_cw", "left"),  # impact 1, correct
-                  at(4.2, "forward", "other"),  # impact 2, wrong class
-                  at(6.8, "twist_cw", "left")]  # too late for impact 3: missed, spurious  # fmt: skip
+    recognized = [
+        at(1.0, "twist_cw", "left"),  # before any impact: spurious
+        at(2.03, "twist_cw", "left"),  # impact 1, correct
+        at(4.2, "forward", "other"),  # impact 2, wrong class
+        at(6.8, "twist_cw", "left"),  # too late for impact 3: it is missed, this spurious
+    ]
     spurious = ecs_live._match_hits(hits, recognized, 0.0, identify)
     assert [h["recognized"] for h in hits] == ["left", "other", "missed", "missed"]
     assert hits[0]["latency_s"] == pytest.approx(0.03, abs=cycle)
@@ -82,9 +84,10 @@ def test_live_figures(tmp_path):
     trace = {"dt": 1 / 150, "phase": phase.tolist(), "ecs": ecs.tolist(),
              "events": np.zeros(n).tolist(), "contact_s": 2.9, "pull_s": 3.0,
              "release_s": 3.13, "impacts": [[2.5, "left"]], "hits": [[2.53, "left"]]}  # fmt: skip
-    for fig in (plots.plot_handover_trace(trace), plots.plot_ballhit_trace(trace),
-                plots.plot_ballhit_confusion({"left": {"left": 5}, "right": {"right": 4,
-                                                                             "missed": 1}})):  # fmt: skip
+    confusion = {"left": {"left": 5}, "right": {"right": 4, "missed": 1}}
+    figures = (plots.plot_handover_trace(trace), plots.plot_ballhit_trace(trace),
+               plots.plot_ballhit_confusion(confusion))  # fmt: skip
+    for fig in figures:
         assert fig.axes
     with pytest.raises(ValueError, match="lacks 'events'"):
         plots.plot_handover_trace({"dt": 1, "phase": [], "ecs": []})
