@@ -138,7 +138,7 @@ class LiveOptions:
     gesture: int | None = None
     baseline: str = "held"
     grasp_timeout_s: float = 6.0
-    settle_s: float = 0.5
+    settle_s: float = 1.0
     skin_seed: int = 0
 
 

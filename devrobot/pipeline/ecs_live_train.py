@@ -41,9 +41,13 @@ class HeldRecording:
 
 
 def record_held(gesture: int, samples_per_class: int, seed: int, *, settle_s: float = 0.5,
-                baseline: str = "held", swf: bool = True) -> HeldRecording:  # fmt: skip
-    """Grasp the bar with `gesture`, play a schedule of `samples_per_class` frames per class,
-    return the trial frames' features (see the module docstring for `baseline`)."""
+                quiet_s: float = 2.0, baseline: str = "held",
+                swf: bool = True) -> HeldRecording:  # fmt: skip
+    """Grasp the bar with `gesture`, hold it untouched `quiet_s` (a "none" trial of its own:
+    the state the live loop starts identifying in, right after its baseline, which the
+    schedule's "none" trials, coming after other stimuli, do not show), then play a schedule
+    of `samples_per_class` frames per class; returns the trial frames' features (see the
+    module docstring for `baseline`)."""
     from devrobot.control.ecs_grasp import EcsGrasp
     from devrobot.control.ecs_stimuli import StimulusPlayer, schedule
     from devrobot.rng import make_rngs
@@ -79,7 +83,13 @@ def record_held(gesture: int, samples_per_class: int, seed: int, *, settle_s: fl
                 raws.append(scene.skin_frame().copy())
         labels = [-1] * len(raws)
         trials = [-1] * len(raws)
-        player = StimulusPlayer(schedule(samples_per_class, rngs["controller"]))
+        planned = schedule(samples_per_class, rngs["controller"])
+        for _ in range(int(round(quiet_s / scene.control_dt))):
+            scene.advance(1)
+            raws.append(scene.skin_frame().copy())
+            labels.append(ECS_CLASSES.index("none"))
+            trials.append(len(planned))  # its own trial id
+        player = StimulusPlayer(planned)
         while not player.done:
             trial, name, force, torque = player.next()
             scene.apply_stimulus(force, torque)
@@ -101,21 +111,22 @@ def record_held(gesture: int, samples_per_class: int, seed: int, *, settle_s: fl
 
 
 def train_live_cnn(out, *, gestures=(0, 1, 2, 3), samples_per_class: int = 300, seed: int = 1,
-                   epochs: int = 15, baseline: str = "held", swf: bool = True) -> Path:  # fmt: skip
+                   epochs: int = 15, baseline: str = "held", swf: bool = True,
+                   settle_s: float = 1.0) -> Path:  # fmt: skip
     """Record each gesture (seed + gesture), train ``ECSCNN`` on all trial frames, save it
     under `out` (cnn.keras / cnn.keras.json / cnn.npz, plus training.json); returns the .npz."""
     from devrobot.models.ecs import ECSCNN
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    recordings = [record_held(g, samples_per_class, seed * 101 + g, baseline=baseline, swf=swf)
-                  for g in gestures]  # fmt: skip
+    recordings = [record_held(g, samples_per_class, seed * 101 + g, baseline=baseline, swf=swf,
+                              settle_s=settle_s) for g in gestures]  # fmt: skip
     X = np.concatenate([r.frames for r in recordings])
     y = np.concatenate([r.labels for r in recordings])
     model = ECSCNN(epochs=epochs, random_state=seed).fit(X, y)
     train_acc = float((model.numpy_model().predict(X) == y).mean())
     meta = {"gestures": list(gestures), "samples_per_class": samples_per_class, "seed": seed,
-            "baseline": baseline, "swf": swf, "frames": int(len(y)),
+            "baseline": baseline, "swf": swf, "settle_s": settle_s, "frames": int(len(y)),
             "frames_per_class": np.bincount(y, minlength=len(ECS_CLASSES)).tolist(),
             "train_accuracy": train_acc}  # fmt: skip
     model.save(out / "cnn.keras", metadata=meta)
