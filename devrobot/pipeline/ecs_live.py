@@ -552,22 +552,23 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
         pending = list(enumerate(plan))
         last = plan[-1].release_s + 1.5
         while True:
-            now = scene.time - t_identify
+            now = scene.time - t_identify  # the plan's clock: s since identification began
             while pending and pending[0][1].release_s <= now:
                 i, h = pending.pop(0)
                 origin, rot = ecs_tasks.racket_frame(rig.client, racket)
                 target = origin + rot @ ecs_tasks.hit_point(h.side, h.spread, h.height)
                 shuttles.append((i, ecs_tasks.Shuttlecock(rig.client, target, rot[:, 1], racket)))
+            # the shuttles note their impact on the trial's clock (the scene's time)
             rig.per_physics[:] = [s.update for _, s in shuttles if not s.removed]
             _identify(rig, loop, classifier, trace)
             now = scene.time - t_identify
             for i, s in shuttles:
                 if s.removed:
                     continue
-                done = s.impact_t is not None and now - s.impact_t > 0.15
+                done = s.impact_t is not None and scene.time - s.impact_t > 0.15
                 if done or now - plan[i].release_s > 1.2:  # caught after the bounce / a miss
                     if s.impact_t is not None:
-                        hits[i]["impact_s"] = s.impact_t + t_identify
+                        hits[i]["impact_s"] = s.impact_t
                         hits[i]["impact_speed"] = s.impact_speed
                     s.remove()
             if now >= last and all(s.removed for _, s in shuttles) and not pending:

@@ -316,9 +316,9 @@ class RacketGeometry:
     bar_length: float = 0.102  # the GTac bar's length
     bar_mass: float = 0.028  # a 2 mm wall like the 26.2 g bar, 3 mm wider
     shaft_radius: float = 0.005
-    shaft_length: float = 0.03
+    shaft_length: float = 0.01
     shaft_mass: float = 0.006
-    head_size: tuple[float, float, float] = (0.20, 0.006, 0.13)
+    head_size: tuple[float, float, float] = (0.24, 0.006, 0.07)
     head_mass: float = 0.035
 
     @property
@@ -405,12 +405,16 @@ def racket_frame(client, body: int, geometry: RacketGeometry = RACKET):
 
 def hit_point(side: str, spread: float, height: float, geometry: RacketGeometry = RACKET):
     """The point on the head's face (object frame, m) a `side` ("left" / "right") hit aims at:
-    `spread` in [0, 1] from 30 % to 80 % of the half width out from the axis, `height` in
-    [-1, 1] over the middle half of the head; on the face the shuttle comes from (-y)."""
+    `spread` in [0, 1] from 45 % to 90 % of the half width out from the axis, `height` in
+    [-1, 1] over the middle half of the head; on the face the shuttle comes from (-y).
+
+    The head is wide and low (``RACKET``: 240 x 70 mm right above the handle) so that an
+    off-centre hit's lever about the handle's axis (54-108 mm: the twist) is at least its
+    lever above the grip (79-114 mm: the bending a hit also brings)."""
     if side not in ("left", "right"):
         raise ValueError(f"side must be 'left' or 'right', got {side!r}")
     half_w = geometry.head_size[0] / 2
-    x = (0.3 + 0.5 * float(spread)) * half_w * (-1.0 if side == "left" else 1.0)
+    x = (0.45 + 0.45 * float(spread)) * half_w * (-1.0 if side == "left" else 1.0)
     z = geometry.head_centre_z + 0.25 * float(height) * geometry.head_size[2]
     return np.array([x, -geometry.head_size[1] / 2, z])
 

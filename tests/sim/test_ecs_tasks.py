@@ -24,7 +24,12 @@ def test_racket_mass_properties():
     com, inertia = g.mass_properties()
     assert g.mass == pytest.approx(0.069)
     assert com[:2] == pytest.approx([0, 0]) and 0 < com[2] < g.head_centre_z
-    assert (inertia > 0).all() and inertia[0] > inertia[2]  # easier to twist than to bend
+    # about the handle's axis: every part is centred on it (no parallel-axis terms)
+    x, y, _ = g.head_size
+    axial = g.head_mass * (x * x + y * y) / 12 + g.bar_mass * g.bar_radius**2
+    axial += g.shaft_mass * g.shaft_radius**2 / 2
+    assert inertia[2] == pytest.approx(axial)
+    assert (inertia > 0).all()
 
 
 @pytest.mark.parametrize("side, sign", [("left", -1), ("right", 1)])
