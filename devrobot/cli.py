@@ -1346,14 +1346,15 @@ def cmd_ecs_live(args: argparse.Namespace) -> int:
         _positive(value, flag)
     progress = not args.no_progress
     if args.action == "handover":
-        options = ecs_live.HandoverOptions(object=args.object, gesture=args.gesture)
+        options = ecs_live.HandoverOptions(object=args.object, gesture=args.gesture,
+                                           baseline=args.baseline)  # fmt: skip
         result = ecs_live.run_handover(args.model, trials=args.trials, seed=args.seed,
                                        workers=args.workers, progress=progress,
                                        options=options)  # fmt: skip
         line = ecs_live.handover_summary(result)
     else:
         _positive(args.hits, "--hits")
-        options = ecs_live.BallhitOptions(gesture=args.gesture)
+        options = ecs_live.BallhitOptions(gesture=args.gesture, baseline=args.baseline)
         result = ecs_live.run_ballhit(args.model, trials=args.trials, hits_per_trial=args.hits,
                                       seed=args.seed, workers=args.workers, progress=progress,
                                       options=options)  # fmt: skip
@@ -1378,6 +1379,9 @@ def _add_ecs_live(sub: argparse._SubParsersAction) -> None:
     common.add_argument("--seed", type=int, default=1, help="seed of the trials")
     common.add_argument("--workers", type=int, default=1, help="trials in parallel processes")
     common.add_argument("--gesture", type=int, help="grasp gesture (default: the task's own)")
+    common.add_argument("--baseline", choices=("held", "open"),
+                        help="Algorithm 1's baseline: the settled grasp (held) or the open hand "
+                        "(open); default: the model file's")  # fmt: skip
     common.add_argument("--out", help="write <task>.json and figures/ here")
     ho = _command(actions, "handover", cmd_ecs_live, "hand an egg over to a person, live",
                   "Each trial: rest, the closed-loop grasp (eq. 6) of the egg, pre-ECS "

@@ -69,6 +69,7 @@ __all__ = [
     "handover_summary",
     "handover_trial",
     "load_cnn",
+    "model_baseline",
     "run_ballhit",
     "run_handover",
     "trial_seed",
@@ -115,6 +116,22 @@ def find_cnn_file(model_dir) -> Path:
     )
 
 
+def model_baseline(model_file) -> str:
+    """The Algorithm-1 baseline the model's features were computed with: the ``baseline``
+    entry of the weights file's metadata ("held": re-initialized on the settled grasp, as
+    ``ecs_live_train`` does), else "open" (a recording's dataset: the open hand's first 300
+    frames, the ECS recording contract)."""
+    try:
+        with np.load(model_file, allow_pickle=False) as archive:
+            header = json.loads(bytes(archive["__header__"]).decode("utf-8"))
+    except (OSError, ValueError, KeyError, UnicodeDecodeError) as exc:
+        raise ModelFileError(f"{model_file}: cannot read the ECS CNN header: {exc}") from exc
+    baseline = (header.get("metadata") or {}).get("baseline", "open")
+    if baseline not in ("held", "open"):
+        raise ModelFileError(f"{model_file}: metadata baseline {baseline!r} is not held / open")
+    return baseline
+
+
 def load_cnn(model_dir) -> NumpyCNN:
     """The CNN of `model_dir` for the live loop (numpy forward pass)."""
     return NumpyCNN.load(find_cnn_file(model_dir))
@@ -133,13 +150,18 @@ class LiveOptions:
     task's own), `grasp_timeout_s` (after the 2 s rest), `settle_s` after the grasp,
     `skin_seed` (the skin's calibration: the recordings' hand), `baseline`: "held" (SPEC 6.7's
     pre-ECS phase: Algorithm 1 re-initialized on the settled grasp) or "open" (the open hand's
-    first 300 frames, as a recording's dataset computes them): it must be the model's."""
+    first 300 frames, as a recording's dataset computes them): it must be the model's; None
+    (default): the model file's own (``model_baseline``)."""
 
     gesture: int | None = None
-    baseline: str = "held"
+    baseline: str | None = None
     grasp_timeout_s: float = 6.0
     settle_s: float = 1.0
     skin_seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.baseline not in (None, "held", "open"):
+            raise ValueError(f"baseline must be 'held', 'open' or None, got {self.baseline!r}")
 
 
 @dataclass(frozen=True)
@@ -306,6 +328,8 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
 
     model_file, k, seed, options = job
     cnn = NumpyCNN.load(model_file)
+    if options.baseline is None:
+        options = replace(options, baseline=model_baseline(model_file))
     started = time.perf_counter()
     rig = _Rig(seed, options, default_gesture=_default_gesture("handover"))
     record: dict[str, Any] = {"trial": k, "seed": seed, "gesture": rig.gesture}
@@ -452,6 +476,8 @@ def run_handover(
     options = options or HandoverOptions()
     model_file = str(find_cnn_file(model_dir))
     NumpyCNN.load(model_file)  # a bad file fails here, not in every worker
+    if options.baseline is None:
+        options = replace(options, baseline=model_baseline(model_file))
     jobs = [(model_file, k, trial_seed(seed, "handover", k), options) for k in range(trials)]
     started = time.perf_counter()
     records = _map(handover_trial, jobs, workers, progress, "handover", _handover_line)
@@ -517,6 +543,8 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
 
     model_file, k, seed, options = job
     cnn = NumpyCNN.load(model_file)
+    if options.baseline is None:
+        options = replace(options, baseline=model_baseline(model_file))
     started = time.perf_counter()
     rig = _Rig(seed, options, default_gesture=_default_gesture("ballhit"))
     record: dict[str, Any] = {"trial": k, "seed": seed, "gesture": rig.gesture}
@@ -658,6 +686,8 @@ def run_ballhit(model_dir, *, trials: int = 6, hits_per_trial: int = 10, seed: i
     options = replace(options or BallhitOptions(), hits=int(hits_per_trial))
     model_file = str(find_cnn_file(model_dir))
     NumpyCNN.load(model_file)
+    if options.baseline is None:
+        options = replace(options, baseline=model_baseline(model_file))
     jobs = [(model_file, k, trial_seed(seed, "ballhit", k), options) for k in range(trials)]
     started = time.perf_counter()
     trial_records = _map(ballhit_trial, jobs, workers, progress, "ballhit", _ballhit_line)

@@ -43,6 +43,13 @@ def test_find_cnn_file(tmp_path):
     assert ecs_live.find_cnn_file(tmp_path).name == "cnn.npz"
     assert ecs_live.find_cnn_file(tmp_path / "second.npz").name == "second.npz"
     assert ecs_live.load_cnn(tmp_path).predict(np.zeros((15, 33))) == NONE
+    # the features' baseline comes with the model (a recording's dataset: the open hand)
+    assert ecs_live.model_baseline(tmp_path / "cnn.npz") == "open"
+    constant_cnn().save(tmp_path / "held.npz", metadata={"baseline": "held"})
+    assert ecs_live.model_baseline(tmp_path / "held.npz") == "held"
+    constant_cnn().save(tmp_path / "odd.npz", metadata={"baseline": "sometimes"})
+    with pytest.raises(ModelFileError, match="held / open"):
+        ecs_live.model_baseline(tmp_path / "odd.npz")
 
 
 def test_trial_seeds_are_distinct_and_stable():
