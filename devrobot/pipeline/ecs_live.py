@@ -172,7 +172,7 @@ class HandoverOptions(LiveOptions):
 
     object: str = "egg"
     holder_delay_s: tuple[float, float] = (1.0, 2.5)
-    cone_deg: float = 25.0
+    cone_deg: float = 10.0
     timeout_after_pull_s: float = 2.5
     after_release_s: float = 1.0
 
@@ -392,10 +392,10 @@ def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]
     return record
 
 
-_PULL_AXIS_HAND = np.array([0.0, -1.0, 0.0])
-"""The person's pull: along the held object's axis (hand y, the axis of the stimuli's pull and
-push), downwards: the egg is taken from below, where the open ring and little fingers leave
-it free (above it the thumb closes over it)."""
+_PULL_AXIS_HAND = np.array([0.0, 1.0, 0.0])
+"""The person's pull: along the held object's axis out of the hand (hand +y, the stimuli's
+"pull"), upwards: the person comes down onto the egg's top, past the thumb's tip, takes it and
+lifts it out of the hand."""
 EGG_PLACE = (0.090, 0.022, 0.012 + 0.0225 + 0.001)
 """The egg's centre in the open hand (hand frame, m): where the bar's axis is, 18 mm towards
 the thumb (so that the thumb, at y = 36 mm, closes on it), 1 mm off the palm."""

@@ -3,11 +3,12 @@
 Handover (the paper's Fig. 11b): the hand holds an **egg** (``EGG``: the library's "egg", a
 sphere of 45 mm diameter and 40 g: an egg is 43-45 mm across and 55-60 mm long; a sphere of its
 width keeps a convex contact PyBullet handles well and gives the grasp the egg's curvature
-across; mass 40 g as in the paper). A ``Holder`` (the person's hand, kinematic: a box driven
-by a world constraint with bounded force, moved every physics step) waits a random delay,
-comes in from a random direction around the pull axis until it touches the egg, closes on it
-(a fixed constraint egg <-> holder, bounded force: a person's grip), and pulls it away at a
-random speed along a random direction within ``PULL_CONE_DEG`` of the pull axis. The hand's
+across; mass 40 g as in the paper). A ``Holder`` (the person's fingers: a box driven by a
+world constraint with bounded force, moved every physics step) waits a random delay, comes in
+from a random direction around the reverse of the pull axis until it is within 2 mm of the
+egg, closes on it (a ball joint egg <-> holder at that point, bounded force: a person's pinch)
+and pulls it away (a ramped force along a random direction within ``PULL_CONE_DEG`` of the
+pull axis, no faster than a random speed, compliant sideways: a person's arm). The hand's
 conditioner has to decide the release. ``EggMonitor`` keeps what decides success: the egg's
 lowest height (dropped: below ``DROP_BELOW_M`` under its grasp height), the peak grasp force
 (the largest summed normal force on one hand link, N; crushed above ``EGG_CRUSH_N``), and
@@ -66,7 +67,7 @@ __all__ = [
 EGG: ObjectSpec = object_spec("egg")
 EGG_CRUSH_N = 25.0  # N: a chicken egg's shell cracks at ~25-40 N of static compression
 DROP_BELOW_M = 0.05  # m below its grasp height: the egg has fallen out of every hand
-PULL_CONE_DEG = 25.0  # deg: spread of the person's pull direction about the pull axis
+PULL_CONE_DEG = 10.0  # deg: spread of the person's pull direction about the pull axis
 SHUTTLE_MASS_KG = 0.0052  # seed 003
 SHUTTLE_RADIUS_M = 0.013  # the cork's half width
 STRING_M = 0.52  # seed 003
@@ -109,8 +110,9 @@ class HolderPlan:
     phase), come in along `approach` (unit, world: the direction it moves in) at
     `approach_speed` (m/s) from `start_gap` (m) away, hold on `grip_s` (s), then pull along
     `pull` (unit, world) at `pull_speed` (m/s) for `pull_distance` (m), with at most
-    `pull_force` (N) beyond carrying its own and the egg's weight: a person pulls gently and
-    waits for the hand to let go (against a hand that holds on the pull stalls)."""
+    `pull_force` (N) beyond carrying its own and the egg's weight, reached over `pull_ramp_s`
+    (s): a person pulls smoothly and gently and waits for the hand to let go (against a hand
+    that holds on, the pull stalls at that force)."""
 
     delay_s: float
     approach: tuple[float, float, float]
@@ -119,17 +121,20 @@ class HolderPlan:
     pull: tuple[float, float, float]
     pull_speed: float
     pull_force: float = 3.0
+    pull_ramp_s: float = 0.25
     pull_distance: float = 0.15
     start_gap: float = 0.08
 
 
 def draw_holder_plan(
     rng: np.random.Generator, pull_axis, *, delay_s=(0.5, 2.0),
-    cone_deg: float = PULL_CONE_DEG, pull_force=(1.5, 4.0),
+    cone_deg: float = PULL_CONE_DEG, approach_cone_deg: float = 10.0, pull_force=(1.5, 3.0),
 ) -> HolderPlan:  # fmt: skip
-    """A randomized plan around `pull_axis` (world): delay, speeds, directions, force."""
+    """A randomized plan around `pull_axis` (world): delay, speeds, directions (the pull
+    within `cone_deg` of the axis, the approach within `approach_cone_deg` of its reverse:
+    the person comes in from the pull side, past the hand's fingers), force and its ramp."""
     pull = _random_in_cone(rng, pull_axis, cone_deg)
-    approach = -_random_in_cone(rng, pull_axis, cone_deg)  # comes in from the pull side
+    approach = -_random_in_cone(rng, pull_axis, approach_cone_deg)
     return HolderPlan(
         delay_s=float(rng.uniform(*delay_s)),
         approach=tuple(float(v) for v in approach),
@@ -138,14 +143,16 @@ def draw_holder_plan(
         pull=tuple(float(v) for v in pull),
         pull_speed=float(rng.uniform(0.05, 0.15)),
         pull_force=float(rng.uniform(*pull_force)),
+        pull_ramp_s=float(rng.uniform(0.15, 0.4)),
     )
 
 
 class Holder:
     """The person's fingers: a 30 x 30 x 20 mm box of 0.1 kg that a world constraint moves
-    along the plan (at most the weight of the box and the egg plus the plan's `pull_force`,
-    N); it takes the egg with a fixed constraint of at most `grip_force` N (a firm pinch) the
-    first physics step it touches it.
+    along the plan (at most the weight of the box and the egg, plus the plan's `pull_force`
+    while pulling, N); it takes the egg with a fixed constraint of at most `grip_force` N (a
+    firm pinch) the first physics step it is within `ATTACH_GAP_M` of it (fingers close on
+    an egg without knocking it).
 
     ``update(t)`` once per physics step (`t`: s since the task phase started) before stepping.
     ``stage``: "waiting", "approach", "grip", "pull", "hold"; ``attached`` once it has the egg;
@@ -154,6 +161,9 @@ class Holder:
 
     HALF = (0.015, 0.015, 0.010)
     MASS = 0.1
+    ATTACH_GAP_M = 0.002
+    LATERAL_STIFFNESS = 30.0  # N/m: the arm's sideways give while it pulls
+    AXIAL_DAMPING = 20.0  # N s/m beyond the pull speed
 
     def __init__(self, client, egg_body: int, plan: HolderPlan, *, grip_force: float = 20.0,
                  gravity: float = 9.81) -> None:  # fmt: skip
@@ -177,7 +187,8 @@ class Holder:
         self.drive = client.createConstraint(self.body, -1, -1, -1, pybullet.JOINT_FIXED,
                                              [0, 0, 0], [0, 0, 0], self.start.tolist(),
                                              childFrameOrientation=self.orientation)  # fmt: skip
-        self.drive_force = (self.MASS + EGG.mass) * gravity + float(plan.pull_force)
+        self.carry_force = (self.MASS + EGG.mass) * gravity
+        self.drive_force = self.carry_force
         client.changeConstraint(self.drive, maxForce=self.drive_force)
         self.target = self.start.copy()
         self.stage = "waiting"
@@ -189,7 +200,8 @@ class Holder:
         self._last_t = 0.0
 
     def touching(self) -> bool:
-        return bool(self.client.getContactPoints(bodyA=self.body, bodyB=self.egg))
+        """Within `ATTACH_GAP_M` of the egg (or in contact)."""
+        return bool(self.client.getClosestPoints(self.body, self.egg, self.ATTACH_GAP_M))
 
     def update(self, t: float) -> None:
         dt = max(0.0, t - self._last_t)
@@ -207,25 +219,56 @@ class Holder:
         if self.stage == "grip" and t - self.contact_t >= plan.grip_s:
             self.stage = "pull"
             self.pull_started = t
-            self._pull_from = self.target.copy()
+            self._pull_from = np.asarray(self.client.getBasePositionAndOrientation(self.body)[0])
+            self.client.removeConstraint(self.drive)  # the arm goes compliant: a force now
+            self.drive = None
         if self.stage == "pull":
-            moved = plan.pull_speed * (t - self.pull_started)
-            if moved >= plan.pull_distance:
-                moved = plan.pull_distance
-                self.stage = "hold"
-            self.target = self._pull_from + self.pull * moved
+            self._pull_force(t)
+            return
         self.client.changeConstraint(self.drive, self.target.tolist(), self.orientation,
                                      maxForce=self.drive_force)  # fmt: skip
+
+    def _pull_force(self, t: float) -> None:
+        """The pull as a force on the box (world, N): it carries the box and the egg, pulls
+        `pull_force` (ramped over `pull_ramp_s`) along `pull`, no faster than `pull_speed`
+        (an axial damper beyond it), and keeps to the pull line with a soft lateral spring
+        (`LATERAL_STIFFNESS` N/m, critically damped): a person's arm gives way sideways.
+        After `pull_distance` the box is held where it is (a constraint again)."""
+        c, plan = self.client, self.plan
+        xyz = np.asarray(c.getBasePositionAndOrientation(self.body)[0])
+        v = np.asarray(c.getBaseVelocity(self.body)[0])
+        along = float((xyz - self._pull_from) @ self.pull)
+        if along >= plan.pull_distance:
+            self.stage = "hold"
+            self.target = xyz
+            self.drive = c.createConstraint(self.body, -1, -1, -1, pybullet.JOINT_FIXED,
+                                            [0, 0, 0], [0, 0, 0], xyz.tolist(),
+                                            childFrameOrientation=self.orientation)  # fmt: skip
+            c.changeConstraint(self.drive, maxForce=self.carry_force + plan.pull_force)
+            return
+        share = min(1.0, (t - self.pull_started) / max(plan.pull_ramp_s, 1e-9))
+        speed = float(v @ self.pull)
+        axial = share * plan.pull_force - self.AXIAL_DAMPING * max(0.0, speed - plan.pull_speed)
+        off = (xyz - self._pull_from) - along * self.pull
+        v_off = v - speed * self.pull
+        k = self.LATERAL_STIFFNESS
+        lateral = -k * off - 2.0 * np.sqrt(k * (self.MASS + EGG.mass)) * v_off
+        force = np.array([0.0, 0.0, self.carry_force]) + axial * self.pull + lateral
+        c.applyExternalForce(self.body, -1, force.tolist(), xyz.tolist(), pybullet.WORLD_FRAME)
 
     def _take(self, t: float) -> None:
         c = self.client
         h_xyz, h_orn = c.getBasePositionAndOrientation(self.body)
         e_xyz, e_orn = c.getBasePositionAndOrientation(self.egg)
-        inv_xyz, inv_orn = c.invertTransform(h_xyz, h_orn)
-        rel_xyz, rel_orn = c.multiplyTransforms(inv_xyz, inv_orn, e_xyz, e_orn)
-        # the egg fixed where it touches: parent frame at the egg in the holder's frame
-        self.grip = c.createConstraint(self.body, -1, self.egg, -1, pybullet.JOINT_FIXED,
-                                       [0, 0, 0], rel_xyz, [0, 0, 0], rel_orn)  # fmt: skip
+        # the pinch: a ball joint at the egg's point nearest the box (the egg can swivel in
+        # the fingers; the person's pull acts there as a force, like a stimulus at its top)
+        pinch = np.asarray(e_xyz) - self.approach * (EGG.size[0] / 2)
+        in_holder = c.multiplyTransforms(*c.invertTransform(h_xyz, h_orn), pinch.tolist(),
+                                         [0, 0, 0, 1])[0]  # fmt: skip
+        in_egg = c.multiplyTransforms(*c.invertTransform(e_xyz, e_orn), pinch.tolist(),
+                                      [0, 0, 0, 1])[0]  # fmt: skip
+        self.grip = c.createConstraint(self.body, -1, self.egg, -1, pybullet.JOINT_POINT2POINT,
+                                       [0, 0, 0], in_holder, in_egg)  # fmt: skip
         c.changeConstraint(self.grip, maxForce=self.grip_force)
         self.attached = True
         self.contact_t = t
