@@ -614,23 +614,25 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
     return record
 
 
-def _place_racket(scene) -> int:
+def _place_racket(scene, geometry=None, face: str = "x") -> int:
     """The racket in the fixture where the bar goes (its 43 mm handle 3 mm further out of
-    the palm than the 40 mm bar), head up; registered as the scene's object."""
+    the palm than the 40 mm bar), head up; registered as the scene's object. `face`: the hand
+    axis the shuttles fly along ("x": from the wrist side towards the fingertips' side, "z":
+    from the palm's side outwards; the face normal, the object frame's y)."""
     from devrobot.sim import ecs_tasks
     from devrobot.sim._bullet import pybullet
     from devrobot.sim.grasp_scene import PlacedObject
     from devrobot.sim.hands import gtac
     from devrobot.sim.objects import ObjectSpec
 
-    g = ecs_tasks.RACKET
+    g = geometry or ecs_tasks.RACKET
     x, y, z = gtac.BAR_CENTRE
     xyz = np.array([x, y, z + g.bar_radius - 0.040])
     origin, rot = scene.hand_frame()
-    # object frame: z = hand +y (up, the head), y = hand -x (face normal: the shuttle flies
-    # from the wrist side to the fingertips' side... along hand +x), x = z cross y
+    # object frame: z = hand +y (up, the head), y = the face normal the shuttle flies along,
+    # x = y cross z (a right-handed frame)
     z_axis = rot[:, 1]
-    y_axis = rot[:, 0]
+    y_axis = rot[:, {"x": 0, "z": 2}[face]]
     x_axis = np.cross(y_axis, z_axis)
     frame = np.column_stack([x_axis, y_axis, z_axis])
     centre = origin + rot @ xyz
