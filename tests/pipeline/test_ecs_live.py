@@ -143,11 +143,12 @@ def test_ballhit_one_hit_reaches_the_racket(tmp_path):
 # ------------------------------------------------------------------------------ end to end
 @pytest.fixture(scope="module")
 def bar_model(tmp_path_factory):
-    """A CNN trained on short in-memory bar recordings (the live tasks' gestures)."""
+    """A CNN trained on in-memory bar recordings of the live tasks' gestures (power and
+    tripod, 2000 frames per class each, the held baseline): ~12 min on a busy 2-core box."""
     from devrobot.pipeline.ecs_live_train import train_live_cnn
 
     return train_live_cnn(tmp_path_factory.mktemp("ecs-live-model"), gestures=(0, 2),
-                          samples_per_class=600, seed=1)  # fmt: skip
+                          samples_per_class=2000, seed=1)  # fmt: skip
 
 
 @pytest.mark.slow
