@@ -113,7 +113,7 @@ def plot_ballhit_trace(trace: Mapping[str, Any], *, title: str | None = None) ->
         transform=top.transAxes,
         fontsize=7,
     )
-    top.legend(loc="upper left", fontsize=7, ncol=2)
+    top.legend(loc="lower right", fontsize=7, ncol=3)  # the hits show above it
     return fig
 
 
