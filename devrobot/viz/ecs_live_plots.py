@@ -105,14 +105,8 @@ def plot_ballhit_trace(trace: Mapping[str, Any], *, title: str | None = None) ->
                      color=SIDE_COLOURS.get(side, "k"), annotation_clip=False)  # fmt: skip
     for when, side in trace.get("hits", []):
         top.plot([float(when)], [y_seen], marker="v", color=SIDE_COLOURS.get(side, "k"), ms=6)
-    top.text(
-        0.01,
-        0.02,
-        "lines / letters: shuttle impacts (true side); triangles: recognized "
-        "hits (blue left, red right, grey other)",
-        transform=top.transAxes,
-        fontsize=7,
-    )
+    top.set_title(f"{top.get_title()}\nlines / letters: shuttle impacts (true side); triangles: "
+                  "recognized hits (blue left, red right, grey other)", fontsize=9)  # fmt: skip
     top.legend(loc="lower right", fontsize=7, ncol=3)  # the hits show above it
     return fig
 
