@@ -8,7 +8,9 @@ hand's 150 Hz control cycle (2 physics steps of 1/300 s) in an ``EcsScene``:
    the closed-loop grasp of eq. 6 (``devrobot.control.ecs_grasp``) on the object the
    fixture holds in the open hand; the fixture lets go when the grasp is done;
 2. pre-ECS: the grasp settles (``settle_s``), then a fresh live filter (Algorithm 1 + SWF,
-   ``ecs_features.LiveFeatures``) takes its 300-frame baseline on the held object;
+   ``ecs_features.LiveFeatures``) takes its 300-frame baseline on the held object (baseline
+   "held"; with a model trained on a recording's dataset, baseline "open", the filter keeps
+   the open hand's baseline as the dataset's features do: ``model_baseline``);
 3. ECS identification: each cycle the live 15 x 33 frame goes through the trained CNN in numpy
    (``NumpyCNN``, one forward pass per cycle, no Keras in the loop), and
 4. the task conditioner turns the classes into the decision: handover (pull / push held 10
