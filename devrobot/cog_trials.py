@@ -12,7 +12,11 @@ the ground-truth slip label and the object's displacement relative to the hand.
   at a duty limit drawn per trial), the support lets go and the grip settles (a non-slip
   stretch), then the trial loosens the grip (duty limit ramps down) or loads the cup (water
   poured in: its mass grows) until it slips; the hand then grips hard, and once the cup has
-  stopped the grip has settled again (a new non-slip stretch, if the cup was caught).
+  stopped the grip has settled again (a new non-slip stretch, if the cup was caught). In a
+  third of the trials (`MISSED_CATCH_SHARE`) the hand misses the slip: the perturbation goes on
+  and the cup slides out of the hand, as it does from a too-light grasp; the trial records until
+  the cup has touched nothing for 0.28 s. A drop is a slip (the object moves in the hand while
+  its readings fall to 0): without these trials the slip network never saw one.
 - grasp (section 4.2.3): one of `GRASP_ACTIONS` closes on the object while it is held, the
   support lets go (the hold test: the grip alone holds it for `HOLD_S` s); `stable` = the
   object moved less than `HOLD_TOLERANCE_M` from where the grip settled and still touches the
@@ -60,6 +64,9 @@ HARDNESS_XYZ = (0.095, 0.0, 0.042)  # m, palm frame: the object held near the kn
 GRASP_XYZ = (0.075, 0.0, 0.040)  # m, palm frame: between the fingers and the thumb
 CUP_XYZ = (0.070, 0.0, 0.047)
 TRIAL_KINDS = ("hardness", "slip", "grasp")
+MISSED_CATCH_SHARE = 1.0 / 3.0  # slip trials where the hand misses the slip and the cup falls
+# out (the drop a too-light grasp makes in its hold test: the slip network must see it as slip)
+SLIP_STEP_SAMPLES = 2  # samples between the slip network's two time steps (0.28 s)
 
 
 @dataclass(frozen=True)
@@ -257,6 +264,8 @@ def slip_trial(object: str = "paper-cup", seed: int = 0) -> CogTrace:
     mode = "loosen" if rng.random() < 0.5 else "load"
     rate = float(rng.uniform(0.06, 0.15)) if mode == "loosen" else float(rng.uniform(0.03, 0.08))
     hold_s = float(rng.uniform(0.8, 1.6))  # the first non-slip stretch after the support lets go
+    missed = bool(rng.random() < MISSED_CATCH_SHARE)  # the hand misses this slip: it goes on
+    # loosening (or the cup filling) until the cup has slid out of the hand -- a drop
     with CogScene() as scene:
         scene.place_object(object, _jitter(rng, CUP_XYZ), support=True)
         scene.pid.duty_limit = np.full(4, duty)
@@ -281,9 +290,11 @@ def slip_trial(object: str = "paper-cup", seed: int = 0) -> CogTrace:
                     sc.pid.duty_limit = np.maximum(0.02, sc.pid.duty_limit - rate * sc.control_dt)
                 else:
                     sc.add_mass(rate * sc.control_dt)
-                if sampler.displacement() > SLIP_THRESHOLD_M:
-                    sc.pid.duty_limit = np.full(4, 0.95)  # the hand grips hard
-                    state.update(phase="catch", t0=t, slipped_at=t)
+                if state["slipped_at"] is None and sampler.displacement() > SLIP_THRESHOLD_M:
+                    state["slipped_at"] = t
+                    if not missed:
+                        sc.pid.duty_limit = np.full(4, 0.95)  # the hand grips hard
+                        state.update(phase="catch", t0=t)
             elif phase == "catch":
                 track = state["track"]
                 track.append(sc.object_in_palm())
@@ -295,14 +306,17 @@ def slip_trial(object: str = "paper-cup", seed: int = 0) -> CogTrace:
                     del track[: len(track) - window - 1]
 
         limit = 9.0
+        lost = 0  # samples in a row without any contact between the hand and the cup
         while scene.time < limit - 1e-9:
             _run(scene, sampler, SAMPLE_PERIOD, policy)
             if state["phase"] == "after" and scene.time >= state["t0"] + 1.0:
                 break
-            if state["phase"] == "catch" and sampler.displacement() > 0.04:
-                break  # dropped
+            lost = lost + 1 if state["slipped_at"] is not None and not scene.object_contacts() else 0
+            if lost >= SLIP_STEP_SAMPLES:
+                break  # dropped: the cup has left the hand (its fall's last rows are recorded)
         info = _info("slip", object, seed, mode=mode, duty=duty, rate=rate,
                      slipped_at=state["slipped_at"], caught=state["phase"] == "after",
+                     missed=missed, dropped=lost >= SLIP_STEP_SAMPLES,
                      max_grip_n=sampler.max_grip)  # fmt: skip
         return sampler.trace(info=info)
 
@@ -334,7 +348,7 @@ def grasp_trial(object: str, action: int, seed: int) -> CogTrace:
         held = sampler.displacement() < HOLD_TOLERANCE_M and scene.object_contacts() > 0
         crushed = sampler.max_grip > crush_force(object)
         info = _info("grasp", object, seed, action=int(action), action_name=act.name,
-                     max_grip_n=sampler.max_grip)  # fmt: skip
+                     max_grip_n=sampler.max_grip, hold_from_s=RELEASE_S)  # fmt: skip
         return sampler.trace(stable=bool(held), crushed=bool(crushed), info=info)
 
 

@@ -26,6 +26,11 @@ from devrobot.models.competitive import CompetitiveNet
 from devrobot.models.rpn import ClassifiedRPN, reward_from_slip
 
 FINGERS = ("index", "middle", "ring")
+HOLD_FROM_S = 1.5  # s into a slip or grasp trial: the support lets go and the grip alone holds
+# the object (`devrobot.cog_trials.RELEASE_S`). The slip network's rows start here, in training
+# as in a grasp's S(x): the thesis' inputs are "taken ... as the fingers curled around" the cup,
+# and the fingers closing on the held object before it are neither slip nor hold. Rows of zero
+# readings then mean the object has gone from the fingers -- a drop, which is a slip.
 
 
 # --- hardness ---------------------------------------------------------------------------------
@@ -125,7 +130,10 @@ class SlipRows:
         return SlipRows(self.X[keep], self.y[keep], self.trial[keep])
 
 
-def slip_rows(frame: pd.DataFrame, where: str = "dataset") -> SlipRows:
+def slip_rows(frame: pd.DataFrame, where: str = "dataset",
+              hold_from_s: float | None = HOLD_FROM_S) -> SlipRows:  # fmt: skip
+    """The slip trials' input rows (`slip_inputs`), labels (`slip_labels`) and trial ids; with
+    `hold_from_s` (s) only the rows whose first sample is at or after it (the held phase)."""
     xs, ys, ts = [], [], []
     slips = frame[frame["kind"] == "slip"]
     if slips.empty:
@@ -133,8 +141,12 @@ def slip_rows(frame: pd.DataFrame, where: str = "dataset") -> SlipRows:
     for trial, g in slips.groupby("trial", sort=True):
         g = g.sort_values("time")
         X = slip_inputs(finger_readings(g))
+        y = slip_labels(g["slip"].to_numpy())
+        if hold_from_s is not None:
+            keep = g["time"].to_numpy(dtype=float)[: len(X)] >= hold_from_s - 1e-9
+            X, y = X[keep], y[keep]
         xs.append(X)
-        ys.append(slip_labels(g["slip"].to_numpy()))
+        ys.append(y)
         ts.append(np.full(len(X), int(trial)))
     return SlipRows(np.concatenate(xs), np.concatenate(ys).astype(float), np.concatenate(ts))
 
@@ -200,12 +212,21 @@ def table_4_2(net: MomentumMLP, rows: SlipRows) -> list[dict]:
     return out
 
 
-def slip_output(net: MomentumMLP | None, columns: dict, slip=None) -> float:
+def slip_output(net: MomentumMLP | None, columns: dict, slip=None, time=None,
+                start_s: float | None = None) -> float:  # fmt: skip
     """S(x) of a grasp: the largest slip-network output over the trace's input rows (with no
-    network: 1 if the ground truth saw a slip, else 0)."""
+    network: 1 if the ground truth saw a slip, else 0). With `time` ((T,) s) and `start_s` (s):
+    only the rows whose first sample is at or after `start_s` -- the hold test, from the moment
+    the support lets go: the fingers closing on the object before it are not a slip."""
+    keep = None
+    if time is not None and start_s is not None:
+        keep = np.asarray(time, dtype=float) >= float(start_s) - 1e-9
     if net is None:
-        return float(np.any(np.asarray(slip, dtype=bool)))
+        slip = np.asarray(slip, dtype=bool)
+        return float(np.any(slip if keep is None else slip[keep]))
     X = slip_inputs(finger_readings(columns))
+    if keep is not None:
+        X = X[keep[: len(X)]]
     return float(np.max(net.predict_proba(X))) if len(X) else 0.0
 
 
@@ -215,7 +236,8 @@ GraspFn = Callable[[str, int, int], object]  # (object, action, seed) -> CogTrac
 
 def grasp_outcome(trace, slip_net) -> dict:
     """S(x), r and the ground truth of one grasp; `success` = stable and not crushed."""
-    s = slip_output(slip_net, trace.columns, trace.slip)
+    hold = (trace.info or {}).get("hold_from_s", HOLD_FROM_S)
+    s = slip_output(slip_net, trace.columns, trace.slip, trace.time, hold)
     return {"slip_output": s, "reward": reward_from_slip(min(max(s, 0.0), 1.0)),
             "stable": bool(trace.stable), "crushed": bool(trace.crushed),
             "success": bool(trace.stable) and not bool(trace.crushed)}  # fmt: skip

@@ -4,12 +4,14 @@ tiny recording -> `dataset build --kind cog` (the contract's columns), resume, b
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import devrobot.cog_session as cog_session
 from devrobot.cli import main
 from devrobot.cog_trials import (
     GRASP_ACTIONS,
+    RELEASE_S,
     SAMPLE_PERIOD,
     SLIP_THRESHOLD_M,
     sensor_columns,
@@ -19,12 +21,20 @@ from devrobot.cog_trials import (
 from devrobot.config import CogSessionConfig
 from devrobot.data.cog_dataset import cog_frame_columns
 from devrobot.io.dataset_files import read_dataset
+from devrobot.models.cog_features import input_difference, slip_inputs
 from devrobot.pipeline.cog import (
     build_cog_dataset,
     grasp_trial,
     record_grasps,
     record_hardness,
     record_session,
+)
+from devrobot.pipeline.cog_learning import (
+    HOLD_FROM_S,
+    finger_readings,
+    slip_labels,
+    slip_output,
+    slip_rows,
 )
 
 
@@ -33,7 +43,8 @@ def test_slip_label_is_the_object_moving_in_the_hand_now():
     'moved more than SLIP_MOTION_M over the last 0.28 s' -- true while it moves, false once
     caught and still -- and `object_disp_m` still holds the displacement since the grip
     settled. The FSRs of the held grip read steadily (no contact chatter)."""
-    tr = slip_trial("paper-cup", 0)
+    tr = slip_trial("paper-cup", 4)  # a trial where the hand catches the cup
+    assert not tr.info["missed"] and not tr.info["dropped"]
     assert np.allclose(np.diff(tr.time), SAMPLE_PERIOD)
     assert tr.slip.any() and (~tr.slip).sum() > 5
     assert tr.info["slipped_at"] is not None and tr.info["caught"]
@@ -58,6 +69,51 @@ def test_slip_label_is_the_object_moving_in_the_hand_now():
         if v.max() > 20:
             assert v.min() > 0, c
             assert np.abs(np.diff(v)).max() < 25, (c, v.tolist())
+
+
+def test_a_missed_slip_is_a_drop_that_the_finger_readings_show():
+    """The hand misses the slip (seed 0): the cup slides out and falls. The trial records until
+    it has touched nothing for 0.28 s; it is labelled slip while it goes, and the finger
+    readings fall from the held grip to 0 -- the rows a too-light grasp gives in its hold test,
+    which the slip network must learn as slip."""
+    tr = slip_trial("paper-cup", 0)
+    assert tr.info["missed"] and tr.info["dropped"] and not tr.info["caught"]
+    fingers = finger_readings(tr.columns)
+    X, y = slip_inputs(fingers), slip_labels(tr.slip)
+    held = (tr.time > RELEASE_S + 0.6) & (tr.time < tr.info["slipped_at"])
+    assert (fingers[held] > 20).all()  # the held grip reads on every finger
+    assert fingers[-1].max() <= 2 and tr.slip[-3:].all()  # gone, and moving when it went
+    gone = (X[:, 3:] == 0).all(axis=1) & (tr.time[: len(X)] >= HOLD_FROM_S)
+    assert gone.any() and y[gone].all()  # rows of the fall: slip with zero readings
+    assert input_difference(X[y]).min() <= -2  # the fall: a sensor drops two levels in 0.28 s
+    assert HOLD_FROM_S == RELEASE_S
+
+
+class _Net:
+    """A stand-in slip network: its output is the largest later-step level over 5."""
+
+    def predict_proba(self, X):
+        return np.asarray(X)[:, 3:].max(axis=1) / 5.0
+
+
+def test_slip_output_of_a_grasp_is_taken_over_its_hold_test():
+    """S(x) looks at the rows from the support's release on: the fingers closing before it
+    (readings rising from 0) are not a slip; the slip rows use the same window."""
+    T = 20
+    time = SAMPLE_PERIOD * np.arange(T)
+    level = np.where(time < 1.0, 200, 30)  # a high reading while closing, low in the hold
+    columns = {f"fsr:{f}_distal_a": level.copy() for f in ("index", "middle", "ring")}
+    assert slip_output(_Net(), columns) == pytest.approx(1.0)  # the whole trace
+    held = slip_output(_Net(), columns, time=time, start_s=RELEASE_S)
+    assert held == pytest.approx(0.2)  # 30 counts -> 7-bit 15 -> level 1
+    truth = np.zeros(T, bool)
+    truth[3] = True  # a ground-truth "slip" while closing does not count either
+    assert slip_output(None, columns, truth, time, RELEASE_S) == 0.0
+    frame = pd.DataFrame({**columns, "time": time, "slip": truth})
+    frame["kind"], frame["trial"] = "slip", 0
+    rows = slip_rows(frame)
+    assert len(rows.X) == int(np.sum(time[: T - 2] >= HOLD_FROM_S)) and not rows.y.any()
+    assert len(slip_rows(frame, hold_from_s=None).X) == T - 2
 
 
 def test_slip_label_window_and_settling():

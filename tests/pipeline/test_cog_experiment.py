@@ -91,8 +91,8 @@ class Trace:
 def fake_grasp_trial(obj: str, action: int, seed: int) -> Trace:
     rng = np.random.default_rng(seed)
     stable = action == GOOD_ACTION[CLASS[obj]] and rng.random() < 0.95
-    cols, slip = _grip(20, [] if stable else [10], rng)
-    return Trace(0.14 * np.arange(20), cols, slip, stable=bool(stable))
+    cols, slip = _grip(24, [] if stable else [13], rng)  # slips in the hold test (from 1.5 s)
+    return Trace(0.14 * np.arange(24), cols, slip, stable=bool(stable))
 
 
 def _record(kind):
