@@ -311,7 +311,9 @@ def slip_trial(object: str = "paper-cup", seed: int = 0) -> CogTrace:
             _run(scene, sampler, SAMPLE_PERIOD, policy)
             if state["phase"] == "after" and scene.time >= state["t0"] + 1.0:
                 break
-            lost = lost + 1 if state["slipped_at"] is not None and not scene.object_contacts() else 0
+            lost = (
+                lost + 1 if state["slipped_at"] is not None and not scene.object_contacts() else 0
+            )
             if lost >= SLIP_STEP_SAMPLES:
                 break  # dropped: the cup has left the hand (its fall's last rows are recorded)
         info = _info("slip", object, seed, mode=mode, duty=duty, rate=rate,
