@@ -216,6 +216,25 @@ def _fit_predict(config: ModelConfig, x_train, y_train, x_test, *, seed, epochs,
     return model.predict_proba(x_test), extra
 
 
+def _stacked_cnn(x, labels, splits, fold_seeds, *, epochs, batch_size, progress):
+    """(proba, extra) per fold from CNNs trained together (``train_stack``)."""
+    from devrobot.models.ecs import CNN_PARAMS, NumpyCNN, cnn_parameter_count
+    from devrobot.models.ecs_stack import train_stack
+
+    result = train_stack(x, labels, [tr for tr, _ in splits], [int(s) for s in fold_seeds],
+                         epochs=epochs, batch_size=batch_size, progress=progress)  # fmt: skip
+    width = int(x.shape[2])
+    params = int(sum(result.weights[0][n].size for n in result.weights[0]
+                     if n not in ("mean", "scale")))  # fmt: skip
+    if params != cnn_parameter_count(width) or params != CNN_PARAMS.get(width, params):
+        raise AssertionError(f"stacked CNN for 15x{width} has {params} parameters")
+    out = []
+    for weights, history, (_, test) in zip(result.weights, result.history, splits):
+        proba = NumpyCNN(weights).predict_proba(x[test])
+        out.append((proba, {"params": params, "final_train_loss": history["loss"][-1]}))
+    return out
+
+
 def _ci95(values: np.ndarray) -> float:
     """Half width of the 95 % confidence interval of the mean (Student t)."""
     from scipy import stats
@@ -260,10 +279,18 @@ def cross_validate(
     epochs: int = 15,
     batch_size: int = 12,
     baselines: bool = True,
+    stack: bool = True,
     progress: Progress | None = None,
+    epoch_progress: Progress | None = None,
 ) -> dict[str, Any]:
     """One configuration over the given folds of 15 x 33 `frames` (the input slice is taken
-    here); returns the per-fold results and their summary (see the module docstring)."""
+    here); returns the per-fold results and their summary (see the module docstring).
+
+    `stack`: train the folds' CNNs side by side in one graph (``devrobot.models.ecs_stack``:
+    the same networks and protocol, several times faster on a CPU; each fold's
+    ``train_seconds`` is then the shared time / folds); False: one Keras ``ECSCNN.fit`` per
+    fold. ``progress(done, folds)`` after each fold's evaluation; ``epoch_progress(done,
+    epochs)`` after each epoch of the stacked CNNs."""
     frames = check_frames(frames)
     if frames.shape[2] != N_RAW + 14:
         raise ValueError(
@@ -273,13 +300,22 @@ def cross_validate(
     x = frames[:, :, INPUTS[config.inputs]]
     fold_seeds = np.random.SeedSequence(seed).generate_state(len(splits))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
+    stacked = None
+    if stack and config.model == "cnn":  # every fold's CNN in one graph (models/ecs_stack.py)
+        start = time.perf_counter()
+        stacked = _stacked_cnn(x, labels, splits, fold_seeds, epochs=epochs,
+                               batch_size=batch_size, progress=epoch_progress)  # fmt: skip
+        stacked_seconds = (time.perf_counter() - start) / len(splits)
     per_fold = []
     for k, (train, test) in enumerate(splits):
         start = time.perf_counter()
-        proba, extra = _fit_predict(config, x[train], labels[train], x[test],
-                                    seed=int(fold_seeds[k]), epochs=epochs,
-                                    batch_size=batch_size)  # fmt: skip
-        elapsed = time.perf_counter() - start
+        if stacked is not None:
+            proba, extra = stacked[k]
+        else:
+            proba, extra = _fit_predict(config, x[train], labels[train], x[test],
+                                        seed=int(fold_seeds[k]), epochs=epochs,
+                                        batch_size=batch_size)  # fmt: skip
+        elapsed = stacked_seconds if stacked is not None else time.perf_counter() - start
         result = evaluate_predictions(labels[test], proba) | extra
         result["fold"] = k
         result["train_seconds"] = elapsed
@@ -335,6 +371,7 @@ def compare(
     epochs: int = 15,
     batch_size: int = 12,
     baselines: bool = True,
+    stack: bool = True,
     progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Every configuration under every scheme on the same folds; see the module docstring.
@@ -374,7 +411,7 @@ def compare(
 
             results[config.name] = cross_validate(
                 frames, labels, splits, config, seed=seed, epochs=epochs,
-                batch_size=batch_size, baselines=baselines, progress=step,
+                batch_size=batch_size, baselines=baselines, stack=stack, progress=step,
             )  # fmt: skip
             done += folds
         comparisons: dict[str, Any] = {}
