@@ -575,6 +575,8 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
         return _dataset_build_haptic(args, source)
     if args.kind == "cog":
         return _dataset_build_cog(args, source)
+    if args.kind == "ecs":
+        return _dataset_build_ecs(args, source)
     config = PreprocessConfig(
         normalization=args.normalization, mirror=not args.no_mirror,
         drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
@@ -634,6 +636,25 @@ def _dataset_build_haptic(args: argparse.Namespace, source: Path) -> int:
         raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
     except FileNotFoundError as exc:
         raise ConfigError(f"dataset build --kind haptic: {exc}") from None
+    print(result.line())
+    return 0
+
+
+# --- Hands, part 2: the ECS dataset and `train ecs` (issue 11; devrobot.pipeline.ecs_training)
+def _dataset_build_ecs(args: argparse.Namespace, source: Path) -> int:
+    """`dataset build --kind ecs`: one 15x33 frame per labelled 150 Hz frame of ECS recordings."""
+    from devrobot.io.dataset_files import DatasetExistsError
+    from devrobot.pipeline.datasets import build_ecs_from_dumps
+
+    try:
+        result = build_ecs_from_dumps(source, Path(args.out), seed=args.seed,
+                                      test_fraction=args.test_fraction,
+                                      val_fraction=args.val_fraction, strict=args.strict,
+                                      overwrite=args.overwrite)  # fmt: skip
+    except DatasetExistsError as exc:
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except FileNotFoundError as exc:
+        raise ConfigError(f"dataset build --kind ecs: {exc}") from None
     print(result.line())
     return 0
 
@@ -986,7 +1007,7 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--out", required=True, help="dataset folder to write")
     b.add_argument(
         "--kind",
-        choices=["selftouch", "grasp", "haptic", "cog"],
+        choices=["selftouch", "grasp", "haptic", "cog", "ecs"],
         default="selftouch",
         help="selftouch: babbling dumps (default); grasp: grasp-session recordings (a run or a "
         "folder of runs), one row per control step, split by session (--seed, --test-fraction, "
@@ -994,7 +1015,9 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
         "haptic: Lucs-hand explorations (`devrobot haptic explore`), one row per completed "
         "grasp, split by exploration (the same options apply); "
         "cog: Cog's hand's recordings (`devrobot cog hardness|slip`), one row per 0.14 s "
-        "sample, split by whole trials",
+        "sample, split by whole trials; "
+        "ecs: GTac-hand stimulus recordings (`devrobot ecs record`), one 15x33 frame per "
+        "150 Hz frame inside a stimulus trial (Algorithm 1 + SWF), split by whole trials",
     )
     b.add_argument(
         "--sync",

@@ -382,8 +382,12 @@ def write_dataset(
     figure_png: bytes | None = None,
     overwrite: bool = False,
     kind: str = "selftouch",
+    extra_files: Mapping[str, bytes] | None = None,
 ) -> Path:
     """Write a dataset directory at `out` crash-safely; returns `out`.
+
+    `extra_files`: file name -> bytes written beside the table, in the same crash-safe way
+    (an ECS dataset's frame arrays).
 
     `kind`: "selftouch" (`validate_frame`, `SCHEMA_VERSION`) or "grasp"
     (`validate_grasp_frame`, `GRASP_SCHEMA_VERSION`; the card must say `kind: "grasp"`).
@@ -413,6 +417,10 @@ def write_dataset(
         atomic_write_json(building / CARD_FILE, dict(card))
         if figure_png is not None:
             atomic_write_bytes(building / FIGURE_FILE, figure_png)
+        for name, payload in (extra_files or {}).items():
+            if Path(name).name != name or name in (DATA_FILE, BUILD_FILE, CARD_FILE, SCHEMA_FILE):
+                raise ValueError(f"extra dataset file {name!r} must be a plain, new file name")
+            atomic_write_bytes(building / name, payload)
         atomic_write_text(building / CARD_MARKDOWN_FILE, card_markdown)
         atomic_write_text(building / SCHEMA_FILE, f"{DATASET_KINDS[kind]}\n")
         fsync_dir(building)
@@ -562,3 +570,29 @@ def validate_haptic_frame(frame: pd.DataFrame, where: str) -> None:
 DATASET_KINDS["haptic"] = HAPTIC_SCHEMA_VERSION
 _VALIDATORS["haptic"] = validate_haptic_frame
 __all__ += ["HAPTIC_SCHEMA_VERSION", "haptic_frame_columns", "validate_haptic_frame"]
+
+
+# --- ECS datasets (issue 11, Hands part 2: the GTac hand's extrinsic contact states) -----------
+ECS_SCHEMA_VERSION = 1
+"""The ECS datasets' schema: one row per labelled 150 Hz frame, the 15 x 33 feature frames in
+`frames.npy` beside the table (`devrobot.data.ecs_dataset`)."""
+
+
+def validate_ecs_frame(frame: pd.DataFrame, where: str) -> None:
+    """Check an ECS table (`devrobot.data.ecs_dataset.ecs_frame_columns`): columns, dtypes,
+    splits, and every trial in one recording and one split; DatasetError naming `where`."""
+    from devrobot.data.ecs_dataset import ecs_frame_columns
+
+    _check_columns(frame, ecs_frame_columns(), where)
+    for column in ("recording", "split", "label"):
+        sides = frame.groupby("trial", sort=True)[column].nunique()
+        if (sides > 1).any():
+            raise DatasetError(
+                f"{where}: trial {sides[sides > 1].index[0]} has more than one {column}; the "
+                f"frames of a trial share one"
+            )
+
+
+DATASET_KINDS["ecs"] = ECS_SCHEMA_VERSION
+_VALIDATORS["ecs"] = validate_ecs_frame
+__all__ += ["ECS_SCHEMA_VERSION", "validate_ecs_frame"]

@@ -501,3 +501,12 @@ def export_thesis_json(dataset_dir: str | Path, out_file: str | Path) -> Path:
         records.append(record)
     payload = {"joint_order": list(ARM_MOTORS), "samples": records}
     return atomic_write_text(out_file, json.dumps(payload) + "\n")
+
+
+# --- ECS recordings (issue 11, Hands part 2) ----------------------------------------------------
+def build_ecs_from_dumps(path: str | Path, out: str | Path, **options: Any):
+    """`devrobot dataset build --kind ecs`: the ECS dataset of GTac stimulus recordings (one
+    recording or a folder of them); see `devrobot.data.ecs_dataset.build_ecs_dataset`."""
+    from devrobot.data.ecs_dataset import build_ecs_dataset
+
+    return build_ecs_dataset(path, out, **options)
