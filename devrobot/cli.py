@@ -659,6 +659,46 @@ def _dataset_build_ecs(args: argparse.Namespace, source: Path) -> int:
     return 0
 
 
+def cmd_train_ecs(args: argparse.Namespace) -> int:
+    """Cross-validate one ECS classifier, fit it on all frames, save it (seed 003)."""
+    from devrobot.pipeline.ecs_training import train_ecs
+
+    result = train_ecs(args.dataset, args.out, model=args.model, swf=args.swf, folds=args.folds,
+                       scheme=args.scheme, seed=args.seed, epochs=args.epochs,
+                       lines=_stderr_lines(not args.no_progress))  # fmt: skip
+    print(result.line())
+    return 0
+
+
+def _add_train_ecs(models: argparse._SubParsersAction) -> None:
+    t = _command(models, "ecs", cmd_train_ecs,
+                 "an ECS classifier of the GTac hand (seed 003: CNN or QDA)",
+                 "Cross-validate the CNN of seed 003 (two 3x3 conv blocks, 2985 parameters with "
+                 "SWF, 2121 without; Adam 0.001, batch 12) or QDA on an ECS dataset (devrobot "
+                 "dataset build --kind ecs) with five shuffled folds (the paper's protocol) "
+                 "and/or five folds grouped by stimulus trial (no trial in train and test), "
+                 "then fit it on all frames. Writes the model (CNN: cnn.keras + cnn.npz, the "
+                 "numpy weights of the live loop; QDA: qda.npz, no pickle), metrics.json and "
+                 "confusion-<scheme>.png.",
+                 parents=(_NO_PROGRESS,),
+                 epilog="examples:\n  devrobot train ecs runs/ecs1-dataset --model cnn --swf "
+                        "--folds 5 --out models/ecs-cnn\n  devrobot train ecs "
+                        "runs/ecs1-dataset --model qda --folds 5 --out models/ecs-qda")  # fmt: skip
+    t.add_argument("dataset", help="ECS dataset folder (devrobot dataset build --kind ecs)")
+    t.add_argument("--model", choices=["cnn", "qda"], default="cnn", help="classifier")
+    swf = t.add_mutually_exclusive_group()
+    swf.add_argument("--swf", dest="swf", action="store_true", default=None,
+                     help="15x33 frames with the sectionwise features (the CNN's default)")
+    swf.add_argument("--no-swf", dest="swf", action="store_false",
+                     help="15x19 frames without them (QDA's default)")  # fmt: skip
+    t.add_argument("--folds", type=int, default=5, help="cross-validation folds")
+    t.add_argument("--scheme", choices=["shuffled", "grouped", "both"], default="both",
+                   help="shuffled frames (the paper), folds grouped by trial, or both")
+    t.add_argument("--epochs", type=int, default=15, help="CNN epochs (the paper: 15)")
+    t.add_argument("--seed", type=int, default=1, help="folds, weights, shuffles, dropout")
+    t.add_argument("--out", required=True, help="model folder")
+
+
 def cmd_haptic_explore(args: argparse.Namespace) -> int:
     """Record haptic explorations of the Lucs hand (seed 000), resumable."""
     from devrobot.config import LUCS_OBJECTS, HapticCommanderConfig, HapticSessionConfig
@@ -1174,6 +1214,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--epochs", type=int, help=f"training epochs (default: {flt.epochs})")
     unset(f, "part", "touched", "grid", "models")
     _add_train_tmpsom(models)
+    _add_train_ecs(models)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -482,7 +482,9 @@ class ECSQDA(ClassifierMixin, BaseEstimator):
 
     Attributes: qda_ (the fitted QuadraticDiscriminantAnalysis), columns_ (kept flat columns),
     mean_ / scale_ (their standardization), settings_ ({} unless a fallback was needed),
-    classes_, width_.
+    classes_, width_, and qda_means_ / qda_priors_ / qda_rotations_ / qda_scalings_ /
+    qda_ranks_ (the QDA as arrays, so that ``devrobot.models.persist.save_model`` writes it
+    without pickle and ``load_model`` rebuilds it).
     """
 
     def fit(self, X, y):
@@ -526,7 +528,40 @@ class ECSQDA(ClassifierMixin, BaseEstimator):
         self.classes_ = qda.classes_
         self.width_ = int(X.shape[2])
         self.n_features_in_ = int(flat.shape[1])
+        self._export_qda()
         return self
+
+    def _export_qda(self) -> None:
+        """The fitted scikit-learn QDA as arrays (``devrobot.models.persist`` stores them; no
+        pickle): means, priors, and per class the rotation (d, r_k) and scalings (r_k,),
+        padded to the largest rank with zero columns / ones (which add nothing to the
+        decision function; ``qda_ranks_`` cuts them off again on load)."""
+        qda = self.qda_
+        ranks = np.array([s.shape[0] for s in qda.scalings_], dtype=np.int64)
+        d, r = qda.means_.shape[1], int(ranks.max())
+        rotations = np.zeros((len(ranks), d, r))
+        scalings = np.ones((len(ranks), r))
+        for k, (rot, sc) in enumerate(zip(qda.rotations_, qda.scalings_)):
+            rotations[k, :, : rot.shape[1]] = rot
+            scalings[k, : sc.shape[0]] = sc
+        self.qda_means_, self.qda_priors_ = np.asarray(qda.means_), np.asarray(qda.priors_)
+        self.qda_rotations_, self.qda_scalings_, self.qda_ranks_ = rotations, scalings, ranks
+
+    def _restore_after_load(self) -> None:
+        """Rebuild the scikit-learn QDA from the arrays of ``_export_qda`` (after load)."""
+        from sklearn.discriminant_analysis import QuadraticDiscriminantAnalysis
+
+        qda = QuadraticDiscriminantAnalysis(**self.settings_)
+        ranks = [int(r) for r in np.atleast_1d(self.qda_ranks_)]
+        qda.classes_ = np.asarray(self.classes_)
+        qda.priors_ = np.asarray(self.qda_priors_)
+        qda.means_ = np.asarray(self.qda_means_)
+        qda.n_features_in_ = int(qda.means_.shape[1])
+        qda.rotations_ = [self.qda_rotations_[k, :, :r] for k, r in enumerate(ranks)]
+        qda.scalings_ = [self.qda_scalings_[k, :r] for k, r in enumerate(ranks)]
+        self.qda_ = qda
+        self.width_ = int(self.width_)
+        self.n_features_in_ = int(self.n_features_in_)
 
     def _z(self, X) -> np.ndarray:
         check_is_fitted(self, "qda_")

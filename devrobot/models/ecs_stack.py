@@ -101,15 +101,7 @@ class _Graph:
         folds = len(init)
         self.folds, self.width = folds, width
         c1, c2 = CONV_FILTERS
-        # stacked layouts: conv1 (3,3,F,8) depthwise; conv2 (3,3,8,16F) grouped, fold-major
-        # output blocks; dense (F, flat, 9)
-        k1 = np.concatenate([w["conv1_kernel"] for w in init], axis=2)
-        b1 = np.concatenate([w["conv1_bias"] for w in init])
-        k2 = np.concatenate([w["conv2_kernel"] for w in init], axis=3)
-        b2 = np.concatenate([w["conv2_bias"] for w in init])
-        kd = np.stack([w["dense_kernel"] for w in init])
-        bd = np.stack([w["dense_bias"] for w in init])
-        self.params = [tf.Variable(a, dtype=tf.float32) for a in (k1, b1, k2, b2, kd, bd)]
+        self.params = [tf.Variable(a, dtype=tf.float32) for a in self.stacked(init)]
         self.m = [tf.Variable(tf.zeros_like(p)) for p in self.params]
         self.v = [tf.Variable(tf.zeros_like(p)) for p in self.params]
         self.t = tf.Variable(tf.zeros(folds, tf.float32))  # Adam steps per fold
@@ -124,6 +116,19 @@ class _Graph:
             lambda a: tf.reshape(a, (folds, 1)),
         ]
         self.epoch = tf.function(self._epoch, reduce_retracing=True)
+
+    @staticmethod
+    def stacked(init: list[dict[str, np.ndarray]]) -> list[np.ndarray]:
+        """The F networks' weights in the stacked layouts: conv1 (3, 3, F, 8) depthwise;
+        conv2 (3, 3, 8, 16 F) grouped, fold-major output blocks; dense (F, flat, 9)."""
+        return [
+            np.concatenate([w["conv1_kernel"] for w in init], axis=2),
+            np.concatenate([w["conv1_bias"] for w in init]),
+            np.concatenate([w["conv2_kernel"] for w in init], axis=3),
+            np.concatenate([w["conv2_bias"] for w in init]),
+            np.stack([w["dense_kernel"] for w in init]),
+            np.stack([w["dense_bias"] for w in init]),
+        ]
 
     def logits(self, x, keep=None):
         """x (B, 15, W, F) standardized -> (F, B, 9) logits; `keep` (F, B, flat) dropout mask."""
@@ -148,7 +153,7 @@ class _Graph:
         x = (x - mean[:, None]) * inv_scale[:, None]
         return tf.transpose(x, (1, 2, 3, 0))
 
-    def _epoch(self, frames, mean, inv_scale, batches, seeds, epoch):
+    def _epoch(self, frames, labels_all, mean, inv_scale, batches, seeds, epoch):
         """One epoch: batches (S, F, B) frame rows (-1 padding); returns (F,) summed loss and
         (F,) frame counts."""
         tf = self.tf
@@ -163,7 +168,7 @@ class _Graph:
             n = tf.reduce_sum(weight, axis=1)  # (F,)
             active = tf.cast(n > 0, tf.float32)
             x = self._inputs(frames, mean, inv_scale, idx)
-            labels = tf.gather(self.labels, tf.maximum(idx, 0))  # (F, B)
+            labels = tf.gather(labels_all, tf.maximum(idx, 0))  # (F, B)
             counter = epoch * 1_000_003 + tf.cast(s, tf.int64)  # one dropout draw per step
             keep = tf.stack([
                 tf.cast(tf.random.stateless_uniform(
@@ -207,6 +212,26 @@ class _Graph:
             }
             for f in range(self.folds)
         ]
+
+
+_GRAPHS: dict[tuple[int, int, float], _Graph] = {}
+
+
+def _graph(tf, init: list[dict[str, np.ndarray]], width: int, lr: float) -> _Graph:
+    """A graph for len(init) networks of width `width`, reset to `init`: one per shape in a
+    process, so that its epoch function is traced once (tracing costs seconds)."""
+    key = (len(init), width, float(lr))
+    graph = _GRAPHS.get(key)
+    if graph is None:
+        graph = _GRAPHS[key] = _Graph(tf, init, width, lr)
+        return graph
+    fresh = _Graph.stacked(init)
+    for p, m, v, value in zip(graph.params, graph.m, graph.v, fresh):
+        p.assign(value)
+        m.assign(tf.zeros_like(m))
+        v.assign(tf.zeros_like(v))
+    graph.t.assign(tf.zeros_like(graph.t))
+    return graph
 
 
 def train_stack(
@@ -260,8 +285,8 @@ def train_stack(
     import tensorflow as tf
 
     with _quiet_tensorflow():
-        graph = _Graph(tf, init, width, learning_rate)
-        graph.labels = tf.constant(labels, tf.int64)
+        graph = _graph(tf, init, width, learning_rate)
+        labels_t = tf.constant(labels, tf.int64)
         data = tf.constant(frames.astype(np.float32))
         mean_t = tf.constant(np.stack(means).astype(np.float32))
         inv_t = tf.constant((1.0 / np.stack(scales)).astype(np.float32))
@@ -274,8 +299,8 @@ def train_stack(
             batches = np.full((steps, folds, batch_size), -1, dtype=np.int64)
             for f, (b, rows) in enumerate(zip(per_fold, sets)):
                 batches[: b.shape[0], f] = np.where(b >= 0, rows[np.maximum(b, 0)], -1)
-            loss_sum, count = graph.epoch(data, mean_t, inv_t, tf.constant(batches), seeds_t,
-                                          tf.constant(epoch, tf.int64))  # fmt: skip
+            loss_sum, count = graph.epoch(data, labels_t, mean_t, inv_t, tf.constant(batches),
+                                          seeds_t, tf.constant(epoch, tf.int64))  # fmt: skip
             for f in range(folds):
                 history[f]["loss"].append(float(loss_sum[f] / max(float(count[f]), 1.0)))
             if progress is not None:

@@ -29,10 +29,10 @@ def test_a_fold_is_the_same_alone_or_stacked(data):
         np.testing.assert_allclose(together.weights[1][name], value, rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(together.history[1]["loss"], alone.history[0]["loss"], rtol=1e-5)
     assert together.steps == [2 * 40, 2 * 38]  # ceil(480 / 12), ceil(455 / 12) per epoch
-    again = train_stack(frames, labels, sets, [11, 12], epochs=2)
-    for a, b in zip(together.weights, again.weights):
-        for name in a:
-            np.testing.assert_array_equal(a[name], b[name])  # same seeds, same networks
+    # same seeds, same network (the graph of the first call is reused, reset to new weights)
+    again = train_stack(frames, labels, sets[1:], [12], epochs=2)
+    for name in alone.weights[0]:
+        np.testing.assert_array_equal(again.weights[0][name], alone.weights[0][name])
 
 
 def test_stacked_weights_are_the_keras_network_and_it_learns(data):
