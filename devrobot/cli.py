@@ -266,6 +266,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         return _haptic_experiment(args)
     if kind == "cog_hand":
         return _cog_experiment(args)
+    if kind == "ecs":
+        return _ecs_experiment(args)
     from devrobot.pipeline.experiment import run_experiment
 
     config = load_config(args.config, SelfTouchConfig)
@@ -656,6 +658,25 @@ def _dataset_build_ecs(args: argparse.Namespace, source: Path) -> int:
     except FileNotFoundError as exc:
         raise ConfigError(f"dataset build --kind ecs: {exc}") from None
     print(result.line())
+    return 0
+
+
+def _ecs_experiment(args: argparse.Namespace) -> int:
+    from devrobot.config import ECSExperimentConfig
+    from devrobot.pipeline.ecs_experiment import run_ecs_experiment, summary_line
+
+    if args.seeds:
+        raise ConfigError("--seeds: the ecs experiment has one seed (`seed` in its config)")
+    config = load_config(args.config, ECSExperimentConfig)
+    if args.workers is not None:
+        config = replace(config, workers=args.workers)
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    started = time.perf_counter()
+    try:
+        results = run_ecs_experiment(config, out, figures=not args.no_figures)
+    except RuntimeError as exc:  # a stage's code is not installed (gtac's recorder)
+        raise ConfigError(str(exc)) from None
+    print(summary_line(results, out, time.perf_counter() - started))
     return 0
 
 

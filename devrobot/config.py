@@ -1161,8 +1161,6 @@ class CogSessionConfig:
         _check_dump_stamps("tx", self.float_style)
 
 
-
-
 # --- Hands, part 4: Cog's hand learners (seed 002 ch. 4; devrobot.pipeline.cog_experiment) ----
 @dataclass(frozen=True)
 class CompetitiveSettings:
@@ -1338,3 +1336,55 @@ class EcsSessionConfig:
 
 
 __all__ += ["ECS_FRAME_S", "ECS_PHYSICS", "EcsSessionConfig"]
+
+
+# --- Hands, part 2: the ECS experiment of seed 003 (issue 11; devrobot.pipeline.ecs_experiment)
+@dataclass(frozen=True)
+class ECSExperimentConfig:
+    """The ECS experiment (`devrobot experiment run experiments/ecs.toml`): record `gestures`
+    grasp gestures x 9 stimulus classes x `samples_per_class` frames (150 Hz) at
+    `record_seed`; build the dataset (Algorithm 1 + SWF, thresholds `t1` / `t2` in counts);
+    cross-validate the CNN with / without SWF, SWF only and QDA under `schemes` with `folds`
+    folds (CNN: `epochs`, `batch_size`, Adam 0.001); fit the final CNN on every frame; then
+    `handover_trials` live handovers and `ballhit_trials` x `hits_per_trial` ball hits with it
+    (at `live_seed`). `seed`: folds, weights, shuffles, dropout. Paper size: 4 gestures x 6500
+    frames per class (234,000 frames)."""
+
+    kind: str = "ecs"
+    name: str = "ecs"
+    seed: int = 1
+    record_seed: int = 1
+    gestures: int = 4
+    samples_per_class: int = 600
+    t1: float = 60.0
+    t2: float = 25.0
+    folds: int = 5
+    schemes: tuple[str, ...] = ("shuffled", "grouped")
+    epochs: int = 15
+    batch_size: int = 12
+    live_seed: int = 101
+    handover_trials: int = 20
+    ballhit_trials: int = 6
+    hits_per_trial: int = 10
+    workers: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind != "ecs":
+            raise ConfigError(f"kind must be 'ecs', got {self.kind!r}")
+        bad = sorted(set(self.schemes) - {"shuffled", "grouped"})
+        if bad or not self.schemes or len(set(self.schemes)) != len(self.schemes):
+            raise ConfigError(f"schemes must be distinct of 'shuffled', 'grouped', got "
+                              f"{list(self.schemes)}")  # fmt: skip
+        if min(self.gestures, self.samples_per_class, self.epochs, self.batch_size,
+               self.workers) < 1:  # fmt: skip
+            raise ConfigError("gestures, samples_per_class, epochs, batch_size, workers must be "
+                              ">= 1")  # fmt: skip
+        if self.folds < 2:
+            raise ConfigError(f"folds must be >= 2, got {self.folds}")
+        if min(self.handover_trials, self.ballhit_trials, self.hits_per_trial) < 0:
+            raise ConfigError("handover_trials, ballhit_trials, hits_per_trial must be >= 0")
+        if not (self.t1 > 0 and self.t2 > 0):
+            raise ConfigError(f"t1 and t2 must be > 0 counts, got {self.t1}, {self.t2}")
+
+
+__all__ += ["ECSExperimentConfig"]
