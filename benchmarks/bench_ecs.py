@@ -9,11 +9,14 @@ Run: ``python benchmarks/bench_ecs.py [--quick] [--full] [--out PATH]``
    call, the per-frame share). Median of many calls; ratios against numpy; the largest
    probability difference of each path from numpy on the same frames.
 2. Training: the seed-003 protocol (15 epochs, batch 12, Adam 0.001) on synthetic frames from
-   ``tests/models/ecs_synthetic.py`` (Algorithm 1 + SWF of synthetic recordings). Default: one
-   fold of 5-fold CV on 10,000 frames, timed, then extrapolated to 5 folds on 50,000 frames by
-   the optimizer steps (training time is linear in steps; the per-fold set-up is added once per
-   fold), and said so in the result (``training.extrapolated``). ``--full`` runs the real 5
-   folds on 50,000 frames instead. Both processes' cores are used (no pinning), as a user's
+   ``tests/models/ecs_synthetic.py`` (Algorithm 1 + SWF of synthetic recordings), two paths on
+   the same frames and folds in the same run: the old one (a Keras ``ECSCNN.fit`` per fold, 64
+   steps per compiled call; one fold timed) and the stacked one (``devrobot.models.ecs_stack``:
+   the 5 folds' CNNs in one graph, what ``devrobot train ecs`` and the experiment run; all 5
+   folds run). Default: 10,000 frames, both extrapolated to 5 folds on 50,000 frames by the
+   optimizer steps (time is linear in steps; the set-up is added once), said so in the result
+   (``training.extrapolated``); ``--full`` runs the stacked 5 folds on 50,000 frames for real.
+   ``ratio_old_over_stacked`` is the speed-up. Both cores are used (no pinning), as a user's
    ``devrobot train ecs`` would.
 
 Results go to ``benchmarks/results/ecs.json``. Targets (issue 11): single-frame inference
@@ -110,56 +113,81 @@ def bench_inference(model, frames: np.ndarray, calls: int, cpu: int | None) -> d
 
 
 def bench_training(n_frames: int, full: bool, seed: int) -> tuple[dict, object, np.ndarray]:
+    """The old path (one Keras ``ECSCNN.fit`` per fold, 64 steps per compiled call: 1 fold
+    timed, extrapolated) beside the stacked path (``train_stack``: the 5 folds' CNNs in one
+    graph, the 5 folds really run) on the same frames and folds, in the same process."""
     from sklearn.model_selection import KFold
 
-    from devrobot.models.ecs import ECSCNN
+    from devrobot.models.ecs import ECSCNN, NumpyCNN
+    from devrobot.models.ecs_stack import train_stack
 
     frames, labels = synthetic_frames(n_frames, seed)
     splits = list(KFold(5, shuffle=True, random_state=seed).split(frames))
-    runs = splits if full else splits[:1]
-    fold_times, cpu_times, accuracies, model = [], [], [], None
+    steps_50k = EPOCHS * math.ceil(40000 / BATCH)  # per fold: 40,000 training frames
+    # -- old path: one fold
+    train, test = splits[0]
     epoch_ends: list[float] = []
-
-    def epoch_done(done: int, total: int) -> None:
-        epoch_ends.append(time.perf_counter())
-
-    for train, test in runs:
-        start, cpu = time.perf_counter(), time.process_time()
-        epoch_ends[:] = [start]
-        model = ECSCNN(epochs=EPOCHS, batch_size=BATCH, random_state=seed)
-        model.fit(frames[train], labels[train], progress=epoch_done)
-        fold_times.append(time.perf_counter() - start)
-        cpu_times.append(time.process_time() - cpu)
-        accuracies.append(float((model.predict(frames[test]) == labels[test]).mean()))
-    steps_fold = EPOCHS * math.ceil(len(runs[0][0]) / BATCH)
-    epochs = np.diff(epoch_ends)  # of the last fold run; the first epoch includes the tracing
-    steady_epoch = float(np.median(epochs[1:])) if epochs.size > 1 else float(epochs[0])
-    setup = float(fold_times[-1] - steady_epoch * EPOCHS)
-    steps_epoch = math.ceil(len(runs[-1][0]) / BATCH)
-    result = {
-        "frames": int(n_frames), "folds_run": len(runs), "epochs": EPOCHS, "batch_size": BATCH,
-        "fold_seconds": fold_times, "fold_cpu_seconds": cpu_times,
+    start, cpu = time.perf_counter(), time.process_time()
+    epoch_ends[:] = [start]
+    model = ECSCNN(epochs=EPOCHS, batch_size=BATCH, random_state=seed)
+    model.fit(frames[train], labels[train],
+              progress=lambda done, total: epoch_ends.append(time.perf_counter()))  # fmt: skip
+    fold_time, fold_cpu = time.perf_counter() - start, time.process_time() - cpu
+    old_acc = float((model.predict(frames[test]) == labels[test]).mean())
+    epochs = np.diff(epoch_ends)  # the first epoch includes the tracing
+    steps_epoch = math.ceil(len(train) / BATCH)
+    steady = float(np.median(epochs[1:]))
+    setup = max(float(fold_time - steady * EPOCHS), 0.0)
+    old = {
+        "fold_seconds": fold_time, "fold_cpu_seconds": fold_cpu,
+        "ms_per_step": 1000.0 * steady / steps_epoch, "epoch_seconds": epochs.tolist(),
+        "fold_setup_seconds": setup, "steps_per_execution": model.steps_per_execution,
+        "fold0_accuracy_shuffled": old_acc,
+        "five_fold_seconds": 5 * (setup + steps_50k * steady / steps_epoch),
+        "extrapolation": f"1 fold on {n_frames} frames timed; per fold its set-up + {steps_50k} "
+                         "steps at the median steady-epoch ms/step; x 5",
+    }  # fmt: skip
+    # -- stacked path: the 5 folds at once
+    ends: list[float] = []
+    start, cpu = time.perf_counter(), time.process_time()
+    ends[:] = [start]
+    result = train_stack(frames, labels, [tr for tr, _ in splits], list(range(seed, seed + 5)),
+                         epochs=EPOCHS, batch_size=BATCH,
+                         progress=lambda done, total: ends.append(time.perf_counter()))  # fmt: skip
+    stack_time, stack_cpu = time.perf_counter() - start, time.process_time() - cpu
+    accuracies = [float((NumpyCNN(w).predict(frames[te]) == labels[te]).mean())
+                  for w, (_, te) in zip(result.weights, splits)]  # fmt: skip
+    epochs = np.diff(ends)
+    stack_steps = math.ceil(max(len(tr) for tr, _ in splits) / BATCH)  # graph steps per epoch
+    steady = float(np.median(epochs[1:]))
+    setup = max(float(stack_time - steady * EPOCHS), 0.0)
+    stacked = {
+        "five_fold_seconds_measured": stack_time, "cpu_seconds": stack_cpu,
+        "ms_per_step_5_folds": 1000.0 * steady / stack_steps,
+        "ms_per_fold_step": 1000.0 * steady / stack_steps / 5,
+        "epoch_seconds": epochs.tolist(), "setup_seconds": setup,
         "fold_accuracy_shuffled": accuracies,
-        "ms_per_step": 1000.0 * steady_epoch / steps_epoch,
-        "cpu_ms_per_step_with_setup": 1000.0 * float(np.mean(cpu_times)) / steps_fold,
-        "epoch_seconds": epochs.tolist(), "fold_setup_seconds": setup,
-        "steps_per_execution": model.steps_per_execution,
     }  # fmt: skip
     if full:
-        result["five_fold_seconds"] = float(sum(fold_times))
-        result["extrapolated"] = False
-    else:  # the same protocol on 50,000 frames: 40,000 training frames per fold
-        steps_50k = EPOCHS * math.ceil(40000 / BATCH)
-        per_fold = max(setup, 0.0) + steps_50k * result["ms_per_step"] / 1000.0
-        result["five_fold_seconds"] = 5 * per_fold
-        result["extrapolated"] = True
-        result["extrapolation"] = (
-            f"1 fold on {n_frames} frames measured ({steps_fold} steps): per fold its set-up "
-            f"(first-epoch tracing) + {steps_50k} steps at the median steady-epoch ms/step; x 5"
+        stacked["five_fold_seconds"] = stack_time
+        stacked["extrapolated"] = False
+    else:
+        stacked["five_fold_seconds"] = setup + steps_50k * steady / stack_steps
+        stacked["extrapolated"] = True
+        stacked["extrapolation"] = (
+            f"5 folds on {n_frames} frames run together; set-up + {steps_50k} graph steps "
+            "(each one step of all 5 folds) at the median steady-epoch time per step"
         )
-    result["target_seconds"] = TARGET_TRAINING_S
-    result["met"] = result["five_fold_seconds"] <= TARGET_TRAINING_S
-    return result, model, frames
+    result_json = {
+        "frames": int(n_frames), "epochs": EPOCHS, "batch_size": BATCH,
+        "old_keras_per_fold": old, "stacked": stacked,
+        "ratio_old_over_stacked": old["five_fold_seconds"] / stacked["five_fold_seconds"],
+        "five_fold_seconds": stacked["five_fold_seconds"],
+        "extrapolated": stacked["extrapolated"],
+        "target_seconds": TARGET_TRAINING_S,
+        "met": stacked["five_fold_seconds"] <= TARGET_TRAINING_S,
+    }  # fmt: skip
+    return result_json, model, frames
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -197,10 +225,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{i['eager_keras_us']:.0f} us ({i['ratio_eager_over_numpy']:.0f}x), compiled Keras "
           f"{i['compiled_keras_us']:.0f} us ({i['ratio_compiled_over_numpy']:.1f}x), batched "
           f"Keras {i['batched_keras_us_per_frame']:.1f} us/frame")  # fmt: skip
-    print(f"training: {t['ms_per_step']:.2f} ms/step, 5 folds x 50,000 frames "
-          f"{'~' if t['extrapolated'] else ''}{t['five_fold_seconds']:.0f} s "
-          f"(target {TARGET_TRAINING_S:.0f} s, {'met' if t['met'] else 'NOT met'}); "
-          f"load {load_before[0]:.1f} -> {os.getloadavg()[0]:.1f}; wrote {args.out}")  # fmt: skip
+    o, st = t["old_keras_per_fold"], t["stacked"]
+    print(f"training, 5 folds x 50,000 frames: stacked {st['ms_per_fold_step']:.2f} ms per "
+          f"fold-step, {'~' if t['extrapolated'] else ''}{t['five_fold_seconds']:.0f} s "
+          f"(target {TARGET_TRAINING_S:.0f} s, {'met' if t['met'] else 'NOT met'}); old Keras "
+          f"path {o['ms_per_step']:.2f} ms/step, ~{o['five_fold_seconds']:.0f} s "
+          f"({t['ratio_old_over_stacked']:.1f}x); load {load_before[0]:.1f} -> "
+          f"{os.getloadavg()[0]:.1f}; wrote {args.out}")  # fmt: skip
     return 0
 
 

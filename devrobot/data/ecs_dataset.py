@@ -163,12 +163,13 @@ class RecordingRows:
 def _epoch_offset(run: Path) -> float:
     path = run / "config.json"
     try:
-        saved = json.loads(path.read_text())
-        return float(saved["config"]["ports"]["epoch_offset"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        config = json.loads(path.read_text())["config"]
+        ports = config.get("ports")  # the grasp sessions' layout; an EcsSession's is flat
+        return float(ports["epoch_offset"] if isinstance(ports, dict) else config["epoch_offset"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ValueError(
-            f"{path}: the recording's config is needed (expected config.ports.epoch_offset, "
-            f"seconds): {type(exc).__name__}: {exc}"
+            f"{path}: the recording's config is needed (expected config.ports.epoch_offset or "
+            f"config.epoch_offset, seconds): {type(exc).__name__}: {exc}"
         ) from None
 
 
