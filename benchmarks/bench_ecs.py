@@ -124,8 +124,10 @@ def bench_training(n_frames: int, full: bool, seed: int) -> tuple[dict, object, 
     frames, labels = synthetic_frames(n_frames, seed)
     splits = list(KFold(5, shuffle=True, random_state=seed).split(frames))
     steps_50k = EPOCHS * math.ceil(40000 / BATCH)  # per fold: 40,000 training frames
-    # -- old path: one fold
+    # -- old path: one fold (of the first 10,000 frames with --full: it is extrapolated anyway)
     train, test = splits[0]
+    if full:
+        train, test = next(iter(KFold(5, shuffle=True, random_state=seed).split(frames[:10000])))
     epoch_ends: list[float] = []
     start, cpu = time.perf_counter(), time.process_time()
     epoch_ends[:] = [start]
@@ -144,7 +146,7 @@ def bench_training(n_frames: int, full: bool, seed: int) -> tuple[dict, object, 
         "fold_setup_seconds": setup, "steps_per_execution": model.steps_per_execution,
         "fold0_accuracy_shuffled": old_acc,
         "five_fold_seconds": 5 * (setup + steps_50k * steady / steps_epoch),
-        "extrapolation": f"1 fold on {n_frames} frames timed; per fold its set-up + {steps_50k} "
+        "extrapolation": f"1 fold on {min(n_frames, 10000)} frames timed; per fold its set-up + {steps_50k} "
                          "steps at the median steady-epoch ms/step; x 5",
     }  # fmt: skip
     # -- stacked path: the 5 folds at once

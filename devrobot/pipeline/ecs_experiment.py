@@ -256,9 +256,10 @@ def run_ecs_experiment(config: ECSExperimentConfig, out, *, figures: bool = True
             "recordings": card["recordings"],
             "unlabelled": card["unlabelled"],
         },  # fmt: skip
-        live={
-            task: {k: v for k, v in block.items() if k != "trials"} for task, block in live.items()
-        },  # fmt: skip
+        live={  # the per-trial records and traces stay in stages/live.json
+            task: {k: v for k, v in block.items() if not isinstance(v, (list, dict))}
+            for task, block in live.items()
+        },
         paper=PAPER,
         targets=_targets(results),
         comparison_seconds=comparison.get("seconds"),
