@@ -146,8 +146,8 @@ def bench_training(n_frames: int, full: bool, seed: int) -> tuple[dict, object, 
         "fold_setup_seconds": setup, "steps_per_execution": model.steps_per_execution,
         "fold0_accuracy_shuffled": old_acc,
         "five_fold_seconds": 5 * (setup + steps_50k * steady / steps_epoch),
-        "extrapolation": f"1 fold on {min(n_frames, 10000)} frames timed; per fold its set-up + {steps_50k} "
-                         "steps at the median steady-epoch ms/step; x 5",
+        "extrapolation": f"1 fold on {min(n_frames, 10000)} frames timed; per fold its set-up "
+                         f"+ {steps_50k} steps at the median steady-epoch ms/step; x 5",
     }  # fmt: skip
     # -- stacked path: the 5 folds at once
     ends: list[float] = []
