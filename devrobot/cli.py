@@ -266,6 +266,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         return _haptic_experiment(args)
     if kind == "cog_hand":
         return _cog_experiment(args)
+    if kind == "ecs":
+        return _ecs_experiment(args)
     from devrobot.pipeline.experiment import run_experiment
 
     config = load_config(args.config, SelfTouchConfig)
@@ -575,6 +577,8 @@ def cmd_dataset_build(args: argparse.Namespace) -> int:
         return _dataset_build_haptic(args, source)
     if args.kind == "cog":
         return _dataset_build_cog(args, source)
+    if args.kind == "ecs":
+        return _dataset_build_ecs(args, source)
     config = PreprocessConfig(
         normalization=args.normalization, mirror=not args.no_mirror,
         drop_duplicates=args.drop_duplicates, seed=args.seed, rows=args.rows,
@@ -636,6 +640,84 @@ def _dataset_build_haptic(args: argparse.Namespace, source: Path) -> int:
         raise ConfigError(f"dataset build --kind haptic: {exc}") from None
     print(result.line())
     return 0
+
+
+# --- Hands, part 2: the ECS dataset and `train ecs` (issue 11; devrobot.pipeline.ecs_training)
+def _dataset_build_ecs(args: argparse.Namespace, source: Path) -> int:
+    """`dataset build --kind ecs`: one 15x33 frame per labelled 150 Hz frame of ECS recordings."""
+    from devrobot.io.dataset_files import DatasetExistsError
+    from devrobot.pipeline.datasets import build_ecs_from_dumps
+
+    try:
+        result = build_ecs_from_dumps(source, Path(args.out), seed=args.seed,
+                                      test_fraction=args.test_fraction,
+                                      val_fraction=args.val_fraction, strict=args.strict,
+                                      overwrite=args.overwrite)  # fmt: skip
+    except DatasetExistsError as exc:
+        raise ConfigError(f"{exc.path} already exists; pass --overwrite to replace it") from None
+    except FileNotFoundError as exc:
+        raise ConfigError(f"dataset build --kind ecs: {exc}") from None
+    print(result.line())
+    return 0
+
+
+def _ecs_experiment(args: argparse.Namespace) -> int:
+    from devrobot.config import ECSExperimentConfig
+    from devrobot.pipeline.ecs_experiment import run_ecs_experiment, summary_line
+
+    if args.seeds:
+        raise ConfigError("--seeds: the ecs experiment has one seed (`seed` in its config)")
+    config = load_config(args.config, ECSExperimentConfig)
+    if args.workers is not None:
+        config = replace(config, workers=args.workers)
+    out = Path(args.out) if args.out else Path("runs") / config.name
+    started = time.perf_counter()
+    try:
+        results = run_ecs_experiment(config, out, figures=not args.no_figures)
+    except RuntimeError as exc:  # a stage's code is not installed (gtac's recorder)
+        raise ConfigError(str(exc)) from None
+    print(summary_line(results, out, time.perf_counter() - started))
+    return 0
+
+
+def cmd_train_ecs(args: argparse.Namespace) -> int:
+    """Cross-validate one ECS classifier, fit it on all frames, save it (seed 003)."""
+    from devrobot.pipeline.ecs_training import train_ecs
+
+    result = train_ecs(args.dataset, args.out, model=args.model, swf=args.swf, folds=args.folds,
+                       scheme=args.scheme, seed=args.seed, epochs=args.epochs,
+                       lines=_stderr_lines(not args.no_progress))  # fmt: skip
+    print(result.line())
+    return 0
+
+
+def _add_train_ecs(models: argparse._SubParsersAction) -> None:
+    t = _command(models, "ecs", cmd_train_ecs,
+                 "an ECS classifier of the GTac hand (seed 003: CNN or QDA)",
+                 "Cross-validate the CNN of seed 003 (two 3x3 conv blocks, 2985 parameters with "
+                 "SWF, 2121 without; Adam 0.001, batch 12) or QDA on an ECS dataset (devrobot "
+                 "dataset build --kind ecs) with five shuffled folds (the paper's protocol) "
+                 "and/or five folds grouped by stimulus trial (no trial in train and test), "
+                 "then fit it on all frames. Writes the model (CNN: cnn.keras + cnn.npz, the "
+                 "numpy weights of the live loop; QDA: qda.npz, no pickle), metrics.json and "
+                 "confusion-<scheme>.png.",
+                 parents=(_NO_PROGRESS,),
+                 epilog="examples:\n  devrobot train ecs runs/ecs1-dataset --model cnn --swf "
+                        "--folds 5 --out models/ecs-cnn\n  devrobot train ecs "
+                        "runs/ecs1-dataset --model qda --folds 5 --out models/ecs-qda")  # fmt: skip
+    t.add_argument("dataset", help="ECS dataset folder (devrobot dataset build --kind ecs)")
+    t.add_argument("--model", choices=["cnn", "qda"], default="cnn", help="classifier")
+    swf = t.add_mutually_exclusive_group()
+    swf.add_argument("--swf", dest="swf", action="store_true", default=None,
+                     help="15x33 frames with the sectionwise features (the CNN's default)")
+    swf.add_argument("--no-swf", dest="swf", action="store_false",
+                     help="15x19 frames without them (QDA's default)")  # fmt: skip
+    t.add_argument("--folds", type=int, default=5, help="cross-validation folds")
+    t.add_argument("--scheme", choices=["shuffled", "grouped", "both"], default="both",
+                   help="shuffled frames (the paper), folds grouped by trial, or both")
+    t.add_argument("--epochs", type=int, default=15, help="CNN epochs (the paper: 15)")
+    t.add_argument("--seed", type=int, default=1, help="folds, weights, shuffles, dropout")
+    t.add_argument("--out", required=True, help="model folder")
 
 
 def cmd_haptic_explore(args: argparse.Namespace) -> int:
@@ -986,7 +1068,7 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--out", required=True, help="dataset folder to write")
     b.add_argument(
         "--kind",
-        choices=["selftouch", "grasp", "haptic", "cog"],
+        choices=["selftouch", "grasp", "haptic", "cog", "ecs"],
         default="selftouch",
         help="selftouch: babbling dumps (default); grasp: grasp-session recordings (a run or a "
         "folder of runs), one row per control step, split by session (--seed, --test-fraction, "
@@ -994,7 +1076,9 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
         "haptic: Lucs-hand explorations (`devrobot haptic explore`), one row per completed "
         "grasp, split by exploration (the same options apply); "
         "cog: Cog's hand's recordings (`devrobot cog hardness|slip`), one row per 0.14 s "
-        "sample, split by whole trials",
+        "sample, split by whole trials; "
+        "ecs: GTac-hand stimulus recordings (`devrobot ecs record`), one 15x33 frame per "
+        "150 Hz frame inside a stimulus trial (Algorithm 1 + SWF), split by whole trials",
     )
     b.add_argument(
         "--sync",
@@ -1151,6 +1235,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--epochs", type=int, help=f"training epochs (default: {flt.epochs})")
     unset(f, "part", "touched", "grid", "models")
     _add_train_tmpsom(models)
+    _add_train_ecs(models)
 
 
 def build_parser() -> argparse.ArgumentParser:
