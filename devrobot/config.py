@@ -1355,7 +1355,7 @@ class ECSExperimentConfig:
     seed: int = 1
     record_seed: int = 1
     gestures: int = 4
-    samples_per_class: int = 300
+    samples_per_class: int = 720  # 3 trials of ~1.6 s per class and gesture
     t1: float = 60.0
     t2: float = 25.0
     folds: int = 5

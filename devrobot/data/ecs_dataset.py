@@ -529,6 +529,8 @@ def read_ecs_dataset(path: str | Path) -> EcsDataset:
 
 def format_ecs_card(card: dict) -> str:
     """The ECS dataset's card as Markdown."""
+    from devrobot.io.dataset_files import rejected_lines_section
+
     th = card["thresholds"]
     lines = [
         "# Dataset card: ECS frames (GTac hand, seed 003)",
@@ -571,15 +573,6 @@ def format_ecs_card(card: dict) -> str:
           f"{r['unlabelled_after_gap']} | {r['unlabelled_no_skin_frame']} |"
           for name, r in card["per_recording"].items()),
         "",
-        "## Rejected dump lines",
-        "",
     ]  # fmt: skip
-    bad = [(f, k, n) for f, kinds in card["rejected"].items() for k, n in kinds.items()]
-    if not bad:
-        lines.append("None.")
-    else:
-        lines += ["| file | kind | lines | first at |", "| --- | --- | --- | --- |"]
-        for f, k, n in bad:
-            at = card["rejected_first"].get(f, {}).get(k, [None, ""])
-            lines.append(f"| {f} | {k} | {n} | line {at[0]}: {at[1]} |")
+    lines += rejected_lines_section(card)
     return "\n".join(lines) + "\n"

@@ -34,7 +34,12 @@ import pandas as pd
 
 from devrobot.config import ConfigError
 from devrobot.data.preprocess import train_val_test_split
-from devrobot.io.dataset_files import GRASP_SCHEMA_VERSION, RECORD_COLUMN_PREFIX, SPLITS
+from devrobot.io.dataset_files import (
+    GRASP_SCHEMA_VERSION,
+    RECORD_COLUMN_PREFIX,
+    SPLITS,
+    rejected_lines_section,
+)
 from devrobot.io.groundtruth import RECORD_PREFIX
 from devrobot.rng import make_rngs
 
@@ -410,17 +415,6 @@ def format_grasp_card(card: Mapping[str, Any]) -> str:
         f"val / test, stratified by {split['stratified_by'] or 'nothing'}; "
         f"{split['sessions_straddling']} sessions feed more than one split.",
         "",
-        "## Rejected dump lines",
-        "",
     ]
-    if any(card["rejected"].values()):
-        lines += ["| file | kind | lines | first at |", "| --- | --- | --- | --- |"]
-        for file, kinds in card["rejected"].items():
-            first = card["rejected_first"].get(file, {})
-            for kind, count in kinds.items():
-                line, message = first.get(kind, (None, ""))
-                where = f"{file}:{line}: {message}" if line is not None else ""
-                lines.append(f"| {file} | {kind} | {count} | {where} |")
-    else:
-        lines.append("None reported.")
+    lines += rejected_lines_section(card)
     return "\n".join(lines) + "\n"

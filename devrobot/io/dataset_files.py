@@ -596,3 +596,20 @@ def validate_ecs_frame(frame: pd.DataFrame, where: str) -> None:
 DATASET_KINDS["ecs"] = ECS_SCHEMA_VERSION
 _VALIDATORS["ecs"] = validate_ecs_frame
 __all__ += ["ECS_SCHEMA_VERSION", "validate_ecs_frame"]
+
+
+def rejected_lines_section(card: dict) -> list[str]:
+    """The "Rejected dump lines" section of a dataset card's markdown: one row per dump file
+    and kind of bad line (`card["rejected"]`: file -> kind -> count), with the first such
+    line as file:line: message where the card keeps it (`card["rejected_first"]`)."""
+    lines = ["## Rejected dump lines", ""]
+    if not any(card["rejected"].values()):
+        return lines + ["None reported."]
+    lines += ["| file | kind | lines | first at |", "| --- | --- | --- | --- |"]
+    for file, kinds in card["rejected"].items():
+        first = card.get("rejected_first", {}).get(file, {})
+        for kind, count in kinds.items():
+            line, message = first.get(kind, (None, ""))
+            where = f"{file}:{line}: {message}" if line is not None else ""
+            lines.append(f"| {file} | {kind} | {count} | {where} |")
+    return lines

@@ -356,6 +356,8 @@ def build_haptic_dataset(runs: list[Path] | Path, out: Path, *, seed: int = 0) -
 
 def format_card(card: dict) -> str:
     """The haptic dataset's card as Markdown."""
+    from devrobot.io.dataset_files import rejected_lines_section
+
     s = card["splits"]
     lines = [
         "# Dataset card: haptic explorations (Lucs Haptic Hand II)",
@@ -387,15 +389,6 @@ def format_card(card: dict) -> str:
         "| --- | --- |",
         *(f"| {e} | {n} |" for e, n in card["grasps_per_exploration"].items()),
         "",
-        "## Rejected dump lines",
-        "",
     ]  # fmt: skip
-    bad = [(f, k, n) for f, kinds in card["rejected"].items() for k, n in kinds.items()]
-    if not bad:
-        lines.append("None.")
-    else:
-        lines += ["| file | kind | lines | first at |", "| --- | --- | --- | --- |"]
-        for f, k, n in bad:
-            at = card["rejected_first"].get(f, {}).get(k, [None, ""])
-            lines.append(f"| {f} | {k} | {n} | line {at[0]}: {at[1]} |")
+    lines += rejected_lines_section(card)
     return "\n".join(lines) + "\n"

@@ -130,7 +130,7 @@ def test_malformed_dump_line_names_file_and_line_or_is_counted(tmp_path):
     assert first[0] == line
     assert card["unlabelled"]["no_skin_frame"] == 1
     assert card["unlabelled"]["after_gap"] == GAP_GUARD  # the filter window spans the gap
-    assert "line " + str(line) in (result.path / "card.md").read_text()
+    assert f"{data}:{line}:" in (result.path / "card.md").read_text()  # file:line: message
 
 
 def test_misaligned_stamps_and_bad_input_are_errors(tmp_path):
