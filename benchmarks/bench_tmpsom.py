@@ -1,7 +1,8 @@
 """The T-MPSOM chain's training step (seed 000: map1 5 x 5, map2 10 x 9, map3 46 x 23 on the
 wrist, lift, hand and 45-pressure inputs) per iteration: the compiled step against vectorized
 numpy and the naive loops the equations read as (`devrobot.models.tmpsom.step_loops`), as
-ratios measured in the same run; and the whole `HapticChain.fit` (5000 grasps + the SOM).
+ratios measured in the same run; and the whole `HapticChain.fit` (5000 grasps + the SOM). Each
+map is fed the previous one's output in the chain's order (`HapticChain._as_input`, as `fit`).
 
 Run: ``python benchmarks/bench_tmpsom.py [--quick] [--cpu 0]``; writes
 ``benchmarks/results/tmpsom.json``. Pinned to one core, BLAS on one thread, best of 3 blocks;
@@ -38,18 +39,20 @@ from devrobot.models.haptic_chain import (  # noqa: E402
 from devrobot.pipeline.haptic_synthetic import synthetic_frame  # noqa: E402
 
 
-def _chain_iteration(maps, inputs, g, step):
-    """One chain iteration with `step(model, a, b)` for each map."""
+def _chain_iteration(maps, inputs, g, step, feed):
+    """One chain iteration with `step(model, a, b)` for each map; `feed` turns a map's
+    (rows, cols) activity into the next map's input a in the chain's order
+    (`HapticChain._as_input`: the pool_axis order, and the softmax where the settings pass it)."""
     wrist, lift, hand, pressure = inputs
     x1 = step(maps[0], wrist[g], lift[g])
-    x2 = step(maps[1], x1.ravel(), hand[g])
-    return step(maps[2], x2.ravel(), pressure[g])
+    x2 = step(maps[1], feed(x1), hand[g])
+    return step(maps[2], feed(x2), pressure[g])
 
 
-def _timed(maps, inputs, iterations, step, start=0) -> float:
+def _timed(maps, inputs, iterations, step, feed, start=0) -> float:
     t0 = time.perf_counter()
     for t in range(start, start + iterations):
-        _chain_iteration(maps, inputs, t % len(inputs[0]), step)
+        _chain_iteration(maps, inputs, t % len(inputs[0]), step, feed)
     return (time.perf_counter() - t0) / iterations
 
 
@@ -81,21 +84,22 @@ def run(quick: bool = False, cpu: int | None = 0, variant: str = "multiplicative
     inputs = chain.code.encode(data, chain.settings)
     rngs = chain._streams()
     base = chain._build_maps(inputs[2].shape[1], inputs[3].shape[1], rngs)
+    feed = chain._as_input  # the order HapticChain.fit feeds the next map
     n_fast, n_numpy, n_loops = (200, 50, 1) if quick else (1000, 200, 2)
     repeats = 1 if quick else 3
     warm = copy.deepcopy(base)
-    _timed(warm, inputs, 3, _compiled)  # compile (numba cache) outside the timing
+    _timed(warm, inputs, 3, _compiled, feed)  # compile (numba cache) outside the timing
     compiled, numpy_s, loops_s = [], [], []
     for _ in range(repeats):
-        compiled.append(_timed(copy.deepcopy(base), inputs, n_fast, _compiled))
-        numpy_s.append(_timed(copy.deepcopy(base), inputs, n_numpy, _numpy))
-        loops_s.append(_timed(copy.deepcopy(base), inputs, n_loops, _loops))
+        compiled.append(_timed(copy.deepcopy(base), inputs, n_fast, _compiled, feed))
+        numpy_s.append(_timed(copy.deepcopy(base), inputs, n_numpy, _numpy, feed))
+        loops_s.append(_timed(copy.deepcopy(base), inputs, n_loops, _loops, feed))
     # same result: each peer against the compiled step over the same iterations
     check = {}
     for name, step, n in (("numpy", _numpy, n_numpy), ("loops", _loops, n_loops)):
         ours, peer = copy.deepcopy(base), copy.deepcopy(base)
-        _timed(ours, inputs, n, _compiled)
-        _timed(peer, inputs, n, step)
+        _timed(ours, inputs, n, _compiled, feed)
+        _timed(peer, inputs, n, step, feed)
         check[name] = float(max(np.abs(a.weights_a_ - b.weights_a_).max()
                                 for a, b in zip(ours, peer)))  # fmt: skip
     fit_s = None
