@@ -324,21 +324,29 @@ def _finish_trace(trace: dict, loop: ControlLoop) -> dict:
 
 
 # --------------------------------------------------------------------------------- handover
-def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]:
-    """One handover: (model file, trial index, trial seed, options) -> its record and trace."""
-    from devrobot.sim import ecs_tasks
-
+def _start_trial(job: tuple, task: str, conditioner) -> tuple:
+    """What every live trial starts with, from its job (model file, trial index, trial seed,
+    options): (the CNN, the options with the model's baseline, the rig, the trial's record,
+    an empty trace, the control loop around `conditioner`, the start time)."""
     model_file, k, seed, options = job
     cnn = NumpyCNN.load(model_file)
     if options.baseline is None:
         options = replace(options, baseline=model_baseline(model_file))
     started = time.perf_counter()
-    rig = _Rig(seed, options, default_gesture=_default_gesture("handover"))
+    rig = _Rig(seed, options, default_gesture=_default_gesture(task))
     record: dict[str, Any] = {"trial": k, "seed": seed, "gesture": rig.gesture}
-    trace = _new_trace()
-    loop = ControlLoop(HandoverConditioner(),
-                       settle_cycles=int(round(options.settle_s * FRAME_RATE_HZ)),
+    loop = ControlLoop(conditioner, settle_cycles=int(round(options.settle_s * FRAME_RATE_HZ)),
                        baseline_cycles=BASELINE_SAMPLES)  # fmt: skip
+    return cnn, options, rig, record, _new_trace(), loop, started
+
+
+def handover_trial(job: tuple[str, int, int, HandoverOptions]) -> dict[str, Any]:
+    """One handover: (model file, trial index, trial seed, options) -> its record and trace."""
+    from devrobot.sim import ecs_tasks
+
+    cnn, options, rig, record, trace, loop, started = _start_trial(
+        job, "handover", HandoverConditioner()
+    )
     try:
         scene = rig.scene
         spec = ecs_tasks.EGG if options.object == "egg" else options.object
@@ -543,24 +551,16 @@ def ballhit_trial(job: tuple[str, int, int, BallhitOptions]) -> dict[str, Any]:
     """One ball-hit trial: (model file, trial index, trial seed, options) -> its hits."""
     from devrobot.sim import ecs_tasks
 
-    model_file, k, seed, options = job
-    cnn = NumpyCNN.load(model_file)
-    if options.baseline is None:
-        options = replace(options, baseline=model_baseline(model_file))
-    started = time.perf_counter()
-    rig = _Rig(seed, options, default_gesture=_default_gesture("ballhit"))
-    record: dict[str, Any] = {"trial": k, "seed": seed, "gesture": rig.gesture}
-    trace = _new_trace()
     conditioner = BallHitConditioner()
-    loop = ControlLoop(conditioner, settle_cycles=int(round(options.settle_s * FRAME_RATE_HZ)),
-                       baseline_cycles=BASELINE_SAMPLES)  # fmt: skip
+    cnn, options, rig, record, trace, loop, started = _start_trial(job, "ballhit", conditioner)
     plan = ecs_tasks.hit_schedule(rig.rngs["world"], options.hits,
                                   start_s=options.first_release_s,
                                   interval_s=options.interval_s,
                                   jitter_s=options.jitter_s)  # fmt: skip
     hits: list[dict[str, Any]] = [
-        {"trial": k, "hit": i, "side": h.side, "release_s": h.release_s, "impact_s": None,
-         "impact_speed": None, "recognized": "missed", "ecs": None, "latency_s": None}
+        {"trial": record["trial"], "hit": i, "side": h.side, "release_s": h.release_s,
+         "impact_s": None, "impact_speed": None, "recognized": "missed", "ecs": None,
+         "latency_s": None}
         for i, h in enumerate(plan)
     ]  # fmt: skip
     try:
