@@ -27,7 +27,6 @@ the full comparison under `comparison`.
 
 from __future__ import annotations
 
-import importlib
 import json
 import time
 from collections.abc import Callable
@@ -72,17 +71,10 @@ TARGETS = {  # issue 11
 ACCURACY_KEYS = ("cnn.swf", "cnn.noswf", "qda", "cnn.swf_only")
 
 
-def _optional(module: str, name: str) -> Callable | None:
-    try:
-        return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError):
-        return None
-
-
 @dataclass
 class Backend:
-    """The simulation side: gtac's recorder and ecs-live's live tasks (None: not available,
-    the stage is skipped with its reason). Tests pass a synthetic recorder."""
+    """The simulation side: the GTac recorder and the live tasks. Tests pass a synthetic
+    recorder and stand-in tasks; a task given as None is skipped and reported as not run."""
 
     record: Callable | None
     run_handover: Callable | None
@@ -90,11 +82,10 @@ class Backend:
 
     @classmethod
     def simulation(cls) -> Backend:
-        return cls(
-            _optional("devrobot.pipeline.ecs_record", "record"),
-            _optional("devrobot.pipeline.ecs_live", "run_handover"),
-            _optional("devrobot.pipeline.ecs_live", "run_ballhit"),
-        )
+        from devrobot.pipeline.ecs_live import run_ballhit, run_handover
+        from devrobot.pipeline.ecs_record import record
+
+        return cls(record, run_handover, run_ballhit)
 
 
 def _cached(path: Path, compute):
@@ -115,8 +106,8 @@ def record_stage(config: ECSExperimentConfig, out: Path, backend: Backend,
         return dataset
     if backend.record is None:
         raise RuntimeError(
-            "ecs experiment: recording is not available: devrobot.pipeline.ecs_record (the "
-            "GTac hand and scene, helper branch h-gtac) is not installed in this checkout"
+            "ecs experiment: recording is not available: this backend has no recorder and "
+            "there is no dataset to reuse"
         )
     started = time.perf_counter()
     progress(f"ecs: record {config.gestures} gestures x 9 classes x "
@@ -182,8 +173,7 @@ def live_stage(config: ECSExperimentConfig, models: Path, backend: Backend,
                progress: Progress) -> dict:  # fmt: skip
     """Handover and ball-hit with the final CNN, or why they were not run."""
     out: dict[str, Any] = {}
-    missing = ("not available: devrobot.pipeline.ecs_live (helper branch h-ecs-live) or the "
-               "GTac scene it needs is not installed in this checkout")  # fmt: skip
+    missing = "not available: this backend has no such live task"
     tasks = {
         "handover": (backend.run_handover, config.handover_trials,
                      lambda f: f(models, trials=config.handover_trials, seed=config.live_seed,
@@ -202,12 +192,7 @@ def live_stage(config: ECSExperimentConfig, models: Path, backend: Backend,
             continue
         started = time.perf_counter()
         progress(f"ecs: {name}, {trials} trials ...")
-        try:
-            result = call(function)
-        except (ImportError, NotImplementedError) as exc:  # the branch is there, its scene not
-            out[name] = {"available": False, "reason": f"not available: {exc}"}
-            continue
-        result = dict(result)
+        result = dict(call(function))
         result.update(available=True, seconds=time.perf_counter() - started, key=key)
         out[name] = json.loads(json.dumps(result, default=str))
         progress(f"ecs: {name} {key} {result.get(key)}")

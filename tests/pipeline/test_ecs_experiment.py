@@ -1,6 +1,6 @@
 """The ECS experiment end to end on a tiny config with the synthetic contract recorder:
-results.json has exactly the issue's keys, the report every figure, live tasks are reported as
-not available (never a number) without ecs-live's code; experiments/ecs.toml = the defaults."""
+results.json has exactly the issue's keys, the report every figure, a live task the backend
+does not give is reported as not run (never a number); experiments/ecs.toml = the defaults."""
 
 from __future__ import annotations
 
