@@ -52,6 +52,7 @@ from devrobot.sim.sensors import Sample, SensorStreams, StreamSource
 SKIN_PORT = "/gtacHand/skin:o"
 MOTORS_PORT = "/gtacHand/motors_state:o"
 PHASES = ("rest", "grasp", "settle", "stimulus")
+DROP_M = 0.010  # m: the bar's centre this far from its settled pose in the palm = dropped
 
 __all__ = ["MOTORS_PORT", "SKIN_PORT", "EcsDriver", "EcsSession", "EcsSummary", "FrameStreams"]
 
@@ -108,10 +109,23 @@ class EcsDriver:
         self.phase = "rest"
         self.frame = 0  # frames spent in the current phase
         self.skipped = 0  # trials cut short by a blow-up
+        self.held_xyz: np.ndarray | None = None  # the bar's settled centre in the palm frame (m)
+        self.dropped_at: float | None = None  # sim time (s) the bar left the grasp, if it did
 
     @property
     def done(self) -> bool:
-        return self.phase == "stimulus" and self.player.done
+        """All trials played, or the bar dropped: the trials after a drop are not recorded
+        (frames of a bar that left the hand would carry stimulus labels the skin never felt)."""
+        return self.phase == "stimulus" and (self.player.done or self.dropped_at is not None)
+
+    def _bar_dropped(self, scene: EcsScene) -> bool:
+        """True once the bar's centre has moved more than `DROP_M` from its settled pose."""
+        pose = scene.object_pose_in_palm()
+        if self.held_xyz is None:
+            self.held_xyz = np.asarray(pose[:3], dtype=float).copy()
+        if np.linalg.norm(np.asarray(pose[:3]) - self.held_xyz) > DROP_M:
+            self.dropped_at = float(scene.time)
+        return self.dropped_at is not None
 
     def reset(self, scene: EcsScene) -> None:
         scene.hand.open()
@@ -141,9 +155,11 @@ class EcsDriver:
             self._next_phase(scene)
         trial, name = -1, ""
         force = torque = np.zeros(3)
-        if self.phase == "stimulus":
+        if self.phase == "stimulus" and not self._bar_dropped(scene):
             trial, name, force, torque = self.player.next()
             scene.apply_stimulus(force, torque)
+        elif self.phase == "stimulus":
+            scene.clear_stimulus()
         record = {
             "phase": self.phase, "gesture": int(self.config.gesture), "trial": int(trial),
             "ecs_class": name, "force_n": np.asarray(force, dtype=float).copy(),
@@ -167,6 +183,8 @@ class EcsDriver:
         return {
             "phase": self.phase, "frame": self.frame, "position": self.player.position,
             "skipped": self.skipped, "grasp": self.grasp.state(),
+            "held_xyz": None if self.held_xyz is None else self.held_xyz.tolist(),
+            "dropped_at": self.dropped_at,
         }  # fmt: skip
 
     def load_state(self, state: dict) -> None:
@@ -175,6 +193,9 @@ class EcsDriver:
         self.player.position = int(state["position"])
         self.skipped = int(state["skipped"])
         self.grasp.load_state(state["grasp"])
+        held = state.get("held_xyz")
+        self.held_xyz = None if held is None else np.asarray(held, dtype=float)
+        self.dropped_at = state.get("dropped_at")
 
 
 @dataclass
@@ -187,15 +208,22 @@ class EcsSummary(GraspSummary):
     frames_per_class: dict[str, int] = field(default_factory=dict)
     unlabelled_frames: int = 0
     grasp_stopped: dict[str, str] = field(default_factory=dict)
+    dropped_at: float | None = None  # sim time (s) the bar left the grasp; later trials not run
 
     def line(self) -> str:
         rtf = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
         labelled = sum(self.frames_per_class.values())
+        dropped = (
+            ""
+            if self.dropped_at is None
+            else f"BAR DROPPED at {self.dropped_at:.1f} s (later trials not recorded); "
+        )
         return (
             f"ecs (gesture {self.gesture}): {self.cycles:,} frames, {self.sim_time:.1f} s "
             f"simulated; {self.trials} trials, {labelled:,} labelled frames "
             f"({min(self.frames_per_class.values(), default=0):,} per class), "
             f"{self.unlabelled_frames:,} outside trials; grasp {self.grasp_stopped}; "
+            f"{dropped}"
             f"{self.blowups} blow-ups; wall {self.wall_time:.1f} s (RTF {rtf:.1f}) "
             f"-> {self.out_dir}"
         )
@@ -286,5 +314,6 @@ class EcsSession(GraspSession):
             **base.__dict__, gesture=self.config.gesture, trials=len(self.driver.trials),
             trials_skipped=self.driver.skipped, frames_per_class=dict(self.frames_per_class),
             unlabelled_frames=self.unlabelled, grasp_stopped=dict(self.driver.grasp.stopped),
+            dropped_at=self.driver.dropped_at,
         )  # fmt: skip
         return self._write_summary_file(summary)

@@ -152,3 +152,25 @@ def test_a_killed_session_resumes_to_the_same_bytes(recorded, tmp_path):
     resumed = EcsSession.resume(tmp_path / "killed").run()
     assert resumed.resumed
     assert _digest(tmp_path / "killed") == _digest(recorded)  # same seed, same bytes
+
+
+def test_a_dropped_bar_ends_the_recording_and_says_so(tmp_path):
+    """A push far beyond a person's (10 N along the fingers) pulls the bar out of the grasp: the
+    trials after the drop are not recorded with labels the skin never felt, and the summary
+    says when it dropped."""
+    from dataclasses import replace
+
+    driver = EcsDriver(CONFIG)
+    driver.trials = [replace(t, magnitude=10.0, force_dir=(1.0, 0.0, 0.0), torque_dir=(0, 0, 0))
+                     if t.ecs_class != "none" else t for t in driver.trials]  # fmt: skip
+    driver.player = StimulusPlayer(driver.trials)
+    summary = EcsSession(CONFIG, tmp_path / "gesture-0", driver).run()
+    assert summary.dropped_at is not None and "BAR DROPPED" in summary.line()
+    assert not driver.player.done  # trials were left unplayed
+    gt = read_groundtruth(tmp_path / "gesture-0")
+    after = np.asarray(gt["time"]) > summary.dropped_at
+    assert after.sum() <= 2 and (np.asarray(gt["record.trial"])[after] == -1).all()
+    held = np.asarray(gt["record.trial"]) >= 0
+    start = np.asarray(gt["object_pose"])[held][0, :3]
+    moved = np.linalg.norm(np.asarray(gt["object_pose"])[held][:, :3] - start, axis=1)
+    assert moved.max() < 0.03  # labelled frames are of a bar (nearly) in the hand

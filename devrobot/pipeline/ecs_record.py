@@ -98,7 +98,13 @@ def _session_line(summary: dict) -> str:
     return (
         f"gesture {summary['gesture']}: {summary['cycles']:,} frames "
         f"({summary['sim_time']:.1f} s simulated), {labelled:,} labelled, "
-        f"{summary['blowups']} blow-ups -> {summary['out_dir']}"
+        f"{summary['blowups']} blow-ups"
+        + (
+            ""
+            if summary.get("dropped_at") is None
+            else f", BAR DROPPED at {summary['dropped_at']:.1f} s (later trials not recorded)"
+        )
+        + f" -> {summary['out_dir']}"
     )
 
 
