@@ -52,7 +52,9 @@ from devrobot.sim.sensors import Sample, SensorStreams, StreamSource
 SKIN_PORT = "/gtacHand/skin:o"
 MOTORS_PORT = "/gtacHand/motors_state:o"
 PHASES = ("rest", "grasp", "settle", "stimulus")
-DROP_M = 0.010  # m: the bar's centre this far from its settled pose in the palm = dropped
+DROP_M = 0.020  # m: the bar's centre this far (a quarter of its 80 mm width) from its settled
+# pose in the palm = dropped (a held bar creeps up to ~13 mm under the stimuli; a dropped one
+# passes 20 mm seconds before it loses the last contact)
 
 __all__ = ["MOTORS_PORT", "SKIN_PORT", "EcsDriver", "EcsSession", "EcsSummary", "FrameStreams"]
 
@@ -114,8 +116,8 @@ class EcsDriver:
 
     @property
     def done(self) -> bool:
-        """All trials played, or the bar dropped: the trials after a drop are not recorded
-        (frames of a bar that left the hand would carry stimulus labels the skin never felt)."""
+        """All trials played, or the bar dropped (`DROP_M`): the trials after a drop are not
+        recorded (frames of a bar that left the hand would carry labels the skin never felt)."""
         return self.phase == "stimulus" and (self.player.done or self.dropped_at is not None)
 
     def _bar_dropped(self, scene: EcsScene) -> bool:
